@@ -1,0 +1,207 @@
+//! The orientation balance (2.6) on a 1D grid in conservative flux form,
+//! with the jump condition (2.18) at the walls.
+//!
+//! For a shear `v = v(y) i` the law is `∂A/∂t = P(A, v') + ∂/∂y(α D' ∂A/∂y)`.
+//! Integrated over the control volume of node `i`:
+//!
+//! `vol_i dA_i/dt = vol_i [v'_i F(A_i) − D'_i ψ (A_i − I/3)] + G_{i+1/2} − G_{i−1/2}`,
+//!
+//! with `F` the flow part of the production at unit shear, node rates the
+//! volume-weighted averages of the face rates, and face fluxes
+//! `G_{i+1/2} = α D'_{i+1/2} (A_{i+1} − A_i)/Δ_{i+1/2}`. Every term is linear
+//! in `A` per component except the alignment term, so the trace is conserved
+//! to round-off.
+//!
+//! At a wall, the jump condition (2.18), `A − A_s = −ν D' ∂A/∂n`, turns the
+//! wall flux into `α (A_w − A_s)/ν` leaving the layer: `D'` cancels, so the
+//! bed flux needs no shear rate at the wall itself.
+
+use crate::grid::Grid;
+use crate::production::{flow_production, flow_production_jacobian, unit_simple_shear, GrainShape};
+use crate::tensor::{Jac6, Sym6, SymTensor};
+
+/// Orientation condition at a wall.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum WallCondition {
+    /// `ν = 0`: the grains at the wall take the wall tensor `A_s` (Dirichlet).
+    Fixed(SymTensor),
+    /// The jump condition (2.18) with `ν > 0` (m·s) and wall tensor `A_s`.
+    Jump {
+        /// Jump coefficient `ν` (m·s), `> 0`.
+        nu: f64,
+        /// Wall orientation `A_s`.
+        wall: SymTensor,
+    },
+    /// No orientational flux through the wall, `∂A/∂n = 0` (a free surface, Eq. 4.6).
+    ZeroFlux,
+}
+
+impl WallCondition {
+    /// The jump condition (2.18) with coefficient `ν ≥ 0` (m·s): `ν = 0` is
+    /// [`WallCondition::Fixed`], `ν = ∞` is [`WallCondition::ZeroFlux`].
+    pub fn jump_condition(nu: f64, wall: SymTensor) -> Self {
+        if nu == 0.0 {
+            WallCondition::Fixed(wall)
+        } else if nu == f64::INFINITY {
+            WallCondition::ZeroFlux
+        } else {
+            WallCondition::Jump { nu, wall }
+        }
+    }
+}
+
+/// Derivatives of the integrated balance of one node.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct NodeJacobian {
+    /// `∂R_i/∂A_i`.
+    pub diag: Jac6,
+    /// `∂R_i/∂A_{i−1}` (a multiple of the identity).
+    pub lower: f64,
+    /// `∂R_i/∂A_{i+1}` (a multiple of the identity).
+    pub upper: f64,
+    /// `∂R_i/∂v'` at the faces left and right of the node.
+    pub d_shear: [Sym6; 2],
+    /// `∂R_i/∂D'` at the faces left and right of the node.
+    pub d_rate: [Sym6; 2],
+}
+
+impl Default for NodeJacobian {
+    fn default() -> Self {
+        Self {
+            diag: Jac6::zeros(),
+            lower: 0.0,
+            upper: 0.0,
+            d_shear: [Sym6::zeros(); 2],
+            d_rate: [Sym6::zeros(); 2],
+        }
+    }
+}
+
+/// The discrete orientation balance on a grid.
+#[derive(Clone, Debug)]
+pub struct OrientationBalance {
+    /// The grid.
+    pub grid: Grid,
+    /// Grain shape coefficients of the production.
+    pub shape: GrainShape,
+    /// Orientational diffusion coefficient `α` (m²), Eq. (2.5); `0` switches
+    /// diffusion and the wall conditions off (the homogeneous model at every node).
+    pub alpha: f64,
+    /// Condition at the bed `y = 0`.
+    pub bed: WallCondition,
+    /// Condition at the top `y = h`.
+    pub top: WallCondition,
+}
+
+impl OrientationBalance {
+    /// The prescribed value of node `i`, if a fixed wall condition applies there.
+    pub fn fixed_value(&self, i: usize) -> Option<SymTensor> {
+        if self.alpha == 0.0 {
+            return None;
+        }
+        let wall = if i == 0 {
+            &self.bed
+        } else if i == self.grid.cells() {
+            &self.top
+        } else {
+            return None;
+        };
+        match wall {
+            WallCondition::Fixed(a) => Some(*a),
+            _ => None,
+        }
+    }
+
+    /// Integrated balance `R_i = vol_i dA_i/dt` (units of `A`·m/s) at every node,
+    /// from node tensors `a`, face shear rates `v'` (1/s, signed) and face rates
+    /// `D'` (1/s). Fixed nodes get `R = 0` and a zero Jacobian row. If `jac` is
+    /// given, the derivatives are written there too.
+    pub fn evaluate(
+        &self,
+        a: &[SymTensor],
+        shear: &[f64],
+        rate: &[f64],
+        residual: &mut [Sym6],
+        mut jac: Option<&mut [NodeJacobian]>,
+    ) {
+        let g = &self.grid;
+        let n = g.cells();
+        debug_assert_eq!(a.len(), n + 1);
+        debug_assert_eq!(shear.len(), n);
+        debug_assert_eq!(rate.len(), n);
+        let unit = unit_simple_shear();
+        let iso = SymTensor::isotropic().0;
+        let psi = self.shape.psi;
+        for i in 0..=n {
+            if self.fixed_value(i).is_some() {
+                residual[i] = Sym6::zeros();
+                if let Some(j) = jac.as_deref_mut() {
+                    j[i] = NodeJacobian::default();
+                }
+                continue;
+            }
+            let vol = g.volumes()[i];
+            let (wl, wr) = g.node_weights(i);
+            let (sl, sr) = face_pair(shear, i, n);
+            let (rl, rr) = face_pair(rate, i, n);
+            let node_shear = wl * sl + wr * sr;
+            let node_rate = wl * rl + wr * rr;
+            let flow = flow_production(&a[i], &unit, self.shape.lambda).0;
+            let random = (a[i].0 - iso) * (-psi);
+            let mut r = (flow * node_shear + random * node_rate) * vol;
+            let mut nj = NodeJacobian::default();
+            if jac.is_some() {
+                nj.diag = (flow_production_jacobian(&a[i], &unit, self.shape.lambda) * node_shear
+                    - Jac6::identity() * (psi * node_rate))
+                    * vol;
+                nj.d_shear = [flow * (vol * wl), flow * (vol * wr)];
+                nj.d_rate = [random * (vol * wl), random * (vol * wr)];
+            }
+            if self.alpha > 0.0 {
+                if i < n {
+                    let c = self.alpha / g.widths()[i];
+                    let grad = a[i + 1].0 - a[i].0;
+                    r += grad * (c * rr);
+                    nj.upper = c * rr;
+                    nj.diag -= Jac6::identity() * (c * rr);
+                    nj.d_rate[1] += grad * c;
+                }
+                if i > 0 {
+                    let c = self.alpha / g.widths()[i - 1];
+                    let grad = a[i].0 - a[i - 1].0;
+                    r -= grad * (c * rl);
+                    nj.lower = c * rl;
+                    nj.diag -= Jac6::identity() * (c * rl);
+                    nj.d_rate[0] -= grad * c;
+                }
+                for wall in self.walls_at(i) {
+                    if let WallCondition::Jump { nu, wall } = wall {
+                        // Eq. (2.18): the flux leaving through the wall is α (A_w − A_s)/ν.
+                        let k = self.alpha / nu;
+                        r -= (a[i].0 - wall.0) * k;
+                        nj.diag -= Jac6::identity() * k;
+                    }
+                }
+            }
+            residual[i] = r;
+            if let Some(j) = jac.as_deref_mut() {
+                j[i] = nj;
+            }
+        }
+    }
+
+    fn walls_at(&self, i: usize) -> impl Iterator<Item = WallCondition> {
+        let n = self.grid.cells();
+        [(i == 0).then_some(self.bed), (i == n).then_some(self.top)]
+            .into_iter()
+            .flatten()
+    }
+}
+
+/// Values of a face quantity left and right of node `i` (zero beyond the ends).
+fn face_pair(face: &[f64], i: usize, n: usize) -> (f64, f64) {
+    (
+        if i > 0 { face[i - 1] } else { 0.0 },
+        if i < n { face[i] } else { 0.0 },
+    )
+}

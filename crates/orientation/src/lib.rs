@@ -1,0 +1,24 @@
+//! The orientation tensor `A` of axisymmetric grains and its evolution law,
+//! Eqs. (2.1)–(2.18) of the paper: the production term for any velocity
+//! gradient, the grain shape functions, a non-uniform 1D grid with the
+//! orientational diffusion in flux form and the jump condition at walls, and
+//! the invariants (`θ`, nematic order, ordering) for output.
+//!
+//! This crate evolves tensor components, never eigenvectors; eigen-data is
+//! computed only for output ([`invariants`]), NaN where it is undefined.
+
+pub mod balance;
+pub mod grid;
+pub mod invariants;
+pub mod production;
+pub mod tensor;
+
+pub use balance::{NodeJacobian, OrientationBalance, WallCondition};
+pub use grid::{Grid, GridError};
+pub use invariants::{invariants, ordering, Invariants};
+pub use production::{
+    deviatoric_magnitude, flow_production, flow_production_jacobian, production,
+    production_jacobian, homogeneous_equilibrium, randomisation, randomisation_jacobian, shape_factor, unit_simple_shear,
+    GrainShape,
+};
+pub use tensor::{Jac6, Sym6, SymTensor, COMPONENT_NAMES, NCOMP};

@@ -1,0 +1,308 @@
+//! The anisotropic rheology in the simple shear `v = v(y) i` of the incline
+//! (MODEL.md Secs. 4–5): the stress components, the steady inversion
+//! `μ(tan γ, A)` and the pressure closure.
+//!
+//! With `D̄_xy` the shear direction (`1/√2` for `v' > 0`), Eq. (3.2) gives
+//! `σ_xy = p μ S(A)`, `S = φ D̄_xy [1 + η (A_xx + A_yy)]`, and
+//! `σ_yy = −p (1 − μ c(A))`, `c = φ η D̄_xy (2/3) A_xy`.
+
+use crate::friction::{Friction, FrictionLaw};
+use crate::stress::Anisotropy;
+use orientation::{Sym6, SymTensor};
+use std::f64::consts::FRAC_1_SQRT_2;
+
+/// Why no steady flowing state exists at a point.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum ShearDiagnosis {
+    /// The friction the slope demands is at or below the static friction: the
+    /// material does not flow there.
+    Static {
+        /// Friction demanded by the slope.
+        friction: f64,
+        /// Static friction `μ_s`.
+        static_friction: f64,
+    },
+    /// The friction cannot balance gravity (the demanded friction is at or
+    /// beyond what the law or the anisotropy can deliver): the layer accelerates.
+    Runaway {
+        /// The denominator or bound that failed, for the message.
+        reason: RunawayReason,
+    },
+}
+
+/// Which condition for a steady state failed.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum RunawayReason {
+    /// `S(A) + tan γ · c(A) ≤ 0`: no positive friction balances the slope.
+    ShearDenominator(f64),
+    /// `1 − μ c ≤ 0`: the normal stress cannot be carried by a positive pressure.
+    NormalDenominator(f64),
+    /// The demanded friction reaches the law's limiting friction.
+    BeyondLimitingFriction {
+        /// Demanded friction.
+        friction: f64,
+        /// Limiting friction of the law.
+        limit: f64,
+    },
+}
+
+impl std::fmt::Display for ShearDiagnosis {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            ShearDiagnosis::Static {
+                friction,
+                static_friction,
+            } => write!(
+                f,
+                "the slope demands friction {friction:.6} but the static friction is \
+                 {static_friction:.6}: the layer is static there"
+            ),
+            ShearDiagnosis::Runaway { reason } => match reason {
+                RunawayReason::ShearDenominator(d) => write!(
+                    f,
+                    "no friction balances gravity (S + tan γ·c = {d:.3e} ≤ 0): \
+                     the layer accelerates, no steady state exists"
+                ),
+                RunawayReason::NormalDenominator(d) => write!(
+                    f,
+                    "the normal stress needs a negative pressure (1 − μc = {d:.3e} ≤ 0): \
+                     no steady state exists"
+                ),
+                RunawayReason::BeyondLimitingFriction { friction, limit } => write!(
+                    f,
+                    "the slope demands friction {friction:.6}, beyond the law's limit \
+                     {limit:.6}: the layer accelerates, no steady state exists"
+                ),
+            },
+        }
+    }
+}
+
+impl std::error::Error for ShearDiagnosis {}
+
+/// The steady shear at one height: Sec. 5 of MODEL.md.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct SteadyShear {
+    /// Friction `μ` demanded by the slope.
+    pub friction: f64,
+    /// Inertia number `I`.
+    pub inertia_number: f64,
+    /// Pressure `p` (Pa).
+    pub pressure: f64,
+    /// `|D| = D'` (1/s); the shear rate is `v' = √2 |D|`.
+    pub rate: f64,
+    /// `∂|D|/∂A` over the six components.
+    pub rate_gradient: Sym6,
+    /// `∂p/∂A` over the six components.
+    pub pressure_gradient: Sym6,
+}
+
+/// The solution of the pressure closure at one height.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct PressureClosure {
+    /// Pressure `p` (Pa).
+    pub pressure: f64,
+    /// Friction `μ(I(p))`.
+    pub friction: f64,
+    /// `∂p/∂|D|` (Pa·s).
+    pub d_rate: f64,
+    /// `∂p/∂c` (Pa).
+    pub d_normal_factor: f64,
+}
+
+/// The rheology of a grain assembly in simple shear.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ShearRheology {
+    /// The friction law.
+    pub friction: Friction,
+    /// Anisotropy coefficients.
+    pub anisotropy: Anisotropy,
+    /// Grain diameter `d` (m).
+    pub diameter: f64,
+    /// Solid density `ρ_s` (kg/m³).
+    pub solid_density: f64,
+}
+
+const XX: usize = 0;
+const YY: usize = 1;
+const XY: usize = 3;
+
+impl ShearRheology {
+    /// `S(A) = φ D̄_xy [1 + η (A_xx + A_yy)]` and its gradient, so that `σ_xy = p μ S`.
+    pub fn shear_factor(&self, dbar_xy: f64, a: &SymTensor) -> (f64, Sym6) {
+        let Anisotropy { phi, eta } = self.anisotropy;
+        let s = phi * dbar_xy * (1.0 + eta * (a.0[XX] + a.0[YY]));
+        let mut g = Sym6::zeros();
+        g[XX] = phi * dbar_xy * eta;
+        g[YY] = g[XX];
+        (s, g)
+    }
+
+    /// `c(A) = φ η D̄_xy (2/3) A_xy` and its gradient, so that `σ_yy = −p (1 − μ c)`.
+    pub fn normal_factor(&self, dbar_xy: f64, a: &SymTensor) -> (f64, Sym6) {
+        let Anisotropy { phi, eta } = self.anisotropy;
+        let k = phi * eta * dbar_xy * 2.0 / 3.0;
+        let mut g = Sym6::zeros();
+        g[XY] = k;
+        (k * a.0[XY], g)
+    }
+
+    /// Steady inversion (MODEL.md Sec. 5): the friction that balances the slope,
+    /// `μ = tan γ / (S + tan γ · c)` with `D̄_xy = 1/√2`, and `∂μ/∂A`;
+    /// also `c` and `∂c/∂A`. A diagnosis where no flowing steady state exists.
+    pub fn steady_friction(
+        &self,
+        tan_slope: f64,
+        a: &SymTensor,
+    ) -> Result<(f64, Sym6, f64, Sym6), ShearDiagnosis> {
+        let (s, ds) = self.shear_factor(FRAC_1_SQRT_2, a);
+        let (c, dc) = self.normal_factor(FRAC_1_SQRT_2, a);
+        let den = s + tan_slope * c;
+        if !(den > 0.0) {
+            return Err(ShearDiagnosis::Runaway {
+                reason: RunawayReason::ShearDenominator(den),
+            });
+        }
+        let mu = tan_slope / den;
+        let dmu = -(ds + dc * tan_slope) * (mu / den);
+        let mu_s = self.friction.static_friction();
+        if mu <= mu_s {
+            return Err(ShearDiagnosis::Static {
+                friction: mu,
+                static_friction: mu_s,
+            });
+        }
+        let limit = self.friction.limiting_friction();
+        if mu >= limit {
+            return Err(ShearDiagnosis::Runaway {
+                reason: RunawayReason::BeyondLimitingFriction { friction: mu, limit },
+            });
+        }
+        let normal_den = 1.0 - mu * c;
+        if !(normal_den > 0.0) {
+            return Err(ShearDiagnosis::Runaway {
+                reason: RunawayReason::NormalDenominator(normal_den),
+            });
+        }
+        Ok((mu, dmu, c, dc))
+    }
+
+    /// The steady shear at a height where the overburden is `normal_load =
+    /// ρ g cos γ (h − y)` (Pa): `p = N/(1 − μc)`, `I = μ⁻¹(μ)`,
+    /// `|D| = I sqrt(p/ρ_s)/d`, with gradients in `A`.
+    pub fn steady_shear(
+        &self,
+        tan_slope: f64,
+        normal_load: f64,
+        a: &SymTensor,
+    ) -> Result<SteadyShear, ShearDiagnosis> {
+        let (mu, dmu, c, dc) = self.steady_friction(tan_slope, a)?;
+        let (i, di_dmu) = self
+            .friction
+            .inertia_number(mu)
+            .expect("μ checked to lie inside the law's window");
+        let nd = 1.0 - mu * c;
+        let p = normal_load / nd;
+        let dp = (dmu * c + dc * mu) * (normal_load / (nd * nd));
+        let root = (p / self.solid_density).sqrt();
+        let rate = i * root / self.diameter;
+        let rate_gradient = if p > 0.0 {
+            dmu * (di_dmu * root / self.diameter)
+                + dp * (i / (2.0 * self.diameter * (p * self.solid_density).sqrt()))
+        } else {
+            Sym6::zeros()
+        };
+        Ok(SteadyShear {
+            friction: mu,
+            inertia_number: i,
+            pressure: p,
+            rate,
+            rate_gradient,
+            pressure_gradient: dp,
+        })
+    }
+
+    /// The pressure closure (MODEL.md Sec. 5): the positive root of
+    /// `p [1 − μ(I(p)) c] = N` with `I = |D| d/sqrt(p/ρ_s)`, for the overburden
+    /// `N` (Pa), the rate `|D|` (1/s) and the normal factor `c`. In `q = sqrt(p)`
+    /// it is a quadratic for the power law with `β = 1` (solved in closed
+    /// form); otherwise a scalar Newton iteration.
+    pub fn pressure_closure(
+        &self,
+        normal_load: f64,
+        rate: f64,
+        c: f64,
+    ) -> Result<PressureClosure, ShearDiagnosis> {
+        let mu_s = self.friction.static_friction();
+        if !(1.0 - mu_s * c > 0.0) {
+            return Err(ShearDiagnosis::Runaway {
+                reason: RunawayReason::NormalDenominator(1.0 - mu_s * c),
+            });
+        }
+        if normal_load <= 0.0 {
+            return Ok(PressureClosure {
+                pressure: 0.0,
+                friction: mu_s,
+                d_rate: 0.0,
+                d_normal_factor: 0.0,
+            });
+        }
+        let k = rate * self.diameter * self.solid_density.sqrt();
+        let g = |q: f64| {
+            let i = k / q;
+            let mu = self.friction.friction(i);
+            let val = q * q * (1.0 - mu * c) - normal_load;
+            let dq = 2.0 * q * (1.0 - mu * c) + k * self.friction.friction_slope(i) * c;
+            (val, dq, mu, i)
+        };
+        let q = match self.friction {
+            Friction::Power(law) if law.beta == 1.0 => {
+                let a2 = 1.0 - mu_s * c;
+                let b = law.mu_1 * k * c;
+                (b + (b * b + 4.0 * a2 * normal_load).sqrt()) / (2.0 * a2)
+            }
+            _ => {
+                // Newton from the rate-independent root; g is increasing in q
+                // where a steady root exists.
+                let mut q = (normal_load / (1.0 - mu_s * c)).sqrt();
+                let mut converged = false;
+                for _ in 0..100 {
+                    let (val, dq, _, _) = g(q);
+                    if !(dq > 0.0) {
+                        break;
+                    }
+                    let step = val / dq;
+                    q = (q - step).max(0.5 * q);
+                    if step.abs() <= 1e-14 * q {
+                        converged = true;
+                        break;
+                    }
+                }
+                if !converged {
+                    return Err(ShearDiagnosis::Runaway {
+                        reason: RunawayReason::NormalDenominator(1.0 - self.friction.friction(k / q) * c),
+                    });
+                }
+                q
+            }
+        };
+        let (_, dgdq, mu, i) = g(q);
+        let nd = 1.0 - mu * c;
+        if !(nd > 0.0 && dgdq > 0.0) {
+            return Err(ShearDiagnosis::Runaway {
+                reason: RunawayReason::NormalDenominator(nd),
+            });
+        }
+        // Implicit derivatives of g(q; K, c) = q²(1 − μ c) − N = 0.
+        let slope = self.friction.friction_slope(i);
+        let dg_dk = -q * slope * c;
+        let dg_dc = -q * q * mu;
+        let dk_drate = self.diameter * self.solid_density.sqrt();
+        Ok(PressureClosure {
+            pressure: q * q,
+            friction: mu,
+            d_rate: -2.0 * q * dg_dk / dgdq * dk_drate,
+            d_normal_factor: -2.0 * q * dg_dc / dgdq,
+        })
+    }
+}
