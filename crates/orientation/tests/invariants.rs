@@ -1,0 +1,61 @@
+//! Eigen-data for output, Eqs. (4.8)–(4.9): known tensors, NaN where undefined.
+
+mod common;
+
+use common::Rng;
+use nalgebra::{Matrix3, Rotation3, Vector3};
+use orientation::*;
+
+fn rotated_diag(eigs: [f64; 3], angle: f64) -> SymTensor {
+    // Principal axes rotated by `angle` about k: largest eigenvalue along (cos, sin, 0).
+    let r = Rotation3::from_axis_angle(&Vector3::z_axis(), angle);
+    let d = Matrix3::from_diagonal(&Vector3::new(eigs[2], eigs[0], eigs[1]));
+    SymTensor::from_matrix(&(r.matrix() * d * r.matrix().transpose()))
+}
+
+#[test]
+fn theta_is_the_angle_of_the_principal_direction() {
+    for deg in [-80.0f64, -30.0, 0.0, 9.3, 45.0, 89.0] {
+        let inv = invariants(&rotated_diag([0.1, 0.2, 0.7], deg.to_radians()));
+        assert!((inv.theta.to_degrees() - deg).abs() < 1e-9, "{deg}: {}", inv.theta.to_degrees());
+        assert!((inv.nematic_order - 0.7).abs() < 1e-14);
+        assert_eq!(inv.eigenvalues.map(|e| (e * 1e12).round() / 1e12), [0.1, 0.2, 0.7]);
+    }
+}
+
+#[test]
+fn ordering_formula_at_the_extremes_and_in_between() {
+    assert!(ordering(&[1.0 / 3.0; 3]).abs() < 1e-15);
+    assert!((ordering(&[0.0, 0.0, 1.0]) - 1.0).abs() < 1e-15);
+    // (0.1, 0.2, 0.7): ((0.1)² + (0.6)² + (0.5)²)/2 = 0.31.
+    assert!((ordering(&[0.1, 0.2, 0.7]) - 0.31f64.sqrt()).abs() < 1e-15);
+}
+
+#[test]
+fn theta_is_nan_where_undefined() {
+    // Isotropic: all eigenvalues coincide.
+    assert!(invariants(&SymTensor::isotropic()).theta.is_nan());
+    // Flat bed: A_xx = A_zz, the two largest coincide.
+    let flat = invariants(&SymTensor::flat_bed());
+    assert!(flat.theta.is_nan());
+    assert_eq!(flat.nematic_order, 0.5);
+    // Principal direction along k (across the slope).
+    let across = SymTensor::from_components([0.2, 0.1, 0.7, 0.0, 0.0, 0.0]);
+    assert!(invariants(&across).theta.is_nan());
+    // Slightly broken degeneracy with an in-plane principal direction is defined.
+    let nearly = SymTensor::from_components([0.5 + 1e-6, 0.0, 0.5 - 1e-6, 0.0, 0.0, 0.0]);
+    assert_eq!(invariants(&nearly).theta, 0.0);
+}
+
+#[test]
+fn random_admissible_tensors_have_sorted_non_negative_eigenvalues_summing_to_one() {
+    let mut rng = Rng(3);
+    for _ in 0..200 {
+        let inv = invariants(&rng.orientation());
+        let [a1, a2, a3] = inv.eigenvalues;
+        assert!(a1 <= a2 && a2 <= a3);
+        assert!(a1 > -1e-15);
+        assert!((a1 + a2 + a3 - 1.0).abs() < 1e-14);
+        assert!((0.0..=1.0 + 1e-15).contains(&inv.ordering));
+    }
+}
