@@ -9,9 +9,7 @@
 //! `σ_xy = ρ g sin γ (h − y_f)` exactly, so the face rate follows from the
 //! steady inversion with the face orientation `A_f = (A_i + A_{i+1})/2`.
 
-use orientation::{
-    GrainShape, Grid, OrientationBalance, SymTensor, WallCondition,
-};
+use orientation::{GrainShape, Grid, OrientationBalance, SymTensor, WallCondition};
 use rheology::{ShearDiagnosis, ShearRheology, SteadyShear};
 
 /// Gravitational acceleration used when a scenario does not set one (m/s²).
@@ -118,7 +116,10 @@ impl Incline {
                 let af = SymTensor((a[f].0 + a[f + 1].0) * 0.5);
                 self.rheology
                     .steady_shear(tan, self.normal_load(y), &af)
-                    .map_err(|diagnosis| LocatedDiagnosis { height: y, diagnosis })
+                    .map_err(|diagnosis| LocatedDiagnosis {
+                        height: y,
+                        diagnosis,
+                    })
             })
             .collect()
     }
@@ -135,7 +136,10 @@ impl Incline {
                 self.rheology
                     .steady_shear(tan, self.normal_load(y), ai)
                     .map(|s| s.pressure)
-                    .map_err(|diagnosis| LocatedDiagnosis { height: y, diagnosis })
+                    .map_err(|diagnosis| LocatedDiagnosis {
+                        height: y,
+                        diagnosis,
+                    })
             })
             .collect()
     }

@@ -17,7 +17,7 @@
 //! bed flux needs no shear rate at the wall itself.
 
 use crate::grid::Grid;
-use crate::production::{flow_production, flow_production_jacobian, unit_simple_shear, GrainShape};
+use crate::production::{unit_simple_shear, FlowProduction, GrainShape};
 use crate::tensor::{Jac6, Sym6, SymTensor};
 
 /// Orientation condition at a wall.
@@ -129,7 +129,8 @@ impl OrientationBalance {
         debug_assert_eq!(a.len(), n + 1);
         debug_assert_eq!(shear.len(), n);
         debug_assert_eq!(rate.len(), n);
-        let unit = unit_simple_shear();
+        // Production at unit shear, built once: the node value scales with v'.
+        let unit = FlowProduction::new(&unit_simple_shear(), self.shape.lambda);
         let iso = SymTensor::isotropic().0;
         let psi = self.shape.psi;
         for i in 0..=n {
@@ -146,12 +147,12 @@ impl OrientationBalance {
             let (rl, rr) = face_pair(rate, i, n);
             let node_shear = wl * sl + wr * sr;
             let node_rate = wl * rl + wr * rr;
-            let flow = flow_production(&a[i], &unit, self.shape.lambda).0;
+            let flow = unit.apply(&a[i]);
             let random = (a[i].0 - iso) * (-psi);
             let mut r = (flow * node_shear + random * node_rate) * vol;
             let mut nj = NodeJacobian::default();
             if jac.is_some() {
-                nj.diag = (flow_production_jacobian(&a[i], &unit, self.shape.lambda) * node_shear
+                nj.diag = (unit.jacobian(&a[i]) * node_shear
                     - Jac6::identity() * (psi * node_rate))
                     * vol;
                 nj.d_shear = [flow * (vol * wl), flow * (vol * wr)];

@@ -139,7 +139,11 @@ impl Grid {
             .map(|i| {
                 let (wl, wr) = self.node_weights(i);
                 let l = if i > 0 { face_values[i - 1] } else { 0.0 };
-                let r = if i < self.cells() { face_values[i] } else { 0.0 };
+                let r = if i < self.cells() {
+                    face_values[i]
+                } else {
+                    0.0
+                };
                 wl * l + wr * r
             })
             .collect()

@@ -17,8 +17,8 @@ pub use balance::{NodeJacobian, OrientationBalance, WallCondition};
 pub use grid::{Grid, GridError};
 pub use invariants::{invariants, ordering, Invariants};
 pub use production::{
-    deviatoric_magnitude, flow_production, flow_production_jacobian, production,
-    production_jacobian, homogeneous_equilibrium, randomisation, randomisation_jacobian, shape_factor, unit_simple_shear,
-    GrainShape,
+    deviatoric_magnitude, flow_production, flow_production_jacobian, homogeneous_equilibrium,
+    production, production_jacobian, randomisation, randomisation_jacobian, shape_factor,
+    unit_simple_shear, FlowProduction, GrainShape,
 };
 pub use tensor::{Jac6, Sym6, SymTensor, COMPONENT_NAMES, NCOMP};

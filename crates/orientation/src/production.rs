@@ -1,7 +1,7 @@
 //! The production term of the orientation law, Eqs. (2.2)/(2.6), and the grain
 //! shape functions, Eq. (2.3).
 
-use crate::tensor::{skew_part, sym_part, Jac6, SymTensor, NCOMP};
+use crate::tensor::{skew_part, sym_part, Jac6, Sym6, SymTensor, NCOMP};
 use nalgebra::Matrix3;
 
 /// Shape parameters of the orientation law: the alignment coefficient `λ` and
@@ -58,31 +58,59 @@ pub fn production_jacobian(a: &SymTensor, l: &Matrix3<f64>, shape: &GrainShape) 
 /// `WA − AW + λ[AD + DA − 2(A:D)A]` (rotation by the vorticity and alignment
 /// by the rate of deformation).
 pub fn flow_production(a: &SymTensor, l: &Matrix3<f64>, lambda: f64) -> SymTensor {
-    let am = a.to_matrix();
-    let d = sym_part(l);
-    let w = skew_part(l);
-    let a_d = a.contract(&SymTensor::from_matrix(&d));
-    let p = w * am - am * w + (am * d + d * am - am * (2.0 * a_d)) * lambda;
-    SymTensor::from_matrix(&p)
+    SymTensor(FlowProduction::new(l, lambda).apply(a))
 }
 
 /// Derivative of [`flow_production`] with respect to the six components of `A`.
 pub fn flow_production_jacobian(a: &SymTensor, l: &Matrix3<f64>, lambda: f64) -> Jac6 {
-    let am = a.to_matrix();
-    let d = sym_part(l);
-    let w = skew_part(l);
-    let dsym = SymTensor::from_matrix(&d);
-    let a_d = a.contract(&dsym);
-    let mut jac = Jac6::zeros();
-    for k in 0..NCOMP {
-        let e = SymTensor::basis(k);
-        let em = e.to_matrix();
-        let e_d = e.contract(&dsym);
-        // Linear in A except for −2λ(A:D)A, whose derivative is −2λ[(E:D)A + (A:D)E].
-        let dpk = w * em - em * w + (em * d + d * em - (am * e_d + em * a_d) * 2.0) * lambda;
-        jac.set_column(k, &SymTensor::from_matrix(&dpk).0);
+    FlowProduction::new(l, lambda).jacobian(a)
+}
+
+/// [`flow_production`] for a fixed velocity gradient, split into the part
+/// linear in `A`, `M A = WA − AW + λ(AD + DA)`, built once, and the
+/// alignment closure `−2λ (A:D) A`; grid code evaluates it at every node.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct FlowProduction {
+    linear: Jac6,
+    /// `d·a = A:D` over the six stored components.
+    contraction: Sym6,
+    lambda: f64,
+}
+
+impl FlowProduction {
+    /// The operator for velocity gradient `L` and alignment coefficient `λ`.
+    pub fn new(l: &Matrix3<f64>, lambda: f64) -> Self {
+        let d = sym_part(l);
+        let w = skew_part(l);
+        let dsym = SymTensor::from_matrix(&d);
+        let mut linear = Jac6::zeros();
+        let mut contraction = Sym6::zeros();
+        for k in 0..NCOMP {
+            let e = SymTensor::basis(k);
+            let em = e.to_matrix();
+            let mk = w * em - em * w + (em * d + d * em) * lambda;
+            linear.set_column(k, &SymTensor::from_matrix(&mk).0);
+            contraction[k] = e.contract(&dsym);
+        }
+        Self {
+            linear,
+            contraction,
+            lambda,
+        }
     }
-    jac
+
+    /// `WA − AW + λ[AD + DA − 2(A:D)A]`.
+    pub fn apply(&self, a: &SymTensor) -> Sym6 {
+        let a_d = self.contraction.dot(&a.0);
+        self.linear * a.0 - a.0 * (2.0 * self.lambda * a_d)
+    }
+
+    /// Derivative of [`FlowProduction::apply`]: `M − 2λ[A dᵀ + (A:D) I]`.
+    pub fn jacobian(&self, a: &SymTensor) -> Jac6 {
+        let a_d = self.contraction.dot(&a.0);
+        self.linear
+            - (a.0 * self.contraction.transpose() + Jac6::identity() * a_d) * (2.0 * self.lambda)
+    }
 }
 
 /// The collisional randomisation of Eq. (2.2), `−ψ D'(A − I/3)`, which drives

@@ -48,7 +48,10 @@ fn grid_volumes_tile_the_layer_and_clustering_refines_the_ends() {
 fn pure_diffusion_conserves_every_component_with_closed_walls() {
     // No production (λ = ψ = 0, zero shear) and zero-flux walls: the integrated
     // balance is a telescoping sum of face fluxes, so it sums to zero exactly.
-    let shape = GrainShape { lambda: 0.0, psi: 0.0 };
+    let shape = GrainShape {
+        lambda: 0.0,
+        psi: 0.0,
+    };
     let b = balance(40, 1e-3, WallCondition::ZeroFlux, shape);
     let mut rng = Rng(5);
     let (a, _, rate) = random_fields(&mut rng, 40);
@@ -62,7 +65,10 @@ fn pure_diffusion_conserves_every_component_with_closed_walls() {
 
 #[test]
 fn trace_of_the_balance_vanishes_for_admissible_fields() {
-    let shape = GrainShape { lambda: 0.8, psi: 0.25 };
+    let shape = GrainShape {
+        lambda: 0.8,
+        psi: 0.25,
+    };
     let bed = WallCondition::jump_condition(0.01, SymTensor::flat_bed());
     let b = balance(30, 2e-4, bed, shape);
     let mut rng = Rng(9);
@@ -70,13 +76,20 @@ fn trace_of_the_balance_vanishes_for_admissible_fields() {
     let mut r = vec![Sym6::zeros(); 31];
     b.evaluate(&a, &shear, &rate, &mut r, None);
     for ri in &r {
-        assert!((ri[0] + ri[1] + ri[2]).abs() < 1e-15, "trace {}", ri[0] + ri[1] + ri[2]);
+        assert!(
+            (ri[0] + ri[1] + ri[2]).abs() < 1e-15,
+            "trace {}",
+            ri[0] + ri[1] + ri[2]
+        );
     }
 }
 
 #[test]
 fn balance_jacobian_matches_central_differences() {
-    let shape = GrainShape { lambda: 0.8, psi: 0.25 };
+    let shape = GrainShape {
+        lambda: 0.8,
+        psi: 0.25,
+    };
     let bed = WallCondition::jump_condition(0.02, SymTensor::flat_bed());
     let n = 12;
     let b = balance(n, 3e-4, bed, shape);
@@ -115,7 +128,8 @@ fn balance_jacobian_matches_central_differences() {
     }
     for f in 0..n {
         for (which, field) in [(0, "shear"), (1, "rate")] {
-            let (mut sp, mut sm, mut rp_, mut rm_) = (shear.clone(), shear.clone(), rate.clone(), rate.clone());
+            let (mut sp, mut sm, mut rp_, mut rm_) =
+                (shear.clone(), shear.clone(), rate.clone(), rate.clone());
             if which == 0 {
                 sp[f] += h;
                 sm[f] -= h;
@@ -135,8 +149,15 @@ fn balance_jacobian_matches_central_differences() {
                         Sym6::zeros()
                     }
                 };
-                let analytic = if which == 0 { pick(&jac[i].d_shear) } else { pick(&jac[i].d_rate) };
-                assert!((fd - analytic).amax() < tol, "node {i}, {field} at face {f}");
+                let analytic = if which == 0 {
+                    pick(&jac[i].d_shear)
+                } else {
+                    pick(&jac[i].d_rate)
+                };
+                assert!(
+                    (fd - analytic).amax() < tol,
+                    "node {i}, {field} at face {f}"
+                );
             }
         }
     }
@@ -145,10 +166,19 @@ fn balance_jacobian_matches_central_differences() {
 #[test]
 fn jump_condition_limits_are_dirichlet_and_zero_flux() {
     let w = SymTensor::flat_bed();
-    assert_eq!(WallCondition::jump_condition(0.0, w), WallCondition::Fixed(w));
-    assert_eq!(WallCondition::jump_condition(f64::INFINITY, w), WallCondition::ZeroFlux);
+    assert_eq!(
+        WallCondition::jump_condition(0.0, w),
+        WallCondition::Fixed(w)
+    );
+    assert_eq!(
+        WallCondition::jump_condition(f64::INFINITY, w),
+        WallCondition::ZeroFlux
+    );
     // The bed flux α (A_0 − A_s)/ν of Eq. (2.18) drives the bed node toward A_s.
-    let shape = GrainShape { lambda: 0.0, psi: 0.0 };
+    let shape = GrainShape {
+        lambda: 0.0,
+        psi: 0.0,
+    };
     let nu = 0.05;
     let alpha = 1e-3;
     let b = balance(10, alpha, WallCondition::jump_condition(nu, w), shape);
@@ -156,7 +186,11 @@ fn jump_condition_limits_are_dirichlet_and_zero_flux() {
     let mut r = vec![Sym6::zeros(); 11];
     b.evaluate(&a, &[0.0; 10], &[1.0; 10], &mut r, None);
     let expected = (w.0 - SymTensor::isotropic().0) * (alpha / nu);
-    assert!((r[0] - expected).amax() < 1e-16, "{:?} vs {expected:?}", r[0]);
+    assert!(
+        (r[0] - expected).amax() < 1e-16,
+        "{:?} vs {expected:?}",
+        r[0]
+    );
     assert!(r[1..].iter().all(|x| x.amax() == 0.0));
     // A fixed wall pins the node (no balance there); α = 0 switches walls off.
     let fixed = balance(10, alpha, WallCondition::Fixed(w), shape);

@@ -17,9 +17,16 @@ fn rotated_diag(eigs: [f64; 3], angle: f64) -> SymTensor {
 fn theta_is_the_angle_of_the_principal_direction() {
     for deg in [-80.0f64, -30.0, 0.0, 9.3, 45.0, 89.0] {
         let inv = invariants(&rotated_diag([0.1, 0.2, 0.7], deg.to_radians()));
-        assert!((inv.theta.to_degrees() - deg).abs() < 1e-9, "{deg}: {}", inv.theta.to_degrees());
+        assert!(
+            (inv.theta.to_degrees() - deg).abs() < 1e-9,
+            "{deg}: {}",
+            inv.theta.to_degrees()
+        );
         assert!((inv.nematic_order - 0.7).abs() < 1e-14);
-        assert_eq!(inv.eigenvalues.map(|e| (e * 1e12).round() / 1e12), [0.1, 0.2, 0.7]);
+        assert_eq!(
+            inv.eigenvalues.map(|e| (e * 1e12).round() / 1e12),
+            [0.1, 0.2, 0.7]
+        );
     }
 }
 

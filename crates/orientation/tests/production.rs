@@ -10,7 +10,12 @@ use orientation::*;
 /// Eq. (2.2) written with explicit index sums, independent of the crate's
 /// matrix code: `P_ij = W_ik A_kj − A_ik W_kj + λ(A_ik D_kj + D_ik A_kj −
 /// 2 (A_kl D_kl) A_ij) − ψ D' (A_ij − δ_ij/3)`.
-fn production_by_indices(a: &Matrix3<f64>, l: &Matrix3<f64>, lambda: f64, psi: f64) -> Matrix3<f64> {
+fn production_by_indices(
+    a: &Matrix3<f64>,
+    l: &Matrix3<f64>,
+    lambda: f64,
+    psi: f64,
+) -> Matrix3<f64> {
     let d = Matrix3::from_fn(|i, j| 0.5 * (l[(i, j)] + l[(j, i)]));
     let w = Matrix3::from_fn(|i, j| 0.5 * (l[(i, j)] - l[(j, i)]));
     let tr_d = (0..3).map(|i| d[(i, i)]).sum::<f64>();
@@ -41,7 +46,10 @@ fn production_matches_full_tensor_formula_for_random_states_and_gradients() {
     for _ in 0..200 {
         let a = rng.orientation();
         let l = rng.matrix();
-        let shape = GrainShape { lambda: rng.uniform(), psi: rng.uniform().abs() };
+        let shape = GrainShape {
+            lambda: rng.uniform(),
+            psi: rng.uniform().abs(),
+        };
         let p = production(&a, &l, &shape).to_matrix();
         let reference = production_by_indices(&a.to_matrix(), &l, shape.lambda, shape.psi);
         assert!((p - reference).amax() < 1e-14, "{p} vs {reference}");
@@ -54,7 +62,10 @@ fn production_matches_full_tensor_formula_for_random_states_and_gradients() {
 fn production_in_simple_shear_matches_model_component_form() {
     // MODEL.md Sec. 2, with s = v'/2 and D' = √2 |s|.
     let mut rng = Rng(7);
-    let shape = GrainShape { lambda: 0.8, psi: 0.25 };
+    let shape = GrainShape {
+        lambda: 0.8,
+        psi: 0.25,
+    };
     for _ in 0..50 {
         let a = rng.orientation();
         let vp = 3.0 * rng.uniform();
@@ -66,12 +77,17 @@ fn production_in_simple_shear_matches_model_component_form() {
             - ps * dp * (c(0, 0) - 1.0 / 3.0);
         let yy = -2.0 * s * c(0, 1) + l * (2.0 * s * c(0, 1) - 4.0 * s * c(0, 1) * c(1, 1))
             - ps * dp * (c(1, 1) - 1.0 / 3.0);
-        let xy = s * (c(1, 1) - c(0, 0)) + l * (s * (c(0, 0) + c(1, 1)) - 4.0 * s * c(0, 1).powi(2))
+        let xy = s * (c(1, 1) - c(0, 0))
+            + l * (s * (c(0, 0) + c(1, 1)) - 4.0 * s * c(0, 1).powi(2))
             - ps * dp * c(0, 1);
         let zz = l * (-4.0 * s * c(0, 1) * c(2, 2)) - ps * dp * (c(2, 2) - 1.0 / 3.0);
         let p = production(&a, &(unit_simple_shear() * vp), &shape);
         for (k, want) in [(0, xx), (1, yy), (3, xy), (2, zz)] {
-            assert!((p.0[k] - want).abs() < 1e-14, "component {k}: {} vs {want}", p.0[k]);
+            assert!(
+                (p.0[k] - want).abs() < 1e-14,
+                "component {k}: {} vs {want}",
+                p.0[k]
+            );
         }
     }
 }
@@ -83,7 +99,10 @@ fn production_jacobian_matches_central_differences() {
     for _ in 0..50 {
         let a = rng.orientation();
         let l = rng.matrix();
-        let shape = GrainShape { lambda: rng.uniform(), psi: rng.uniform().abs() };
+        let shape = GrainShape {
+            lambda: rng.uniform(),
+            psi: rng.uniform().abs(),
+        };
         let jac = production_jacobian(&a, &l, &shape);
         for k in 0..NCOMP {
             let e = SymTensor::basis(k).0 * h;
@@ -107,8 +126,16 @@ fn shape_functions_give_the_papers_rounded_values_for_l_over_d_3_5() {
     // MODEL.md quotes λ ≈ 0.797, ψ ≈ 0.254: those are the values at the
     // paper's rounded r_g = 0.55, which the paper rounds again to 0.8 and 0.25.
     let rounded = GrainShape::from_shape_factor(0.55);
-    assert!((rounded.lambda - 0.797).abs() < 1e-3, "λ(0.55) = {}", rounded.lambda);
-    assert!((rounded.psi - 0.254).abs() < 1e-3, "ψ(0.55) = {}", rounded.psi);
+    assert!(
+        (rounded.lambda - 0.797).abs() < 1e-3,
+        "λ(0.55) = {}",
+        rounded.lambda
+    );
+    assert!(
+        (rounded.psi - 0.254).abs() < 1e-3,
+        "ψ(0.55) = {}",
+        rounded.psi
+    );
     // Spheres: no alignment; discs: negative λ.
     assert_eq!(GrainShape::from_shape_factor(0.0).lambda, 0.0);
     assert!(GrainShape::from_shape_factor(shape_factor(0.5, 1.0)).lambda < 0.0);
@@ -117,7 +144,10 @@ fn shape_functions_give_the_papers_rounded_values_for_l_over_d_3_5() {
 #[test]
 fn homogeneous_equilibrium_is_a_fixed_point_reached_by_time_integration() {
     // Independent method: integrate dA/dt = P(A, L) with classical RK4 from I/3.
-    let shape = GrainShape { lambda: 0.8, psi: 0.25 };
+    let shape = GrainShape {
+        lambda: 0.8,
+        psi: 0.25,
+    };
     let l = unit_simple_shear();
     let eq = homogeneous_equilibrium(&l, &shape).expect("equilibrium exists in simple shear");
     let f = |a: &Sym6| production(&SymTensor(*a), &l, &shape).0;
@@ -139,7 +169,10 @@ fn homogeneous_equilibrium_is_a_fixed_point_reached_by_time_integration() {
 #[test]
 fn rank_one_state_stays_rank_one_without_randomisation() {
     // With ψ = 0, A = p⊗p evolves as a rigid rod (Jeffery): det A stays 0 to first order.
-    let shape = GrainShape { lambda: 0.6, psi: 0.0 };
+    let shape = GrainShape {
+        lambda: 0.6,
+        psi: 0.0,
+    };
     let p = nalgebra::Vector3::new(0.6, 0.8, 0.0);
     let a = SymTensor::from_matrix(&(p * p.transpose()));
     let pd = production(&a, &unit_simple_shear(), &shape).to_matrix();

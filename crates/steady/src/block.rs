@@ -38,7 +38,9 @@ impl BlockTridiagonal {
                 r -= self.lower[i] * rhs[i - 1];
             }
             let lu = d.lu();
-            c[i] = lu.solve(&self.upper[i]).unwrap_or_else(|| Jac6::from_element(f64::NAN));
+            c[i] = lu
+                .solve(&self.upper[i])
+                .unwrap_or_else(|| Jac6::from_element(f64::NAN));
             rhs[i] = lu.solve(&r).unwrap_or_else(|| Sym6::from_element(f64::NAN));
         }
         for i in (0..n.saturating_sub(1)).rev() {

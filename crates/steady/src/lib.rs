@@ -76,7 +76,10 @@ impl std::fmt::Display for SteadyError {
         match self {
             SteadyError::Diagnosis(d) => write!(f, "no steady flow {d}"),
             SteadyError::NoHomogeneousEquilibrium => {
-                write!(f, "the homogeneous orientation law has no equilibrium in simple shear")
+                write!(
+                    f,
+                    "the homogeneous orientation law has no equilibrium in simple shear"
+                )
             }
             SteadyError::NotConverged {
                 iterations,
@@ -142,7 +145,9 @@ pub fn solve_from(
                 .map(|(ai, si)| SymTensor(ai.0 + si * t))
                 .collect();
             match system.assemble(problem, &trial) {
-                Ok(norm) if norm <= residual_norm * (1.0 - 1e-4 * t) || full * t < options.tolerance => {
+                Ok(norm)
+                    if norm <= residual_norm * (1.0 - 1e-4 * t) || full * t < options.tolerance =>
+                {
                     a = trial;
                     residual_norm = norm;
                     break;
@@ -178,11 +183,15 @@ fn finish(
     iterations: usize,
     last_update: f64,
 ) -> Result<SteadySolution, SteadyError> {
-    let faces = problem.steady_face_shear(&a).map_err(SteadyError::Diagnosis)?;
+    let faces = problem
+        .steady_face_shear(&a)
+        .map_err(SteadyError::Diagnosis)?;
     let shear_rate: Vec<f64> = faces.iter().map(|f| SQRT_2 * f.rate).collect();
     let bed_stress = problem.steady_shear_stress(0.0);
     let velocity = problem.velocity_from_shear(problem.bed_velocity(bed_stress), &shear_rate);
-    let pressure = problem.steady_node_pressure(&a).map_err(SteadyError::Diagnosis)?;
+    let pressure = problem
+        .steady_node_pressure(&a)
+        .map_err(SteadyError::Diagnosis)?;
     Ok(SteadySolution {
         inertia_number: faces.iter().map(|f| f.inertia_number).collect(),
         orientation: a,
@@ -214,7 +223,9 @@ impl Assembly {
             shear: vec![0.0; n],
             rate: vec![0.0; n],
             rate_gradient: vec![Sym6::zeros(); n],
-            fixed: (0..=n).map(|i| problem.orientation.fixed_value(i)).collect(),
+            fixed: (0..=n)
+                .map(|i| problem.orientation.fixed_value(i))
+                .collect(),
             matrix: BlockTridiagonal::new(n + 1),
         }
     }
@@ -238,7 +249,8 @@ impl Assembly {
         for i in 0..=n {
             if let Some(fixed) = self.fixed[i] {
                 self.residual[i] = a[i].0 - fixed.0;
-                self.matrix.set_row(i, Jac6::zeros(), Jac6::identity(), Jac6::zeros());
+                self.matrix
+                    .set_row(i, Jac6::zeros(), Jac6::identity(), Jac6::zeros());
                 continue;
             }
             let nj = &self.node_jac[i];
