@@ -1,1 +1,484 @@
-//! transient
+//! Transient driver: the incline problem from rest to steady state with the
+//! BDF integrator of diffsol (MODEL.md Sec. 6).
+//!
+//! The discretisation is the steady solver's (vertex-centred
+//! [`orientation::Grid`], face rates, flux-form momentum; see [`system`]), so
+//! that at steady state the face stress is `σ_xy = ρ g sin γ (h − y_f)`
+//! exactly and the end state differs from [`steady`]'s only by the
+//! regularisation `ε` (`O(ε²)`) and the integration tolerances.
+//!
+//! # Regularisation (MODEL.md Sec. 6)
+//!
+//! At `v' = 0` the direction `D̄` is undefined and the μ(I) law has a yield
+//! stress. The driver uses `|D|_ε = sqrt(v'^2/2 + ε^2)` and
+//! `D̄_xy = (v'/2)/|D|_ε` with `ε` = [`TransientOptions::regularisation`]
+//! (1/s, `> 0`). The regularised `|D|_ε` is used in the inertia number `I`
+//! and as the face rate `D'` of the orientation law.
+//!
+//! # Integrator
+//!
+//! diffsol 0.19: [`diffsol::OdeBuilder`] with `rhs_implicit` (the right-hand
+//! side and the analytic Jacobian-vector product of [`system::System`]),
+//! matrix type [`diffsol::FaerSparseMat<f64>`] (the sparsity pattern is
+//! detected by diffsol from the product, and the sparse Jacobian assembled by
+//! colouring, one product per colour, all exact), the [`diffsol::Bdf`] solver
+//! with the sparse LU [`diffsol::FaerSparseLU<f64>`], stepped one step at a
+//! time so that the steady state is checked after every step. Snapshots are
+//! taken by the BDF interpolant, not by forcing steps onto the snapshot times.
+//!
+//! # Steady state
+//!
+//! After every step the right-hand side `F(y)` is evaluated at the new state
+//! and the *scaled* time derivative is formed:
+//! `r = max( max_i |dv_i/dt| / (g sin γ), max_i max_k |dA_i,k/dt| / D'_i )`
+//! with `D'_i ≥ ε` the node rate. `1/D'` is the local relaxation time of the
+//! orientation (its production, randomisation and diffusion are all
+//! proportional to `D'`), so the second term is the change of `A` per unit of
+//! local strain; `g sin γ` is the acceleration of the layer at rest, the
+//! natural scale of `dv/dt`. The run ends with [`Ending::Steady`] when
+//! `r < steady_tolerance`. At a steady end the orientation is checked with the
+//! steady solver's diagnosis ([`model::Incline::steady_face_shear`]): a layer
+//! that only creeps at the regularisation's rates (the slope does not beat the
+//! static friction) ends with [`Ending::Diagnosis`].
+//!
+//! # Runaway
+//!
+//! If no steady flowing state exists the layer accelerates without bound. The
+//! driver watches the largest face inertia number: once it exceeds
+//! [`TransientOptions::runaway_inertia`] (default 1, beyond the dense regime
+//! of μ(I) and above every steady state of the paper's parameters) it applies
+//! the steady diagnosis to the current orientation and ends with
+//! [`Ending::Diagnosis`] if that finds no steady state. A failure of the
+//! pressure closure itself (no positive pressure carries the overburden) that
+//! makes the integrator give up ends the same way, with that diagnosis.
+
+pub mod system;
+
+use diffsol::{
+    FaerSparseLU, FaerSparseMat, OdeBuilder, OdeEquations, OdeSolverMethod, OdeSolverStopReason,
+    Op, Vector,
+};
+use model::{Incline, LocatedDiagnosis};
+use orientation::SymTensor;
+use std::ops::ControlFlow;
+use std::time::{Duration, Instant};
+use system::{Monitor, System};
+
+/// Settings of a transient run.
+#[derive(Clone, Debug, PartialEq)]
+pub struct TransientOptions {
+    /// Relative tolerance of the BDF error control.
+    pub rtol: f64,
+    /// Absolute tolerance of the BDF error control, in the units of each
+    /// unknown: m/s for velocities, 1 for orientation components.
+    pub atol: f64,
+    /// Regularisation `ε` of `|D|_ε = sqrt(D:D + ε²)` (1/s, `> 0`), MODEL.md Sec. 6.
+    pub regularisation: f64,
+    /// Time at which to stop if no steady state was found before (s).
+    pub t_end: f64,
+    /// Threshold of the scaled time derivative below which the state counts
+    /// as steady (see the crate documentation).
+    pub steady_tolerance: f64,
+    /// Times (s) at which the sink receives a snapshot; empty for the default
+    /// [`default_snapshot_times`]. Times at or before the start are skipped.
+    pub snapshot_times: Vec<f64>,
+    /// Largest face inertia number before the runaway check (see the crate
+    /// documentation).
+    pub runaway_inertia: f64,
+    /// Cap on the number of BDF steps (diffsol's default of 5000 is far too
+    /// small for a run to steady state).
+    pub max_steps: usize,
+}
+
+impl Default for TransientOptions {
+    fn default() -> Self {
+        Self {
+            rtol: 1e-6,
+            atol: 1e-9,
+            regularisation: 1e-6,
+            t_end: 1e5,
+            steady_tolerance: 1e-6,
+            snapshot_times: Vec::new(),
+            runaway_inertia: 1.0,
+            max_steps: 1_000_000,
+        }
+    }
+}
+
+/// Log-spaced times from `1e-4` s to `t_end`, ten per decade, ending at `t_end`.
+pub fn default_snapshot_times(t_end: f64) -> Vec<f64> {
+    let mut times = Vec::new();
+    let mut k = 0;
+    loop {
+        let t = 1e-4 * 10f64.powf(k as f64 / 10.0);
+        if t >= t_end * (1.0 - 1e-12) {
+            break;
+        }
+        times.push(t);
+        k += 1;
+    }
+    times.push(t_end);
+    times
+}
+
+/// The state at one time.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Snapshot {
+    /// Time (s).
+    pub time: f64,
+    /// Velocity at the nodes (m/s), bed included.
+    pub velocity: Vec<f64>,
+    /// Pressure at the nodes (Pa), from the closure with the node rate (see
+    /// [`system::System::node_pressure`]); ignored when resuming.
+    pub pressure: Vec<f64>,
+    /// Orientation at the nodes.
+    pub orientation: Vec<SymTensor>,
+}
+
+/// Progress information passed to the sink with each snapshot.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct StepInfo {
+    /// Time of the last accepted step (s); the snapshot may be interpolated
+    /// to an earlier time within that step.
+    pub time: f64,
+    /// Size of the next step (s).
+    pub step_size: f64,
+    /// Scaled time derivative at the last step (see the crate documentation).
+    pub residual: f64,
+    /// Velocity of the free surface at the last step (m/s).
+    pub surface_velocity: f64,
+    /// Steps taken so far.
+    pub steps: usize,
+}
+
+/// Why a run ended.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Ending {
+    /// The scaled time derivative fell below the steady tolerance.
+    Steady,
+    /// `t_end` was reached first.
+    TEnd,
+    /// The sink asked to stop.
+    Interrupted,
+    /// No steady flowing state exists (the steady solver's diagnosis).
+    Diagnosis(LocatedDiagnosis),
+}
+
+/// Work counters of a run.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct RunStats {
+    /// Accepted BDF steps.
+    pub steps: usize,
+    /// Steps rejected by the error test.
+    pub error_test_failures: usize,
+    /// Newton iterations.
+    pub newton_iterations: usize,
+    /// Newton convergence failures.
+    pub newton_failures: usize,
+    /// Right-hand side evaluations by diffsol.
+    pub rhs_evaluations: usize,
+    /// Right-hand side evaluations by the driver (the steady check after each step).
+    pub monitor_evaluations: usize,
+    /// Jacobian-vector products (diffsol assembles the sparse Jacobian from
+    /// one product per colour).
+    pub jacobian_products: usize,
+    /// Jacobian evaluations (assemblies of the sparse matrix).
+    pub jacobian_evaluations: usize,
+    /// Linear solver setups: factorisations of `I − hγJ` by the sparse LU.
+    pub factorisations: usize,
+    /// Number of unknowns.
+    pub unknowns: usize,
+    /// Wall time of the run.
+    pub wall_time: Duration,
+}
+
+/// Why a run could not be carried out.
+#[derive(Clone, Debug, PartialEq)]
+pub enum TransientError {
+    /// An option is out of range.
+    BadOption(String),
+    /// The initial snapshot does not fit the grid.
+    BadInitialState(String),
+    /// The integrator failed (not because of a physical diagnosis).
+    Solver {
+        /// Time reached (s).
+        time: f64,
+        /// diffsol's message.
+        message: String,
+    },
+}
+
+impl std::fmt::Display for TransientError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            TransientError::BadOption(m) => write!(f, "bad transient option: {m}"),
+            TransientError::BadInitialState(m) => write!(f, "bad initial state: {m}"),
+            TransientError::Solver { time, message } => {
+                write!(
+                    f,
+                    "the BDF integrator failed at t = {time:.6e} s: {message}"
+                )
+            }
+        }
+    }
+}
+
+impl std::error::Error for TransientError {}
+
+/// The rest state of MODEL.md Sec. 6: `v = 0`, `A = I/3` (fixed nodes at
+/// their wall tensor), at time 0; pressures are not filled in.
+pub fn rest_state(problem: &Incline) -> Snapshot {
+    let n = problem.grid().cells();
+    Snapshot {
+        time: 0.0,
+        velocity: vec![0.0; n + 1],
+        pressure: vec![0.0; n + 1],
+        orientation: (0..=n)
+            .map(|i| {
+                problem
+                    .orientation
+                    .fixed_value(i)
+                    .unwrap_or_else(SymTensor::isotropic)
+            })
+            .collect(),
+    }
+}
+
+fn check_options(options: &TransientOptions) -> Result<(), TransientError> {
+    let positive = [
+        ("rtol", options.rtol),
+        ("atol", options.atol),
+        ("regularisation", options.regularisation),
+        ("t_end", options.t_end),
+        ("steady_tolerance", options.steady_tolerance),
+        ("runaway_inertia", options.runaway_inertia),
+    ];
+    for (name, value) in positive {
+        if !(value.is_finite() && value > 0.0) {
+            return Err(TransientError::BadOption(format!(
+                "{name} must be finite and > 0, got {value}"
+            )));
+        }
+    }
+    Ok(())
+}
+
+/// Integrate from `initial` (or from rest, [`rest_state`]) until the steady
+/// state, `t_end`, a diagnosis or an interrupt by the sink.
+///
+/// `sink` is called with the snapshot at each snapshot time passed (see
+/// [`TransientOptions::snapshot_times`]) and may return
+/// `ControlFlow::Break(())` to stop the run ([`Ending::Interrupted`]). The
+/// final state is returned with the ending and the work counters.
+pub fn run(
+    problem: &Incline,
+    initial: Option<Snapshot>,
+    options: &TransientOptions,
+    sink: &mut dyn FnMut(&Snapshot, &StepInfo) -> ControlFlow<()>,
+) -> Result<(Snapshot, Ending, RunStats), TransientError> {
+    let wall = Instant::now();
+    check_options(options)?;
+    let n = problem.grid().cells();
+    let initial = initial.unwrap_or_else(|| rest_state(problem));
+    if initial.velocity.len() != n + 1 || initial.orientation.len() != n + 1 {
+        return Err(TransientError::BadInitialState(format!(
+            "{} velocities and {} tensors for {} nodes",
+            initial.velocity.len(),
+            initial.orientation.len(),
+            n + 1
+        )));
+    }
+    if options.t_end <= initial.time {
+        return Err(TransientError::BadOption(format!(
+            "t_end = {} s is not after the start {} s",
+            options.t_end, initial.time
+        )));
+    }
+    let sys = System::new(problem, options.regularisation);
+    let y0 = sys.layout().pack(&initial.velocity, &initial.orientation);
+    let nstates = y0.len();
+    let t0 = initial.time;
+
+    let mut ode = OdeBuilder::<FaerSparseMat<f64>>::new()
+        .t0(t0)
+        .h0(1e-6)
+        .rtol(options.rtol)
+        .atol([options.atol])
+        .rhs_implicit(
+            |x, _p, _t, y| {
+                sys.rhs(x, y);
+            },
+            |x, _p, _t, v, y| sys.jac_mul(x, v, y),
+        )
+        .init(|_p, _t, y| y.copy_from_slice(&y0), nstates)
+        .build()
+        .map_err(|e| TransientError::Solver {
+            time: t0,
+            message: e.to_string(),
+        })?;
+    ode.ode_options.max_number_timesteps = options.max_steps;
+    let solver_error = |time: f64, e: diffsol::DiffsolError| TransientError::Solver {
+        time,
+        message: e.to_string(),
+    };
+    let mut solver = ode
+        .bdf::<FaerSparseLU<f64>>()
+        .map_err(|e| solver_error(t0, e))?;
+    solver
+        .set_stop_time(options.t_end)
+        .map_err(|e| solver_error(t0, e))?;
+
+    let mut times = if options.snapshot_times.is_empty() {
+        default_snapshot_times(options.t_end)
+    } else {
+        options.snapshot_times.clone()
+    };
+    times.retain(|&t| t > t0 && t <= options.t_end);
+    times.sort_by(f64::total_cmp);
+    let mut next_snapshot = 0;
+
+    let mut scratch = vec![0.0; nstates];
+    let mut monitor_evaluations = 0;
+    let snapshot_of = |time: f64, y: &[f64]| -> Snapshot {
+        let mut velocity = vec![0.0; n + 1];
+        let mut orientation = vec![SymTensor::isotropic(); n + 1];
+        sys.layout().unpack(y, &mut velocity, &mut orientation);
+        let pressure = sys
+            .node_pressure(y)
+            .unwrap_or_else(|_| vec![f64::NAN; n + 1]);
+        Snapshot {
+            time,
+            velocity,
+            pressure,
+            orientation,
+        }
+    };
+
+    let ending = loop {
+        let reason = match solver.step() {
+            Ok(r) => r,
+            Err(e) => {
+                let t = solver.state().t;
+                if let Some(d) = sys.failure() {
+                    let y = solver.state().y.clone_as_vec();
+                    let stats = stats_of(&solver, &ode, monitor_evaluations, nstates, wall);
+                    return Ok((snapshot_of(t, &y), Ending::Diagnosis(d), stats));
+                }
+                return Err(solver_error(t, e));
+            }
+        };
+        // Failures of rejected trial states do not matter once a step is accepted.
+        sys.clear_failure();
+        let state = solver.state();
+        let (t, h) = (state.t, state.h);
+        let y = state.y.clone_as_vec();
+        monitor_evaluations += 1;
+        let monitor = sys.rhs(&y, &mut scratch).unwrap_or(Monitor {
+            residual: f64::INFINITY,
+            surface_velocity: f64::NAN,
+            max_inertia: f64::INFINITY,
+        });
+        let info = StepInfo {
+            time: t,
+            step_size: h,
+            residual: monitor.residual,
+            surface_velocity: monitor.surface_velocity,
+            steps: solver.get_statistics().number_of_steps,
+        };
+        while next_snapshot < times.len() && times[next_snapshot] <= t {
+            let ts = times[next_snapshot];
+            next_snapshot += 1;
+            let ys = if ts == t {
+                y.clone()
+            } else {
+                solver
+                    .interpolate(ts)
+                    .map_err(|e| solver_error(t, e))?
+                    .clone_as_vec()
+            };
+            if sink(&snapshot_of(ts, &ys), &info).is_break() {
+                let stats = stats_of(&solver, &ode, monitor_evaluations, nstates, wall);
+                return Ok((snapshot_of(t, &y), Ending::Interrupted, stats));
+            }
+        }
+        let final_orientation = || {
+            let mut v = vec![0.0; n + 1];
+            let mut a = vec![SymTensor::isotropic(); n + 1];
+            sys.layout().unpack(&y, &mut v, &mut a);
+            a
+        };
+        if monitor.residual < options.steady_tolerance {
+            break match problem.steady_face_shear(&final_orientation()) {
+                Ok(_) => (Ending::Steady, t, y),
+                Err(d) => (Ending::Diagnosis(d), t, y),
+            };
+        }
+        if monitor.max_inertia > options.runaway_inertia {
+            if let Err(d) = problem.steady_face_shear(&final_orientation()) {
+                break (Ending::Diagnosis(d), t, y);
+            }
+        }
+        if reason == OdeSolverStopReason::TstopReached {
+            break (Ending::TEnd, t, y);
+        }
+    };
+    let (ending, t, y) = ending;
+    let stats = stats_of(&solver, &ode, monitor_evaluations, nstates, wall);
+    Ok((snapshot_of(t, &y), ending, stats))
+}
+
+fn stats_of<'a, Eqn, S>(
+    solver: &S,
+    ode: &'a diffsol::OdeSolverProblem<Eqn>,
+    monitor_evaluations: usize,
+    unknowns: usize,
+    wall: Instant,
+) -> RunStats
+where
+    Eqn: OdeEquations + 'a,
+    S: OdeSolverMethod<'a, Eqn>,
+{
+    let s = solver.get_statistics();
+    let op = ode.eqn.rhs().statistics();
+    RunStats {
+        steps: s.number_of_steps,
+        error_test_failures: s.number_of_error_test_failures,
+        newton_iterations: s.number_of_nonlinear_solver_iterations,
+        newton_failures: s.number_of_nonlinear_solver_fails,
+        rhs_evaluations: op.number_of_calls,
+        monitor_evaluations,
+        jacobian_products: op.number_of_jac_muls,
+        jacobian_evaluations: op.number_of_matrix_evals,
+        factorisations: s.number_of_linear_solver_setups,
+        unknowns,
+        wall_time: wall.elapsed(),
+    }
+}
+
+/// The structural Jacobian pattern diffsol detects for `problem` (by pushing
+/// NaN through the Jacobian-vector product at the rest state), as (row,
+/// column) pairs sorted by column then row; compare with
+/// [`system::System::pattern`].
+pub fn detected_pattern(problem: &Incline, regularisation: f64) -> Vec<(usize, usize)> {
+    let sys = System::new(problem, regularisation);
+    let y0 = sys.layout().pack(
+        &rest_state(problem).velocity,
+        &rest_state(problem).orientation,
+    );
+    let ctx = diffsol::FaerContext::default();
+    let x = diffsol::FaerVec::from_slice(&y0, ctx);
+    let ode = OdeBuilder::<FaerSparseMat<f64>>::new()
+        .rhs_implicit(
+            |x, _p, _t, y| {
+                sys.rhs(x, y);
+            },
+            |x, _p, _t, v, y| sys.jac_mul(x, v, y),
+        )
+        .init(|_p, _t, y| y.copy_from_slice(&y0), y0.len())
+        .build()
+        .expect("problem builds");
+    let rhs = ode.eqn.rhs();
+    let mut nz = diffsol::find_jacobian_non_zeros(&rhs, &x, 0.0);
+    nz.sort_by_key(|&(r, c)| (c, r));
+    nz
+}

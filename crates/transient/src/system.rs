@@ -1,0 +1,541 @@
+//! The semi-discrete transient system `dy/dt = F(y)` on the vertex-centred
+//! grid (MODEL.md Secs. 5–6), its analytic Jacobian and the Jacobian's
+//! structural pattern.
+//!
+//! # Unknowns
+//!
+//! Per node `i`, in this order: the velocity `v_i` (m/s), then the six
+//! orientation components `A_i` (`[xx, yy, zz, xy, xz, yz]`). Left out (they
+//! are not unknowns): `v_0` under no slip (`ν_t = 0`, then `v_0 = 0`), and the
+//! orientation of a node with a fixed (Dirichlet, `ν = 0`) wall condition.
+//!
+//! # Face quantities (MODEL.md Sec. 6)
+//!
+//! At face `f` between nodes `f` and `f + 1`: the shear rate
+//! `v'_f = (v_{f+1} − v_f)/Δ_f`, the regularised rate
+//! `|D|_ε = sqrt(v'^2/2 + ε^2)`, the direction `D̄_xy = (v'/2)/|D|_ε`, the face
+//! orientation `A_f = (A_f + A_{f+1})/2`, the pressure from the closure
+//! `p [1 − μ(I) c] = ρ g cos γ (h − y_f)` with `c = φ η D̄_xy (2/3) A_xy` and
+//! `I = |D|_ε d / sqrt(p/ρ_s)` (the *regularised* rate is used in `I`; this
+//! changes the end state at `O(ε²)` only), and the stress
+//! `σ_xy,f = p μ S(A_f)`, `S = φ D̄_xy [1 + η (A_xx + A_yy)]` (Eq. 3.2).
+//!
+//! # Balances
+//!
+//! Momentum in flux form at a velocity node `i ≥ 1` (MODEL.md Sec. 5):
+//! `ρ vol_i dv_i/dt = σ_{i+1/2} − σ_{i−1/2} + ρ g sin γ vol_i`, with
+//! `σ_{N+1/2} = 0` at the free surface. With slip (`ν_t > 0`) node 0 is an
+//! unknown too, with the bed traction of the slip law in place of the missing
+//! left face: `ρ vol_0 dv_0/dt = σ_{1/2} − v_0/ν_t + ρ g sin γ vol_0`. Summing
+//! the balances at steady state gives `σ_f = ρ g sin γ (h − y_f)` at every face
+//! and `v_0 = ν_t ρ g sin γ h`, exactly what the steady solver assumes.
+//!
+//! Orientation, Eq. (2.6) in the flux form of
+//! [`orientation::OrientationBalance`]: `dA_i/dt = R_i / vol_i`, with the face
+//! shear `v'_f` and the face rate `D'_f = |D|_ε,f`.
+
+use model::{Incline, LocatedDiagnosis};
+use orientation::{NodeJacobian, Sym6, SymTensor, NCOMP};
+use rheology::{FrictionLaw, ShearDiagnosis};
+use std::cell::RefCell;
+
+/// Unknowns per node when both velocity and orientation are free.
+pub const FIELDS_PER_NODE: usize = 1 + NCOMP;
+
+/// Where each node's unknowns sit in the state vector.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Layout {
+    /// Index of `v_i` in the state, `None` if `v_i` is prescribed.
+    pub velocity: Vec<Option<usize>>,
+    /// Index of the first of the six components of `A_i`, `None` if fixed.
+    pub orientation: Vec<Option<usize>>,
+    /// The fixed orientation of each node, where there is one.
+    pub fixed: Vec<Option<SymTensor>>,
+    /// Length of the state vector.
+    pub len: usize,
+}
+
+impl Layout {
+    /// The layout of a problem: see the module documentation.
+    pub fn new(problem: &Incline) -> Self {
+        let n = problem.grid().cells();
+        let mut velocity = Vec::with_capacity(n + 1);
+        let mut orientation = Vec::with_capacity(n + 1);
+        let mut fixed = Vec::with_capacity(n + 1);
+        let mut len = 0;
+        for i in 0..=n {
+            if i > 0 || problem.slip > 0.0 {
+                velocity.push(Some(len));
+                len += 1;
+            } else {
+                velocity.push(None);
+            }
+            let f = problem.orientation.fixed_value(i);
+            fixed.push(f);
+            if f.is_none() {
+                orientation.push(Some(len));
+                len += NCOMP;
+            } else {
+                orientation.push(None);
+            }
+        }
+        Self {
+            velocity,
+            orientation,
+            fixed,
+            len,
+        }
+    }
+
+    /// Node fields from a state vector (prescribed values filled in).
+    pub fn unpack(&self, y: &[f64], v: &mut [f64], a: &mut [SymTensor]) {
+        for i in 0..self.velocity.len() {
+            v[i] = self.velocity[i].map_or(0.0, |k| y[k]);
+            a[i] = match self.orientation[i] {
+                Some(k) => SymTensor(Sym6::from_column_slice(&y[k..k + NCOMP])),
+                None => self.fixed[i].expect("a node is either free or fixed"),
+            };
+        }
+    }
+
+    /// The state vector of node fields (prescribed entries are dropped).
+    pub fn pack(&self, v: &[f64], a: &[SymTensor]) -> Vec<f64> {
+        let mut y = vec![0.0; self.len];
+        for i in 0..self.velocity.len() {
+            if let Some(k) = self.velocity[i] {
+                y[k] = v[i];
+            }
+            if let Some(k) = self.orientation[i] {
+                y[k..k + NCOMP].copy_from_slice(a[i].0.as_slice());
+            }
+        }
+        y
+    }
+}
+
+/// Values at one face.
+#[derive(Clone, Copy, Debug, Default)]
+pub(crate) struct Face {
+    /// `v'` (1/s).
+    pub shear: f64,
+    /// `|D|_ε` (1/s).
+    pub rate: f64,
+    /// `D̄_xy`.
+    pub dbar: f64,
+    /// `σ_xy` (Pa).
+    pub stress: f64,
+    /// Inertia number.
+    pub inertia: f64,
+    /// `∂σ/∂v'` (Pa·s).
+    pub dstress_dshear: f64,
+    /// `∂σ/∂A_f` (Pa).
+    pub dstress_da: Sym6,
+}
+
+/// Scratch storage of one evaluation.
+#[derive(Clone, Debug)]
+struct Work {
+    v: Vec<f64>,
+    a: Vec<SymTensor>,
+    faces: Vec<Face>,
+    shear: Vec<f64>,
+    rate: Vec<f64>,
+    residual: Vec<Sym6>,
+    node_jac: Vec<NodeJacobian>,
+}
+
+/// The Jacobian data at the state it was computed for, reused by every
+/// Jacobian-vector product at the same state (diffsol builds the sparse
+/// Jacobian from one product per colour, all at the same state).
+#[derive(Clone, Debug)]
+struct JacCache {
+    state: Vec<f64>,
+    valid: bool,
+    faces: Vec<Face>,
+    node_jac: Vec<NodeJacobian>,
+}
+
+/// What one evaluation of the right-hand side also reports.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct Monitor {
+    /// Steady measure: `max(|dv/dt|/(g sin γ), |dA/dt|/D'_node)` (dimensionless).
+    pub residual: f64,
+    /// Velocity of the top node (m/s).
+    pub surface_velocity: f64,
+    /// Largest face inertia number.
+    pub max_inertia: f64,
+}
+
+/// The discretised transient problem.
+pub struct System<'p> {
+    problem: &'p Incline,
+    epsilon: f64,
+    layout: Layout,
+    face_load: Vec<f64>,
+    node_load: Vec<f64>,
+    g_sin: f64,
+    work: RefCell<Work>,
+    cache: RefCell<JacCache>,
+    failure: RefCell<Option<LocatedDiagnosis>>,
+}
+
+impl<'p> System<'p> {
+    /// The system of `problem` with the regularisation `ε` (1/s, `> 0`).
+    pub fn new(problem: &'p Incline, epsilon: f64) -> Self {
+        let g = problem.grid();
+        let n = g.cells();
+        let work = Work {
+            v: vec![0.0; n + 1],
+            a: vec![SymTensor::isotropic(); n + 1],
+            faces: vec![Face::default(); n],
+            shear: vec![0.0; n],
+            rate: vec![0.0; n],
+            residual: vec![Sym6::zeros(); n + 1],
+            node_jac: vec![NodeJacobian::default(); n + 1],
+        };
+        let layout = Layout::new(problem);
+        Self {
+            problem,
+            epsilon,
+            cache: RefCell::new(JacCache {
+                state: vec![0.0; layout.len],
+                valid: false,
+                faces: work.faces.clone(),
+                node_jac: work.node_jac.clone(),
+            }),
+            layout,
+            face_load: g.faces().iter().map(|&y| problem.normal_load(y)).collect(),
+            node_load: g.nodes().iter().map(|&y| problem.normal_load(y)).collect(),
+            g_sin: problem.gravity * problem.slope.sin(),
+            work: RefCell::new(work),
+            failure: RefCell::new(None),
+        }
+    }
+
+    /// The state layout.
+    pub fn layout(&self) -> &Layout {
+        &self.layout
+    }
+
+    /// Number of unknowns.
+    pub fn len(&self) -> usize {
+        self.layout.len
+    }
+
+    /// Whether there are no unknowns (never, for a valid grid).
+    pub fn is_empty(&self) -> bool {
+        self.layout.len == 0
+    }
+
+    /// The last failure of the pressure closure met by an evaluation, if any;
+    /// cleared by [`System::clear_failure`].
+    pub fn failure(&self) -> Option<LocatedDiagnosis> {
+        *self.failure.borrow()
+    }
+
+    /// Forget a recorded failure.
+    pub fn clear_failure(&self) {
+        *self.failure.borrow_mut() = None;
+    }
+
+    /// Face values (and, with `derivatives`, the stress derivatives).
+    fn face(
+        &self,
+        f: usize,
+        v: &[f64],
+        a: &[SymTensor],
+        derivatives: bool,
+    ) -> Result<Face, ShearDiagnosis> {
+        let p = self.problem;
+        let rheo = &p.rheology;
+        let width = p.grid().widths()[f];
+        let eps2 = self.epsilon * self.epsilon;
+        let s = (v[f + 1] - v[f]) / width;
+        let r = (0.5 * s * s + eps2).sqrt();
+        let dbar = 0.5 * s / r;
+        let af = SymTensor((a[f].0 + a[f + 1].0) * 0.5);
+        // S and c are linear in D̄_xy: evaluate at unit direction, scale after.
+        let (s_unit, ds_unit) = rheo.shear_factor(1.0, &af);
+        let (c_unit, dc_unit) = rheo.normal_factor(1.0, &af);
+        let c = dbar * c_unit;
+        let closure = rheo.pressure_closure(self.face_load[f], r, c)?;
+        let (pr, mu) = (closure.pressure, closure.friction);
+        let shear_factor = dbar * s_unit;
+        let stress = pr * mu * shear_factor;
+        let q = pr.sqrt();
+        let k_rate = rheo.diameter * rheo.solid_density.sqrt();
+        let big_k = r * k_rate;
+        let inertia = big_k / q;
+        let mut face = Face {
+            shear: s,
+            rate: r,
+            dbar,
+            stress,
+            inertia,
+            dstress_dshear: 0.0,
+            dstress_da: Sym6::zeros(),
+        };
+        if derivatives {
+            // μ = μ(I), I = K/q, K = |D|_ε d sqrt(ρ_s), q = sqrt(p(|D|_ε, c)).
+            let slope = rheo.friction.friction_slope(inertia);
+            let dq_dr = closure.d_rate / (2.0 * q);
+            let dq_dc = closure.d_normal_factor / (2.0 * q);
+            let mu_r = slope * (k_rate / q - big_k / (q * q) * dq_dr);
+            let mu_c = slope * (-big_k / (q * q) * dq_dc);
+            let ds_r = (closure.d_rate * mu + pr * mu_r) * shear_factor;
+            let ds_c = (closure.d_normal_factor * mu + pr * mu_c) * shear_factor;
+            let ds_dbar = ds_c * c_unit + pr * mu * s_unit;
+            // d|D|_ε/dv' = D̄_xy; dD̄_xy/dv' = ε²/(2 |D|_ε³).
+            face.dstress_dshear = ds_r * dbar + ds_dbar * eps2 / (2.0 * r * r * r);
+            face.dstress_da = dc_unit * (ds_c * dbar) + ds_unit * (pr * mu * dbar);
+        }
+        Ok(face)
+    }
+
+    /// Evaluate all faces and the orientation balance at `y` into `w`.
+    fn evaluate(&self, y: &[f64], w: &mut Work, derivatives: bool) -> Result<(), LocatedDiagnosis> {
+        let n = self.problem.grid().cells();
+        self.layout.unpack(y, &mut w.v, &mut w.a);
+        for f in 0..n {
+            let face =
+                self.face(f, &w.v, &w.a, derivatives)
+                    .map_err(|diagnosis| LocatedDiagnosis {
+                        height: self.problem.grid().faces()[f],
+                        diagnosis,
+                    })?;
+            w.faces[f] = face;
+            w.shear[f] = face.shear;
+            w.rate[f] = face.rate;
+        }
+        self.problem.orientation.evaluate(
+            &w.a,
+            &w.shear,
+            &w.rate,
+            &mut w.residual,
+            derivatives.then_some(&mut w.node_jac[..]),
+        );
+        Ok(())
+    }
+
+    /// `F(y)` into `out`. On a failure of the pressure closure the output is
+    /// NaN (so the step is rejected) and the diagnosis is recorded.
+    pub fn rhs(&self, y: &[f64], out: &mut [f64]) -> Option<Monitor> {
+        let mut w = self.work.borrow_mut();
+        let w = &mut *w;
+        if let Err(d) = self.evaluate(y, w, false) {
+            *self.failure.borrow_mut() = Some(d);
+            out.fill(f64::NAN);
+            return None;
+        }
+        let p = self.problem;
+        let g = p.grid();
+        let n = g.cells();
+        let vols = g.volumes();
+        let mut monitor = Monitor {
+            surface_velocity: w.v[n],
+            ..Default::default()
+        };
+        for f in &w.faces {
+            monitor.max_inertia = monitor.max_inertia.max(f.inertia);
+        }
+        for i in 0..=n {
+            if let Some(k) = self.layout.velocity[i] {
+                let right = if i < n { w.faces[i].stress } else { 0.0 };
+                let left = if i > 0 {
+                    w.faces[i - 1].stress
+                } else {
+                    // Slip law v_0 = ν_t σ_bed: the bed traction (only reached for ν_t > 0).
+                    w.v[0] / p.slip
+                };
+                let dv = (right - left) / (p.bulk_density * vols[i]) + self.g_sin;
+                out[k] = dv;
+                monitor.residual = monitor.residual.max(dv.abs() / self.g_sin);
+            }
+            if let Some(k) = self.layout.orientation[i] {
+                let da = w.residual[i] / vols[i];
+                out[k..k + NCOMP].copy_from_slice(da.as_slice());
+                // Relaxation rate of the node: D' (volume-weighted face rates, ≥ ε).
+                let (wl, wr) = g.node_weights(i);
+                let rl = if i > 0 { w.rate[i - 1] } else { 0.0 };
+                let rr = if i < n { w.rate[i] } else { 0.0 };
+                let node_rate = (wl * rl + wr * rr).max(self.epsilon);
+                monitor.residual = monitor.residual.max(da.amax() / node_rate);
+            }
+        }
+        Some(monitor)
+    }
+
+    /// Fill the Jacobian cache at `y` if it is not already for `y`.
+    fn ensure_jacobian(&self, y: &[f64]) -> bool {
+        let mut cache = self.cache.borrow_mut();
+        if cache.valid && cache.state.as_slice() == y {
+            return true;
+        }
+        let mut w = self.work.borrow_mut();
+        let w = &mut *w;
+        match self.evaluate(y, w, true) {
+            Ok(()) => {
+                cache.state.copy_from_slice(y);
+                cache.faces.copy_from_slice(&w.faces);
+                cache.node_jac.copy_from_slice(&w.node_jac);
+                cache.valid = true;
+                true
+            }
+            Err(d) => {
+                *self.failure.borrow_mut() = Some(d);
+                cache.valid = false;
+                false
+            }
+        }
+    }
+
+    /// The Jacobian-vector product `J(y) δ` into `out`, from the analytic
+    /// derivatives. Every structural dependence enters as a product (no
+    /// branch on values), so a NaN in `δ` reaches every entry of `out` that
+    /// structurally depends on it: this is how diffsol detects the pattern.
+    pub fn jac_mul(&self, y: &[f64], delta: &[f64], out: &mut [f64]) {
+        if !self.ensure_jacobian(y) {
+            out.fill(f64::NAN);
+            return;
+        }
+        let cache = self.cache.borrow();
+        let p = self.problem;
+        let g = p.grid();
+        let n = g.cells();
+        let vols = g.volumes();
+        let widths = g.widths();
+        let lay = &self.layout;
+        let dv = |i: usize| lay.velocity[i].map_or(0.0, |k| delta[k]);
+        let da = |i: usize| {
+            lay.orientation[i].map_or(Sym6::zeros(), |k| {
+                Sym6::from_column_slice(&delta[k..k + NCOMP])
+            })
+        };
+        // Face perturbations: δv'_f, δ|D|_ε,f = D̄_xy δv'_f, δσ_f.
+        let mut d_shear = vec![0.0; n];
+        let mut d_stress = vec![0.0; n];
+        let mut dv_prev = dv(0);
+        let mut da_prev = da(0);
+        for f in 0..n {
+            let dv_next = dv(f + 1);
+            let da_next = da(f + 1);
+            let face = &cache.faces[f];
+            let ds = (dv_next - dv_prev) / widths[f];
+            d_shear[f] = ds;
+            d_stress[f] =
+                face.dstress_dshear * ds + face.dstress_da.dot(&((da_prev + da_next) * 0.5));
+            dv_prev = dv_next;
+            da_prev = da_next;
+        }
+        let diffusion = p.orientation.alpha > 0.0;
+        for i in 0..=n {
+            if let Some(k) = lay.velocity[i] {
+                let right = if i < n { d_stress[i] } else { 0.0 };
+                let left = if i > 0 {
+                    d_stress[i - 1]
+                } else {
+                    dv(0) / p.slip
+                };
+                out[k] = (right - left) / (p.bulk_density * vols[i]);
+            }
+            if let Some(k) = lay.orientation[i] {
+                let nj = &cache.node_jac[i];
+                let mut r: Sym6 = nj.diag * da(i);
+                if i > 0 {
+                    let ds = d_shear[i - 1];
+                    r += nj.d_shear[0] * ds + nj.d_rate[0] * (cache.faces[i - 1].dbar * ds);
+                    if diffusion {
+                        r += da(i - 1) * nj.lower;
+                    }
+                }
+                if i < n {
+                    let ds = d_shear[i];
+                    r += nj.d_shear[1] * ds + nj.d_rate[1] * (cache.faces[i].dbar * ds);
+                    if diffusion {
+                        r += da(i + 1) * nj.upper;
+                    }
+                }
+                out[k..k + NCOMP].copy_from_slice((r / vols[i]).as_slice());
+            }
+        }
+    }
+
+    /// The analytic structural pattern of the Jacobian, as (row, column)
+    /// pairs sorted by column then row: velocity rows couple the unknowns of
+    /// nodes `i−1..=i+1` (all of `v` and `A`); orientation rows couple `v` of
+    /// nodes `i−1..=i+1` (through the two adjacent face rates), all of `A_i`
+    /// (dense 6×6) and, when `α > 0`, the same component of `A_{i±1}`.
+    pub fn pattern(&self) -> Vec<(usize, usize)> {
+        let lay = &self.layout;
+        let n = lay.velocity.len() - 1;
+        let diffusion = self.problem.orientation.alpha > 0.0;
+        let mut nz = Vec::new();
+        for i in 0..=n {
+            let near = i.saturating_sub(1)..=(i + 1).min(n);
+            if let Some(row) = lay.velocity[i] {
+                for j in near.clone() {
+                    if let Some(c) = lay.velocity[j] {
+                        nz.push((row, c));
+                    }
+                    if let Some(c) = lay.orientation[j] {
+                        nz.extend((0..NCOMP).map(|m| (row, c + m)));
+                    }
+                }
+            }
+            if let Some(row) = lay.orientation[i] {
+                for j in near {
+                    if let Some(c) = lay.velocity[j] {
+                        nz.extend((0..NCOMP).map(|m| (row + m, c)));
+                    }
+                    if let Some(c) = lay.orientation[j] {
+                        if j == i {
+                            for m in 0..NCOMP {
+                                nz.extend((0..NCOMP).map(|l| (row + m, c + l)));
+                            }
+                        } else if diffusion {
+                            nz.extend((0..NCOMP).map(|m| (row + m, c + m)));
+                        }
+                    }
+                }
+            }
+        }
+        nz.sort_by_key(|&(r, c)| (c, r));
+        nz
+    }
+
+    /// Node pressures (Pa) at `y`: the closure at the node height with the
+    /// node rate and direction (volume-weighted averages of the adjacent
+    /// faces, as the orientation balance does) and the node orientation;
+    /// `p = 0` at the free surface.
+    pub fn node_pressure(&self, y: &[f64]) -> Result<Vec<f64>, LocatedDiagnosis> {
+        let mut w = self.work.borrow_mut();
+        let w = &mut *w;
+        self.evaluate(y, w, false)?;
+        let g = self.problem.grid();
+        let n = g.cells();
+        let rate = g.face_to_nodes(&w.rate);
+        let dbar: Vec<f64> = w.faces.iter().map(|f| f.dbar).collect();
+        let dbar = g.face_to_nodes(&dbar);
+        (0..=n)
+            .map(|i| {
+                let (c, _) = self.problem.rheology.normal_factor(dbar[i], &w.a[i]);
+                self.problem
+                    .rheology
+                    .pressure_closure(self.node_load[i], rate[i], c)
+                    .map(|cl| cl.pressure)
+                    .map_err(|diagnosis| LocatedDiagnosis {
+                        height: g.nodes()[i],
+                        diagnosis,
+                    })
+            })
+            .collect()
+    }
+
+    /// Face shear stresses (Pa) at `y`.
+    pub fn face_stress(&self, y: &[f64]) -> Result<Vec<f64>, LocatedDiagnosis> {
+        let mut w = self.work.borrow_mut();
+        let w = &mut *w;
+        self.evaluate(y, w, false)?;
+        Ok(w.faces.iter().map(|f| f.stress).collect())
+    }
+}
