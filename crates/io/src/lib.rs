@@ -1,1 +1,12 @@
-//! io
+//! File formats of rodflow: scenario files (JSON, [`scenario`]) and result
+//! files (HDF5, [`output`]).
+//!
+//! This crate knows the problem's parameters and the output layout, not how
+//! the problem is solved: the binary converts solver results into the plain
+//! structs of [`output`].
+
+pub mod output;
+pub mod scenario;
+
+pub use output::{write_steady, OutputError, SteadyProfiles};
+pub use scenario::{Scenario, ScenarioError};

@@ -1,1 +1,102 @@
-fn main() {}
+//! `rodflow`: command-line simulator for dense flows of rod-like grains down
+//! an incline.
+//!
+//! Exit codes: 0 success, 2 invalid input (scenario or command line),
+//! 3 no steady flow exists for the scenario (static or runaway layer),
+//! 1 anything else. Errors go to stderr, prefixed `rodflow: error:`.
+
+mod check;
+mod steady_run;
+
+use clap::{Parser, Subcommand};
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+/// Simulate dense flows of rod-like grains down an incline.
+#[derive(Debug, Parser)]
+#[command(name = "rodflow", version, about, long_about = None)]
+struct Cli {
+    /// What to do.
+    #[command(subcommand)]
+    command: Command,
+}
+
+/// The subcommands.
+#[derive(Debug, Subcommand)]
+enum Command {
+    /// Solve for the steady flow of a scenario and write an HDF5 file.
+    Steady {
+        /// Scenario file (JSON, see docs/scenarios.md).
+        scenario: PathBuf,
+        /// Output file [default: the scenario's output.path, else <scenario stem>.h5 here].
+        #[arg(short, long, value_name = "OUT.h5")]
+        output: Option<PathBuf>,
+        /// Overwrite the output file if it exists.
+        #[arg(long)]
+        force: bool,
+        /// Print nothing on success.
+        #[arg(short, long)]
+        quiet: bool,
+    },
+    /// Validate a scenario and print the numbers derived from it.
+    Check {
+        /// Scenario file (JSON, see docs/scenarios.md).
+        scenario: PathBuf,
+    },
+}
+
+/// A failed command, by exit code.
+#[derive(Debug)]
+pub enum Failure {
+    /// Invalid input: exit code 2.
+    Input(String),
+    /// No steady flow exists (a physical diagnosis): exit code 3.
+    Diagnosis(String),
+    /// Anything else: exit code 1.
+    Other(String),
+}
+
+impl Failure {
+    fn exit_code(&self) -> u8 {
+        match self {
+            Failure::Input(_) => 2,
+            Failure::Diagnosis(_) => 3,
+            Failure::Other(_) => 1,
+        }
+    }
+
+    fn message(&self) -> &str {
+        match self {
+            Failure::Input(m) | Failure::Diagnosis(m) | Failure::Other(m) => m,
+        }
+    }
+}
+
+fn main() -> ExitCode {
+    // Usage errors exit with clap's code 2; --help and --version with 0.
+    let cli = Cli::parse();
+    let result = match cli.command {
+        Command::Steady {
+            scenario,
+            output,
+            force,
+            quiet,
+        } => steady_run::run(&scenario, output, force, quiet),
+        Command::Check { scenario } => check::run(&scenario),
+    };
+    match result {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(failure) => {
+            eprintln!("rodflow: error: {}", failure.message());
+            ExitCode::from(failure.exit_code())
+        }
+    }
+}
+
+/// Load and validate a scenario; errors are invalid input.
+fn load(path: &std::path::Path) -> Result<rodflow_io::Scenario, Failure> {
+    rodflow_io::Scenario::from_path(path).map_err(|e| match e {
+        rodflow_io::ScenarioError::Read { .. } => Failure::Input(e.to_string()),
+        _ => Failure::Input(format!("{}: {e}", path.display())),
+    })
+}

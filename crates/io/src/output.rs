@@ -1,0 +1,413 @@
+//! HDF5 result files (layout: `docs/output.md`).
+//!
+//! Root attributes `scenario` (the resolved scenario JSON), `rodflow_version`
+//! and `status`; one group per kind of run (`/steady`). Every dataset carries
+//! CF-style `units`, `long_name` and `coordinates` (the name of the dataset
+//! holding its heights) attributes.
+//!
+//! A file is written under a temporary name in the target directory and
+//! renamed into place only when complete, so a failed run never leaves a
+//! (partial) result file; an existing file is kept unless `force` is set.
+
+use hdf5::types::VarLenUnicode;
+use hdf5::{Dataset, Group, Location};
+use orientation::invariants::{EIGENVALUE_GAP_TOL, IN_PLANE_TOL};
+use orientation::{invariants, SymTensor};
+use std::path::{Path, PathBuf};
+
+/// Version of rodflow written into every file.
+pub const RODFLOW_VERSION: &str = env!("CARGO_PKG_VERSION");
+
+/// Why `theta` is NaN where it is (written as its `comment` attribute).
+pub fn theta_nan_note() -> String {
+    format!(
+        "NaN where theta is undefined: where the two largest eigenvalues of A coincide \
+         (gap < {EIGENVALUE_GAP_TOL:e}), so a_3 is not determined, or where a_3 points \
+         across the slope (a_3 parallel to k, in-plane part < {IN_PLANE_TOL:e}), as next to \
+         a flat bed; theta = atan((a_3.j)/(a_3.i)) in (-90, 90] degrees elsewhere"
+    )
+}
+
+/// A steady solution, in plain arrays, as written to `/steady`.
+#[derive(Clone, Debug, PartialEq)]
+pub struct SteadyProfiles {
+    /// Node heights `y` above the bed (m), from 0 to `h`.
+    pub heights_m: Vec<f64>,
+    /// Velocity `v` at the nodes (m/s).
+    pub velocity_m_s: Vec<f64>,
+    /// Pressure `p` at the nodes (Pa).
+    pub pressure_pa: Vec<f64>,
+    /// Orientation tensor `A` at the nodes.
+    pub orientation: Vec<SymTensor>,
+    /// Face heights, halfway between nodes (m).
+    pub face_heights_m: Vec<f64>,
+    /// Shear rate `v' = ∂v/∂y` at the faces (1/s).
+    pub shear_rate_per_s: Vec<f64>,
+    /// Inertia number `I` at the faces.
+    pub inertia_number: Vec<f64>,
+    /// Newton iterations taken.
+    pub iterations: usize,
+    /// Largest Newton update of the last iteration.
+    pub last_update: f64,
+}
+
+/// Why a result file was not written.
+#[derive(Debug)]
+pub enum OutputError {
+    /// The output file exists and `force` was not given.
+    Exists(PathBuf),
+    /// The directory the output should go to does not exist.
+    NoDirectory(PathBuf),
+    /// The profiles have inconsistent lengths (a caller bug).
+    Shape(String),
+    /// The HDF5 library failed.
+    Hdf5 {
+        /// The file being written.
+        path: PathBuf,
+        /// The library's error.
+        source: hdf5::Error,
+    },
+    /// Moving the finished file into place failed.
+    Io {
+        /// The file being written.
+        path: PathBuf,
+        /// The operating system's reason.
+        source: std::io::Error,
+    },
+}
+
+impl std::fmt::Display for OutputError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            OutputError::Exists(p) => write!(
+                f,
+                "output file {} exists; use --force to overwrite it",
+                p.display()
+            ),
+            OutputError::NoDirectory(p) => {
+                write!(f, "output directory {} does not exist", p.display())
+            }
+            OutputError::Shape(what) => write!(f, "inconsistent result arrays: {what}"),
+            OutputError::Hdf5 { path, source } => {
+                write!(f, "cannot write HDF5 file {}: {source}", path.display())
+            }
+            OutputError::Io { path, source } => {
+                write!(f, "cannot write output file {}: {source}", path.display())
+            }
+        }
+    }
+}
+
+impl std::error::Error for OutputError {
+    fn source(&self) -> Option<&(dyn std::error::Error + 'static)> {
+        match self {
+            OutputError::Hdf5 { source, .. } => Some(source),
+            OutputError::Io { source, .. } => Some(source),
+            _ => None,
+        }
+    }
+}
+
+/// Name, units and meaning of one dataset: its CF-style attributes.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Quantity<'a> {
+    /// Dataset name.
+    pub name: &'a str,
+    /// `units` attribute (UDUNITS spelling; `"1"` for dimensionless).
+    pub units: &'a str,
+    /// `long_name` attribute.
+    pub long_name: &'a str,
+    /// `coordinates` attribute: the dataset holding this one's heights.
+    pub coordinates: &'a str,
+}
+
+/// Write a string attribute (variable-length UTF-8) on a file, group or dataset.
+pub fn string_attr(location: &Location, name: &str, value: &str) -> hdf5::Result<()> {
+    let value: VarLenUnicode = value
+        .parse()
+        .map_err(|e| hdf5::Error::from(format!("attribute {name}: {e}")))?;
+    location
+        .new_attr::<VarLenUnicode>()
+        .create(name)?
+        .write_scalar(&value)
+}
+
+/// Write a numeric scalar attribute.
+pub fn number_attr<T: hdf5::H5Type>(location: &Location, name: &str, value: T) -> hdf5::Result<()> {
+    location.new_attr::<T>().create(name)?.write_scalar(&value)
+}
+
+/// Attach the CF-style attributes of `quantity` to a dataset (for fixed and
+/// extendable datasets alike).
+pub fn annotate(dataset: &Dataset, quantity: &Quantity) -> hdf5::Result<()> {
+    string_attr(dataset, "units", quantity.units)?;
+    string_attr(dataset, "long_name", quantity.long_name)?;
+    string_attr(dataset, "coordinates", quantity.coordinates)
+}
+
+/// A fixed-size `f64` dataset of the given shape (row-major `data`) with its
+/// CF-style attributes.
+pub fn dataset_with_units(
+    group: &Group,
+    quantity: &Quantity,
+    data: &[f64],
+    shape: &[usize],
+) -> hdf5::Result<Dataset> {
+    let dataset = group
+        .new_dataset::<f64>()
+        .shape(shape)
+        .create(quantity.name)?;
+    dataset.write_raw(data)?;
+    annotate(&dataset, quantity)?;
+    Ok(dataset)
+}
+
+/// Write a steady result to `path`: root attributes (`scenario_json`, the
+/// version, `status = "steady"`) and the `/steady` group. The file appears
+/// only when complete; an existing file is an error unless `force`.
+pub fn write_steady(
+    path: &Path,
+    scenario_json: &str,
+    profiles: &SteadyProfiles,
+    force: bool,
+) -> Result<(), OutputError> {
+    profiles.check()?;
+    write_atomically(path, force, |file| {
+        root_attributes(file, scenario_json, "steady")?;
+        profiles.write(&file.create_group("steady")?)
+    })
+}
+
+/// Root attributes shared by every kind of run.
+fn root_attributes(file: &hdf5::File, scenario_json: &str, status: &str) -> hdf5::Result<()> {
+    string_attr(file, "scenario", scenario_json)?;
+    string_attr(file, "rodflow_version", RODFLOW_VERSION)?;
+    string_attr(file, "status", status)
+}
+
+const HEIGHTS: &str = "y";
+const FACE_HEIGHTS: &str = "y_face";
+
+impl SteadyProfiles {
+    /// Node count, after checking that all arrays fit together.
+    fn check(&self) -> Result<usize, OutputError> {
+        let n = self.heights_m.len();
+        let node_arrays = [
+            ("velocity_m_s", self.velocity_m_s.len()),
+            ("pressure_pa", self.pressure_pa.len()),
+            ("orientation", self.orientation.len()),
+        ];
+        let face_arrays = [
+            ("face_heights_m", self.face_heights_m.len()),
+            ("shear_rate_per_s", self.shear_rate_per_s.len()),
+            ("inertia_number", self.inertia_number.len()),
+        ];
+        if n < 2 {
+            return Err(OutputError::Shape(format!("{n} heights, need at least 2")));
+        }
+        let expect = |arrays: &[(&str, usize)], len: usize| {
+            arrays.iter().try_for_each(|&(name, l)| {
+                if l == len {
+                    Ok(())
+                } else {
+                    Err(OutputError::Shape(format!(
+                        "{name} has {l} entries, expected {len}"
+                    )))
+                }
+            })
+        };
+        expect(&node_arrays, n)?;
+        expect(&face_arrays, n - 1)?;
+        Ok(n)
+    }
+
+    fn write(&self, group: &Group) -> hdf5::Result<()> {
+        let n = self.heights_m.len();
+        let h = self.heights_m[n - 1];
+        number_attr(group, "height_m", h)?;
+        number_attr(group, "newton_iterations", self.iterations as u64)?;
+        number_attr(group, "newton_last_update", self.last_update)?;
+        let node = |name, units, long_name| Quantity {
+            name,
+            units,
+            long_name,
+            coordinates: HEIGHTS,
+        };
+        let face = |name, units, long_name| Quantity {
+            name,
+            units,
+            long_name,
+            coordinates: FACE_HEIGHTS,
+        };
+        let y_bar: Vec<f64> = self.heights_m.iter().map(|y| y / h).collect();
+        let inv: Vec<_> = self.orientation.iter().map(invariants).collect();
+        let matrices: Vec<f64> = self
+            .orientation
+            .iter()
+            .flat_map(|a| {
+                a.to_matrix()
+                    .transpose()
+                    .iter()
+                    .copied()
+                    .collect::<Vec<_>>()
+            })
+            .collect();
+        let theta: Vec<f64> = inv.iter().map(|i| i.theta.to_degrees()).collect();
+        let nematic: Vec<f64> = inv.iter().map(|i| i.nematic_order).collect();
+        let ordering: Vec<f64> = inv.iter().map(|i| i.ordering).collect();
+        let eigen: Vec<f64> = inv.iter().flat_map(|i| i.eigenvalues).collect();
+
+        let one = [n];
+        dataset_with_units(
+            group,
+            &node("y", "m", "height above the bed"),
+            &self.heights_m,
+            &one,
+        )?;
+        dataset_with_units(
+            group,
+            &node("y_bar", "1", "height over layer height, y/h"),
+            &y_bar,
+            &one,
+        )?;
+        dataset_with_units(
+            group,
+            &node("v", "m/s", "down-slope velocity"),
+            &self.velocity_m_s,
+            &one,
+        )?;
+        dataset_with_units(group, &node("p", "Pa", "pressure"), &self.pressure_pa, &one)?;
+        dataset_with_units(
+            group,
+            &node("A", "1", "orientation tensor"),
+            &matrices,
+            &[n, 3, 3],
+        )?;
+        let theta_ds = dataset_with_units(
+            group,
+            &node(
+                "theta",
+                "degree",
+                "angle of the principal direction a_3 to the incline",
+            ),
+            &theta,
+            &one,
+        )?;
+        string_attr(&theta_ds, "comment", &theta_nan_note())?;
+        dataset_with_units(
+            group,
+            &node(
+                "nematic_order",
+                "1",
+                "nematic order a_3 (largest eigenvalue of A)",
+            ),
+            &nematic,
+            &one,
+        )?;
+        dataset_with_units(
+            group,
+            &node("ordering", "1", "ordering zeta"),
+            &ordering,
+            &one,
+        )?;
+        dataset_with_units(
+            group,
+            &node("eigenvalues", "1", "eigenvalues of A, ascending"),
+            &eigen,
+            &[n, 3],
+        )?;
+        let faces = [n - 1];
+        dataset_with_units(
+            group,
+            &face("y_face", "m", "height above the bed of the cell faces"),
+            &self.face_heights_m,
+            &faces,
+        )?;
+        dataset_with_units(
+            group,
+            &face("shear_rate", "1/s", "shear rate dv/dy at the faces"),
+            &self.shear_rate_per_s,
+            &faces,
+        )?;
+        dataset_with_units(
+            group,
+            &face("inertia_number", "1", "inertia number I at the faces"),
+            &self.inertia_number,
+            &faces,
+        )?;
+        Ok(())
+    }
+}
+
+/// Create `path` through a temporary file filled by `fill`; publish it only
+/// if `fill` succeeded.
+fn write_atomically(
+    path: &Path,
+    force: bool,
+    fill: impl FnOnce(&hdf5::File) -> hdf5::Result<()>,
+) -> Result<(), OutputError> {
+    if !force && path.exists() {
+        return Err(OutputError::Exists(path.to_owned()));
+    }
+    let dir = match path.parent() {
+        Some(d) if !d.as_os_str().is_empty() => d.to_owned(),
+        _ => PathBuf::from("."),
+    };
+    if !dir.is_dir() {
+        return Err(OutputError::NoDirectory(dir));
+    }
+    let hdf5_error = |source| OutputError::Hdf5 {
+        path: path.to_owned(),
+        source,
+    };
+    let (tmp, file) = create_temporary(path).map_err(hdf5_error)?;
+    let filled = fill(&file).and_then(|()| file.close());
+    let published = filled
+        .map_err(hdf5_error)
+        .and_then(|()| publish(&tmp, path, force));
+    if published.is_err() {
+        // Best effort: the temporary file is ours and incomplete.
+        let _ = std::fs::remove_file(&tmp);
+    }
+    published
+}
+
+/// A new file next to `path`: `<path>.tmp`, or `<path>.<pid>.<k>.tmp` if
+/// that name is taken (e.g. by a concurrent run).
+fn create_temporary(path: &Path) -> hdf5::Result<(PathBuf, hdf5::File)> {
+    let base = path.as_os_str().to_owned();
+    let candidates = std::iter::once(".tmp".to_owned())
+        .chain((0..100).map(|k| format!(".{}.{k}.tmp", std::process::id())));
+    let mut last = None;
+    for suffix in candidates {
+        let mut name = base.clone();
+        name.push(&suffix);
+        let tmp = PathBuf::from(name);
+        match hdf5::File::create_excl(&tmp) {
+            Ok(file) => return Ok((tmp, file)),
+            Err(e) => last = Some(e),
+        }
+    }
+    Err(last.unwrap_or_else(|| hdf5::Error::from("no temporary file name available")))
+}
+
+/// Move the finished temporary file to `path`: without `force` through a
+/// hard link, which fails atomically if `path` appeared meanwhile.
+fn publish(tmp: &Path, path: &Path, force: bool) -> Result<(), OutputError> {
+    let io_error = |source| OutputError::Io {
+        path: path.to_owned(),
+        source,
+    };
+    if force {
+        return std::fs::rename(tmp, path).map_err(io_error);
+    }
+    match std::fs::hard_link(tmp, path) {
+        Ok(()) => std::fs::remove_file(tmp).map_err(io_error),
+        Err(e) if e.kind() == std::io::ErrorKind::AlreadyExists => {
+            Err(OutputError::Exists(path.to_owned()))
+        }
+        // No hard links on this file system: check, then rename.
+        Err(_) if path.exists() => Err(OutputError::Exists(path.to_owned())),
+        Err(_) => std::fs::rename(tmp, path).map_err(io_error),
+    }
+}
