@@ -1,0 +1,125 @@
+//! Helpers for the acceptance tests: load a shipped scenario, solve it, and
+//! reduce the profiles to the measures the paper's claims speak of.
+
+use model::Incline;
+use orientation::{invariants, Invariants, SymTensor};
+use rodflow_io::scenario::Scenario;
+use std::path::PathBuf;
+
+/// ᾱ values of the paper's sweep (MODEL.md Sec. 8).
+pub const ALPHA_BARS: [f64; 3] = [0.001, 0.005, 0.01];
+/// ν̄ values of the paper's sweep (s).
+pub const NU_BARS: [f64; 3] = [0.0, 0.02, 0.05];
+
+/// Path of a file under `scenarios/`.
+pub fn scenario_path(relative: &str) -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+        .join("../scenarios")
+        .join(relative)
+}
+
+/// The shipped scenario of the paper sweep, `variant` = `paper` or `paper-dense`.
+pub fn paper_scenario(variant: &str, alpha_bar: f64, nu_bar: f64) -> Scenario {
+    load(&format!("{variant}/alpha-{alpha_bar}_nu-{nu_bar}.json"))
+}
+
+/// Load and validate a shipped scenario.
+pub fn load(relative: &str) -> Scenario {
+    let path = scenario_path(relative);
+    Scenario::from_path(&path).unwrap_or_else(|e| panic!("{}: {e}", path.display()))
+}
+
+/// A solved case with its derived measures.
+pub struct Solved {
+    /// The problem.
+    pub problem: Incline,
+    /// The steady solution.
+    pub solution: steady::SteadySolution,
+    /// Invariants at the nodes.
+    pub invariants: Vec<Invariants>,
+}
+
+/// Solve a scenario on its own grid.
+pub fn solve(scenario: &Scenario) -> Solved {
+    let problem = scenario.incline().expect("valid scenario");
+    let options = steady::NewtonOptions {
+        tolerance: scenario.numerics.newton_tolerance,
+        max_iterations: scenario.numerics.max_newton_iterations,
+    };
+    let solution = steady::solve(&problem, &options).expect("steady flow exists");
+    let invariants = solution.orientation.iter().map(invariants).collect();
+    Solved {
+        problem,
+        solution,
+        invariants,
+    }
+}
+
+impl Solved {
+    /// Normalised heights `ȳ = y/h`.
+    pub fn y_bar(&self) -> Vec<f64> {
+        let h = self.problem.height();
+        self.problem.grid().nodes().iter().map(|y| y / h).collect()
+    }
+
+    /// The bulk (free-surface) invariants.
+    pub fn bulk(&self) -> Invariants {
+        *self.invariants.last().expect("nodes")
+    }
+
+    /// Boundary-layer thickness `ȳ`: the largest height where `a_3` differs
+    /// from its bulk value by more than 1%.
+    pub fn layer_thickness(&self) -> f64 {
+        let bulk = self.bulk().nematic_order;
+        self.y_bar()
+            .iter()
+            .zip(&self.invariants)
+            .filter(|(_, i)| (i.nematic_order - bulk).abs() > 0.01 * bulk)
+            .map(|(y, _)| *y)
+            .fold(0.0, f64::max)
+    }
+
+    /// Position `ȳ` and value (rad) of the maximum of `θ` (NaN entries skipped).
+    pub fn theta_max(&self) -> (f64, f64) {
+        self.y_bar()
+            .iter()
+            .zip(&self.invariants)
+            .filter(|(_, i)| !i.theta.is_nan())
+            .map(|(y, i)| (*y, i.theta))
+            .fold(
+                (f64::NAN, f64::NEG_INFINITY),
+                |a, b| if b.1 > a.1 { b } else { a },
+            )
+    }
+
+    /// Index and value of the minimum of the ordering `ζ`.
+    pub fn ordering_min(&self) -> (usize, f64) {
+        self.invariants
+            .iter()
+            .map(|i| i.ordering)
+            .enumerate()
+            .fold((0, f64::INFINITY), |a, b| if b.1 < a.1 { b } else { a })
+    }
+
+    /// Largest departure of the pressure from the straight line through its
+    /// bed value and zero at the surface, relative to the bed value.
+    pub fn pressure_departure(&self) -> f64 {
+        let p = &self.solution.pressure;
+        self.y_bar()
+            .iter()
+            .zip(p)
+            .map(|(y, pi)| (pi - p[0] * (1.0 - y)).abs())
+            .fold(0.0, f64::max)
+            / p[0]
+    }
+
+    /// Surface velocity (m/s).
+    pub fn surface_velocity(&self) -> f64 {
+        *self.solution.velocity.last().expect("nodes")
+    }
+
+    /// Max-norm distance of the bed tensor from a given tensor.
+    pub fn bed_distance(&self, to: &SymTensor) -> f64 {
+        (self.solution.orientation[0].0 - to.0).amax()
+    }
+}
