@@ -175,7 +175,10 @@ impl ShearRheology {
         let limit = self.friction.limiting_friction();
         if mu >= limit {
             return Err(ShearDiagnosis::Runaway {
-                reason: RunawayReason::BeyondLimitingFriction { friction: mu, limit },
+                reason: RunawayReason::BeyondLimitingFriction {
+                    friction: mu,
+                    limit,
+                },
             });
         }
         let normal_den = 1.0 - mu * c;
@@ -280,7 +283,9 @@ impl ShearRheology {
                 }
                 if !converged {
                     return Err(ShearDiagnosis::Runaway {
-                        reason: RunawayReason::NormalDenominator(1.0 - self.friction.friction(k / q) * c),
+                        reason: RunawayReason::NormalDenominator(
+                            1.0 - self.friction.friction(k / q) * c,
+                        ),
                     });
                 }
                 q

@@ -29,8 +29,15 @@ impl Rng {
 
 fn paper_rheology() -> ShearRheology {
     ShearRheology {
-        friction: Friction::Power(PowerLaw { mu_s: 0.1, mu_1: 100.0, beta: 1.0 }),
-        anisotropy: Anisotropy { phi: 1.0, eta: -0.9 },
+        friction: Friction::Power(PowerLaw {
+            mu_s: 0.1,
+            mu_1: 100.0,
+            beta: 1.0,
+        }),
+        anisotropy: Anisotropy {
+            phi: 1.0,
+            eta: -0.9,
+        },
         diameter: 1.9e-3,
         solid_density: 2500.0,
     }
@@ -42,10 +49,17 @@ fn stress_matches_eq_3_2_written_by_indices() {
     for _ in 0..100 {
         let (a, d) = (rng.orientation(), rng.rate());
         let (p, mu) = (1.0 + rng.uniform().abs(), 0.3 + 0.2 * rng.uniform());
-        let an = Anisotropy { phi: 1.2, eta: -0.9 };
+        let an = Anisotropy {
+            phi: 1.2,
+            eta: -0.9,
+        };
         let s = stress(p, mu, &an, &d, &a);
         let am = a.to_matrix();
-        let mag = (0..3).flat_map(|i| (0..3).map(move |j| (i, j))).map(|(i, j)| d[(i, j)].powi(2)).sum::<f64>().sqrt();
+        let mag = (0..3)
+            .flat_map(|i| (0..3).map(move |j| (i, j)))
+            .map(|(i, j)| d[(i, j)].powi(2))
+            .sum::<f64>()
+            .sqrt();
         let db = d / mag;
         let mut db_a = 0.0;
         for i in 0..3 {
@@ -97,23 +111,45 @@ fn simple_shear_components_match_model_section_4() {
 #[test]
 fn friction_laws_invert_and_differentiate() {
     let laws = [
-        Friction::Power(PowerLaw { mu_s: 0.1, mu_1: 100.0, beta: 1.0 }),
-        Friction::Power(PowerLaw { mu_s: 0.38, mu_1: 0.6, beta: 0.7 }),
-        Friction::Jop(JopLaw { mu_s: 0.38, mu_2: 0.64, i_0: 0.279 }),
+        Friction::Power(PowerLaw {
+            mu_s: 0.1,
+            mu_1: 100.0,
+            beta: 1.0,
+        }),
+        Friction::Power(PowerLaw {
+            mu_s: 0.38,
+            mu_1: 0.6,
+            beta: 0.7,
+        }),
+        Friction::Jop(JopLaw {
+            mu_s: 0.38,
+            mu_2: 0.64,
+            i_0: 0.279,
+        }),
     ];
     for law in laws {
         for i in [1e-4, 1e-2, 0.3, 2.0] {
             let mu = law.friction(i);
             let (back, di) = law.inertia_number(mu).expect("inside the window");
-            assert!((back - i).abs() < 1e-12 * i.max(1.0), "{law:?}: {back} vs {i}");
+            assert!(
+                (back - i).abs() < 1e-12 * i.max(1.0),
+                "{law:?}: {back} vs {i}"
+            );
             let h = 1e-4 * i;
             let fd = (law.friction(i + h) - law.friction(i - h)) / (2.0 * h);
-            assert!((law.friction_slope(i) - fd).abs() < 1e-6 * fd.abs(), "{law:?} at I = {i}");
+            assert!(
+                (law.friction_slope(i) - fd).abs() < 1e-6 * fd.abs(),
+                "{law:?} at I = {i}"
+            );
             assert!((di * law.friction_slope(i) - 1.0).abs() < 1e-9);
         }
         assert!(law.inertia_number(law.static_friction()).is_none());
     }
-    let jop = Friction::Jop(JopLaw { mu_s: 0.38, mu_2: 0.64, i_0: 0.279 });
+    let jop = Friction::Jop(JopLaw {
+        mu_s: 0.38,
+        mu_2: 0.64,
+        i_0: 0.279,
+    });
     assert!(jop.inertia_number(0.64).is_none());
 }
 
@@ -124,14 +160,33 @@ fn friction_laws_invert_and_differentiate() {
 fn steady_inversion_balances_the_slope_and_agrees_with_the_pressure_closure() {
     let mut rng = Rng(23);
     let laws = [
-        Friction::Power(PowerLaw { mu_s: 0.1, mu_1: 100.0, beta: 1.0 }),
-        Friction::Power(PowerLaw { mu_s: 0.1, mu_1: 2.0, beta: 1.5 }),
-        Friction::Jop(JopLaw { mu_s: 0.1, mu_2: 3.0, i_0: 0.3 }),
+        Friction::Power(PowerLaw {
+            mu_s: 0.1,
+            mu_1: 100.0,
+            beta: 1.0,
+        }),
+        Friction::Power(PowerLaw {
+            mu_s: 0.1,
+            mu_1: 2.0,
+            beta: 1.5,
+        }),
+        Friction::Jop(JopLaw {
+            mu_s: 0.1,
+            mu_2: 3.0,
+            i_0: 0.3,
+        }),
     ];
     for friction in laws {
         // With η = −0.3 any admissible A demands μ ≤ tan 30°/(0.7/√2) = 1.17 < μ_2.
-        let anisotropy = Anisotropy { phi: 1.0, eta: -0.3 };
-        let r = ShearRheology { friction, anisotropy, ..paper_rheology() };
+        let anisotropy = Anisotropy {
+            phi: 1.0,
+            eta: -0.3,
+        };
+        let r = ShearRheology {
+            friction,
+            anisotropy,
+            ..paper_rheology()
+        };
         for _ in 0..30 {
             let a = rng.orientation();
             let (tan, load) = (30f64.to_radians().tan(), 50.0 * (1.0 + rng.uniform()));
@@ -145,8 +200,13 @@ fn steady_inversion_balances_the_slope_and_agrees_with_the_pressure_closure() {
             assert!((-sigma[(1, 1)] - load).abs() < 1e-10 * load);
             assert!((sigma[(0, 1)] / -sigma[(1, 1)] - tan).abs() < 1e-12);
             let (c, _) = r.normal_factor(FRAC_1_SQRT_2, &a);
-            let closure = r.pressure_closure(load, s.rate, c).expect("closure has a root");
-            assert!((closure.pressure - s.pressure).abs() < 1e-10 * s.pressure, "{friction:?}");
+            let closure = r
+                .pressure_closure(load, s.rate, c)
+                .expect("closure has a root");
+            assert!(
+                (closure.pressure - s.pressure).abs() < 1e-10 * s.pressure,
+                "{friction:?}"
+            );
         }
     }
 }
@@ -155,11 +215,22 @@ fn steady_inversion_balances_the_slope_and_agrees_with_the_pressure_closure() {
 fn analytic_gradients_match_finite_differences() {
     let mut rng = Rng(24);
     let laws = [
-        Friction::Power(PowerLaw { mu_s: 0.1, mu_1: 100.0, beta: 1.0 }),
-        Friction::Power(PowerLaw { mu_s: 0.1, mu_1: 2.0, beta: 1.5 }),
+        Friction::Power(PowerLaw {
+            mu_s: 0.1,
+            mu_1: 100.0,
+            beta: 1.0,
+        }),
+        Friction::Power(PowerLaw {
+            mu_s: 0.1,
+            mu_1: 2.0,
+            beta: 1.5,
+        }),
     ];
     for friction in laws {
-        let r = ShearRheology { friction, ..paper_rheology() };
+        let r = ShearRheology {
+            friction,
+            ..paper_rheology()
+        };
         let a = rng.orientation();
         let (tan, load) = (0.577, 80.0);
         let s = r.steady_shear(tan, load, &a).unwrap();
@@ -169,7 +240,10 @@ fn analytic_gradients_match_finite_differences() {
             let mut am = a;
             ap.0[k] += h;
             am.0[k] -= h;
-            let (sp, sm) = (r.steady_shear(tan, load, &ap).unwrap(), r.steady_shear(tan, load, &am).unwrap());
+            let (sp, sm) = (
+                r.steady_shear(tan, load, &ap).unwrap(),
+                r.steady_shear(tan, load, &am).unwrap(),
+            );
             let fd_rate = (sp.rate - sm.rate) / (2.0 * h);
             let fd_p = (sp.pressure - sm.pressure) / (2.0 * h);
             assert!((s.rate_gradient[k] - fd_rate).abs() < 1e-6 * s.rate.max(1.0));
@@ -184,7 +258,11 @@ fn analytic_gradients_match_finite_differences() {
         let dc = (r.pressure_closure(load, s.rate, c + h).unwrap().pressure
             - r.pressure_closure(load, s.rate, c - h).unwrap().pressure)
             / (2.0 * h);
-        assert!((cl.d_rate - dr).abs() < 1e-5 * dr.abs().max(1.0), "{} vs {dr}", cl.d_rate);
+        assert!(
+            (cl.d_rate - dr).abs() < 1e-5 * dr.abs().max(1.0),
+            "{} vs {dr}",
+            cl.d_rate
+        );
         assert!((cl.d_normal_factor - dc).abs() < 1e-5 * dc.abs().max(1.0));
     }
 }
@@ -196,7 +274,9 @@ fn gentle_slopes_are_static_and_steep_slopes_run_away() {
     // Isotropic grains with η = −0.9 demand μ = tan γ / (0.4/√2): static below
     // tan γ = 0.1 · 0.4/√2, i.e. γ < 1.62°.
     let threshold = (0.1f64 * 0.4 / 2f64.sqrt()).atan().to_degrees();
-    assert!(r.steady_friction((threshold + 0.01).to_radians().tan(), &a).is_ok());
+    assert!(r
+        .steady_friction((threshold + 0.01).to_radians().tan(), &a)
+        .is_ok());
     assert!(matches!(
         r.steady_friction((threshold - 0.01).to_radians().tan(), &a),
         Err(ShearDiagnosis::Static { .. })
@@ -205,11 +285,22 @@ fn gentle_slopes_are_static_and_steep_slopes_run_away() {
     let aligned = SymTensor::from_components([0.7, 0.45, -0.15, 0.0, 0.0, 0.0]);
     assert!(matches!(
         r.steady_friction(0.5, &aligned),
-        Err(ShearDiagnosis::Runaway { reason: RunawayReason::ShearDenominator(_) })
+        Err(ShearDiagnosis::Runaway {
+            reason: RunawayReason::ShearDenominator(_)
+        })
     ));
-    let jop = ShearRheology { friction: Friction::Jop(JopLaw { mu_s: 0.1, mu_2: 0.5, i_0: 0.3 }), ..r };
+    let jop = ShearRheology {
+        friction: Friction::Jop(JopLaw {
+            mu_s: 0.1,
+            mu_2: 0.5,
+            i_0: 0.3,
+        }),
+        ..r
+    };
     assert!(matches!(
         jop.steady_friction(60f64.to_radians().tan(), &a),
-        Err(ShearDiagnosis::Runaway { reason: RunawayReason::BeyondLimitingFriction { .. } })
+        Err(ShearDiagnosis::Runaway {
+            reason: RunawayReason::BeyondLimitingFriction { .. }
+        })
     ));
 }
