@@ -23,6 +23,8 @@ pub enum ScenarioError {
         field: String,
         /// serde's message, which ends with `at line L column C`.
         message: String,
+        /// The text is not JSON at all (a syntax error or an early end).
+        syntax: bool,
         /// Line of the error in the JSON text (1-based; 0 if unknown).
         line: usize,
         /// Column of the error in the JSON text (1-based; 0 if unknown).
@@ -70,6 +72,7 @@ impl ScenarioError {
         ScenarioError::Parse {
             field: field.to_owned(),
             message: err.to_string(),
+            syntax: err.is_syntax() || err.is_eof(),
             line: err.line(),
             column: err.column(),
         }
@@ -82,6 +85,9 @@ impl Display for ScenarioError {
             ScenarioError::Read { path, source } => {
                 write!(f, "cannot read scenario {}: {source}", path.display())
             }
+            ScenarioError::Parse {
+                message, syntax: true, ..
+            } => write!(f, "malformed scenario JSON: {message}"),
             ScenarioError::Parse { field, message, .. } if field == "." => {
                 write!(f, "invalid scenario JSON: {message}")
             }
