@@ -1,6 +1,6 @@
 //! The paper case from rest to steady state, compared with the steady solver.
 //!
-//! `cargo run --release -p transient --example paper -- [abar nubar cells rho eps rtol]`
+//! `cargo run --release -p transient --example from_rest -- [abar nubar cells rho eps rtol]`
 
 use model::Incline;
 use orientation::{GrainShape, Grid, SymTensor, WallCondition};

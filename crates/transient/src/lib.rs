@@ -359,8 +359,19 @@ pub fn run(
             Ok(r) => r,
             Err(e) => {
                 let t = solver.state().t;
-                if let Some(d) = sys.failure() {
-                    let y = solver.state().y.clone_as_vec();
+                let y = solver.state().y.clone_as_vec();
+                // The integrator gave up: a physical reason is either a
+                // failure of the pressure closure it ran into, or the absence
+                // of a steady flowing state for the current orientation (a
+                // static layer creeps in the regularised band |v'| ~ ε, whose
+                // kink the Newton iteration may not get through).
+                let diagnosis = sys.failure().or_else(|| {
+                    let mut v = vec![0.0; n + 1];
+                    let mut a = vec![SymTensor::isotropic(); n + 1];
+                    sys.layout().unpack(&y, &mut v, &mut a);
+                    problem.steady_face_shear(&a).err()
+                });
+                if let Some(d) = diagnosis {
                     let stats = stats_of(&solver, &ode, monitor_evaluations, nstates, wall);
                     return Ok((snapshot_of(t, &y), Ending::Diagnosis(d), stats));
                 }

@@ -338,6 +338,7 @@ impl<'p> System<'p> {
         for f in &w.faces {
             monitor.max_inertia = monitor.max_inertia.max(f.inertia);
         }
+        #[allow(clippy::needless_range_loop)] // i indexes nodes, faces i−1 and i, and the layout
         for i in 0..=n {
             if let Some(k) = self.layout.velocity[i] {
                 let right = if i < n { w.faces[i].stress } else { 0.0 };
@@ -428,6 +429,7 @@ impl<'p> System<'p> {
             da_prev = da_next;
         }
         let diffusion = p.orientation.alpha > 0.0;
+        #[allow(clippy::needless_range_loop)] // i indexes nodes, faces i−1 and i, and the layout
         for i in 0..=n {
             if let Some(k) = lay.velocity[i] {
                 let right = if i < n { d_stress[i] } else { 0.0 };

@@ -1,0 +1,411 @@
+//! Transient driver tests: end states against the steady solver, the
+//! convergence as ε → 0, admissibility over the history, the Jacobian
+//! pattern and the analytic Jacobian against finite differences.
+//!
+//! Run with `cargo test --release -p transient`.
+
+use model::Incline;
+use orientation::{GrainShape, Grid, SymTensor, WallCondition};
+use rheology::{Anisotropy, Friction, PowerLaw, ShearRheology};
+use std::ops::ControlFlow;
+use transient::system::System;
+use transient::{run, Ending, Snapshot, TransientOptions};
+
+const D: f64 = 1.9e-3;
+
+/// The paper's case (MODEL.md Sec. 8), built as in `crates/steady/examples/paper.rs`.
+fn incline(abar: f64, nubar: f64, cells: usize, rho: f64, eta: f64, slip: f64) -> Incline {
+    let h = 100.0 * D;
+    let rheology = ShearRheology {
+        friction: Friction::Power(PowerLaw {
+            mu_s: 0.1,
+            mu_1: 100.0,
+            beta: 1.0,
+        }),
+        anisotropy: Anisotropy { phi: 1.0, eta },
+        diameter: D,
+        solid_density: 2500.0,
+    };
+    Incline::new(
+        Grid::clustered(h, cells, 0.9).expect("valid grid"),
+        30f64.to_radians(),
+        9.81,
+        rho,
+        slip,
+        GrainShape {
+            lambda: 0.8,
+            psi: 0.25,
+        },
+        rheology,
+        abar * h * h,
+        WallCondition::jump_condition(nubar * h, SymTensor::flat_bed()),
+    )
+}
+
+fn paper(abar: f64, nubar: f64, cells: usize) -> Incline {
+    incline(abar, nubar, cells, 0.1, -0.9, 0.0)
+}
+
+fn options(rtol: f64, eps: f64) -> TransientOptions {
+    TransientOptions {
+        rtol,
+        atol: 1e-3 * rtol,
+        regularisation: eps,
+        ..Default::default()
+    }
+}
+
+/// Run to steady state, collecting every snapshot.
+fn run_to_steady(p: &Incline, o: &TransientOptions) -> (Snapshot, Vec<Snapshot>) {
+    let mut history = Vec::new();
+    let (fin, ending, stats) = run(p, None, o, &mut |s, _| {
+        history.push(s.clone());
+        ControlFlow::Continue(())
+    })
+    .expect("run succeeds");
+    assert_eq!(ending, Ending::Steady, "{stats:?}");
+    (fin, history)
+}
+
+/// Largest differences to the steady solution: velocity relative to its
+/// maximum, orientation absolute, pressure relative to its maximum.
+fn distance(p: &Incline, fin: &Snapshot) -> (f64, f64, f64) {
+    let st = steady::solve(p, &Default::default()).expect("steady solve");
+    let vmax = st.velocity.iter().cloned().fold(0.0, f64::max);
+    let pmax = st.pressure.iter().cloned().fold(0.0, f64::max);
+    let dv = fin
+        .velocity
+        .iter()
+        .zip(&st.velocity)
+        .map(|(a, b)| (a - b).abs())
+        .fold(0.0, f64::max);
+    let da = fin
+        .orientation
+        .iter()
+        .zip(&st.orientation)
+        .map(|(a, b)| (a.0 - b.0).amax())
+        .fold(0.0, f64::max);
+    let dp = fin
+        .pressure
+        .iter()
+        .zip(&st.pressure)
+        .map(|(a, b)| (a - b).abs())
+        .fold(0.0, f64::max);
+    (dv / vmax, da, dp / pmax)
+}
+
+/// End state vs `steady::solve`. The tolerance on `v` and `A` is tied to the
+/// integration: the steady test stops at a scaled rate of 1e-6 and the error
+/// control runs at `rtol`, the regularisation adds `O(ε²/D'²)` (≈ 1e-6 for
+/// ε = 1e-6 s⁻¹ and the smallest face rate ~1e-3 s⁻¹). The node pressures
+/// differ also by the node closure (a node rate averaged from the faces
+/// against the steady inversion at the node), an `O(Δ)` difference at the
+/// end nodes, hence the looser bound.
+fn check_against_steady(p: &Incline, rtol: f64, v_tol: f64, a_tol: f64, p_tol: f64) {
+    let o = options(rtol, 1e-6);
+    let (fin, _) = run_to_steady(p, &o);
+    let (dv, da, dp) = distance(p, &fin);
+    println!("|dv|/vmax = {dv:.3e}, |dA| = {da:.3e}, |dp|/pmax = {dp:.3e}");
+    assert!(dv < v_tol, "velocity differs by {dv:.3e} (relative)");
+    assert!(da < a_tol, "orientation differs by {da:.3e}");
+    assert!(dp < p_tol, "pressure differs by {dp:.3e} (relative)");
+}
+
+#[test]
+fn paper_case_reaches_the_steady_solution() {
+    check_against_steady(&paper(0.01, 0.05, 200), 1e-6, 1e-5, 1e-5, 1e-4);
+}
+
+#[test]
+fn dirichlet_bed_reaches_the_steady_solution() {
+    check_against_steady(&paper(0.01, 0.0, 100), 1e-6, 1e-5, 1e-5, 5e-4);
+}
+
+#[test]
+fn dense_case_reaches_the_steady_solution() {
+    check_against_steady(
+        &incline(0.01, 0.05, 100, 1500.0, -0.9, 0.0),
+        1e-6,
+        1e-5,
+        1e-5,
+        5e-4,
+    );
+}
+
+#[test]
+fn isotropic_bagnold_case_reaches_the_steady_solution() {
+    check_against_steady(
+        &incline(0.01, 0.05, 100, 0.1, 0.0, 0.0),
+        1e-6,
+        1e-5,
+        1e-5,
+        5e-4,
+    );
+}
+
+#[test]
+fn slip_case_reaches_the_steady_solution() {
+    // ν_t chosen so that the bed velocity is a fair share of the surface velocity.
+    let p = incline(0.01, 0.05, 100, 0.1, -0.9, 0.0);
+    let nu_t = 0.01 / p.steady_shear_stress(0.0);
+    check_against_steady(
+        &incline(0.01, 0.05, 100, 0.1, -0.9, nu_t),
+        1e-6,
+        1e-5,
+        1e-5,
+        5e-4,
+    );
+}
+
+/// The end state converges to the steady solver's as ε → 0 (MODEL.md Sec. 6),
+/// at the rate 2 expected of `|D|_ε = |D| (1 + O(ε²/|D|²))`.
+#[test]
+fn end_state_converges_to_steady_as_regularisation_vanishes() {
+    let p = paper(0.01, 0.05, 50);
+    let eps = [4e-4, 2e-4, 1e-4];
+    let errors: Vec<f64> = eps
+        .iter()
+        .map(|&e| {
+            let mut o = options(1e-8, e);
+            o.steady_tolerance = 1e-8;
+            let (fin, _) = run_to_steady(&p, &o);
+            distance(&p, &fin).1
+        })
+        .collect();
+    let rates: Vec<f64> = errors.windows(2).map(|w| (w[0] / w[1]).log2()).collect();
+    println!("ε = {eps:?}: max |dA| = {errors:?}, rates {rates:.2?}");
+    assert!(errors[2] < 1e-6);
+    for r in rates {
+        assert!((1.6..2.6).contains(&r), "rate {r:.2} is not ≈ 2");
+    }
+}
+
+/// `tr A = 1` to round-off and the smallest eigenvalue `≥ −1e-10` at every
+/// snapshot, and the out-of-plane components stay zero (MODEL.md Secs. 1–2).
+#[test]
+fn orientation_stays_admissible_over_the_history() {
+    let p = paper(0.01, 0.05, 100);
+    let (fin, history) = run_to_steady(&p, &options(1e-6, 1e-6));
+    assert!(history.len() > 30, "{} snapshots", history.len());
+    let mut worst_trace: f64 = 0.0;
+    let mut lowest: f64 = 1.0;
+    for s in history.iter().chain(std::iter::once(&fin)) {
+        for a in &s.orientation {
+            worst_trace = worst_trace.max((a.trace() - 1.0).abs());
+            let inv = orientation::invariants(a);
+            lowest = lowest.min(inv.eigenvalues[0]);
+            assert_eq!(a.0[4], 0.0);
+            assert_eq!(a.0[5], 0.0);
+        }
+    }
+    println!("max |tr A − 1| = {worst_trace:.3e}, smallest eigenvalue {lowest:.3e}");
+    assert!(worst_trace < 1e-9);
+    assert!(lowest >= -1e-10);
+}
+
+/// The pattern diffsol detects by pushing NaN through the product equals the
+/// analytic one, for a jump bed, a fixed (Dirichlet) bed, no diffusion and slip.
+#[test]
+fn detected_sparsity_equals_the_analytic_pattern() {
+    let cases = [
+        ("jump", paper(0.01, 0.05, 20)),
+        ("dirichlet", paper(0.01, 0.0, 20)),
+        ("no diffusion", paper(0.0, 0.05, 20)),
+        ("slip", incline(0.01, 0.05, 20, 0.1, -0.9, 1e-3)),
+    ];
+    for (name, p) in cases {
+        let sys = System::new(&p, 1e-6);
+        let analytic = sys.pattern();
+        let detected = transient::detected_pattern(&p, 1e-6);
+        // An independent count: per node pair, the blocks listed in the docs.
+        assert_eq!(detected, analytic, "{name}");
+        println!(
+            "{name}: {} unknowns, {} non-zeros",
+            sys.len(),
+            analytic.len()
+        );
+    }
+}
+
+/// A small deterministic generator, so the test needs no crates.
+struct Lcg(u64);
+impl Lcg {
+    fn next(&mut self) -> f64 {
+        self.0 = self
+            .0
+            .wrapping_mul(6364136223846793005)
+            .wrapping_add(1442695040888963407);
+        (self.0 >> 11) as f64 / (1u64 << 53) as f64
+    }
+}
+
+/// A random admissible state: increasing velocities with some faces sheared
+/// at about ε (the regularised region), and tensors `A = (1 − w) I/3 + w n⊗n`
+/// with random unit `n` (all six components non-zero).
+fn random_state(p: &Incline, sys: &System, eps: f64, rng: &mut Lcg) -> Vec<f64> {
+    let g = p.grid();
+    let n = g.cells();
+    let mut v = vec![0.0; n + 1];
+    for f in 0..n {
+        let rate = if rng.next() < 0.3 {
+            eps * (rng.next() - 0.5)
+        } else {
+            0.01 + 0.1 * rng.next()
+        };
+        v[f + 1] = v[f] + rate * g.widths()[f];
+    }
+    if p.slip > 0.0 {
+        for x in v.iter_mut() {
+            *x += 1e-3;
+        }
+    }
+    let a: Vec<SymTensor> = (0..=n)
+        .map(|_| {
+            let w = 0.8 * rng.next();
+            let mut d = [rng.next() - 0.5, rng.next() - 0.5, rng.next() - 0.5];
+            let len = (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]).sqrt();
+            d.iter_mut().for_each(|x| *x /= len);
+            let iso = (1.0 - w) / 3.0;
+            SymTensor::from_components([
+                iso + w * d[0] * d[0],
+                iso + w * d[1] * d[1],
+                iso + w * d[2] * d[2],
+                w * d[0] * d[1],
+                w * d[0] * d[2],
+                w * d[1] * d[2],
+            ])
+        })
+        .collect();
+    sys.layout().pack(&v, &a)
+}
+
+/// The analytic Jacobian (by products with unit vectors) against central
+/// differences of the right-hand side at random states.
+#[test]
+fn analytic_jacobian_matches_finite_differences() {
+    let eps = 1e-2;
+    let cases = [
+        ("jump", paper(0.01, 0.05, 12)),
+        ("dirichlet", paper(0.01, 0.0, 12)),
+        ("dense", incline(0.01, 0.05, 12, 1500.0, -0.9, 0.0)),
+        ("slip", incline(0.01, 0.05, 12, 0.1, -0.9, 1e-2)),
+    ];
+    let mut rng = Lcg(12345);
+    for (name, p) in cases {
+        let sys = System::new(&p, eps);
+        for _ in 0..3 {
+            let y = random_state(&p, &sys, eps, &mut rng);
+            let m = y.len();
+            let mut base = vec![0.0; m];
+            sys.rhs(&y, &mut base).expect("valid state");
+            let fmax = base.iter().map(|x| x.abs()).fold(0.0, f64::max);
+            let mut worst: f64 = 0.0;
+            for j in 0..m {
+                let mut e = vec![0.0; m];
+                e[j] = 1.0;
+                let mut col = vec![0.0; m];
+                sys.jac_mul(&y, &e, &mut col);
+                // Velocity entries are ~1e-3 m/s, tensor entries ~0.3; a step
+                // much below 1e-8 drowns in round-off of the stresses.
+                let h = 1e-6 * y[j].abs().max(1e-2);
+                let (mut yp, mut ym) = (y.clone(), y.clone());
+                yp[j] += h;
+                ym[j] -= h;
+                let (mut fp, mut fm) = (vec![0.0; m], vec![0.0; m]);
+                sys.rhs(&yp, &mut fp).expect("valid state");
+                sys.rhs(&ym, &mut fm).expect("valid state");
+                // Relative to the column's largest entry: entries far below
+                // it are at the level of the differencing noise.
+                let colmax = col.iter().map(|x| x.abs()).fold(1e-300, f64::max);
+                // Round-off of the difference quotient (a few ulps of the largest entry of F).
+                let noise = 4e-16 * fmax / h;
+                for i in 0..m {
+                    let fd = (fp[i] - fm[i]) / (2.0 * h);
+                    let rel = ((fd - col[i]).abs() - noise).max(0.0) / colmax;
+                    worst = worst.max(rel);
+                }
+            }
+            println!("{name}: worst relative difference {worst:.3e}");
+            assert!(worst < 1e-6, "{name}: {worst:.3e}");
+        }
+    }
+}
+
+/// Resuming from a snapshot continues to the same steady state.
+#[test]
+fn resume_from_snapshot_reaches_the_same_state() {
+    let p = paper(0.01, 0.05, 50);
+    let o = options(1e-6, 1e-6);
+    let mut mid = None;
+    let (fin, ending, _) = run(&p, None, &o, &mut |s, _| {
+        if s.time >= 10.0 && mid.is_none() {
+            mid = Some(s.clone());
+            ControlFlow::Break(())
+        } else {
+            ControlFlow::Continue(())
+        }
+    })
+    .expect("run");
+    assert_eq!(ending, Ending::Interrupted);
+    assert!(fin.time >= 10.0);
+    let mid = mid.expect("a snapshot after 10 s");
+    let (resumed, ending, _) =
+        run(&p, Some(mid), &o, &mut |_, _| ControlFlow::Continue(())).expect("run");
+    assert_eq!(ending, Ending::Steady);
+    let (full, _) = run_to_steady(&p, &o);
+    let da = resumed
+        .orientation
+        .iter()
+        .zip(&full.orientation)
+        .map(|(a, b)| (a.0 - b.0).amax())
+        .fold(0.0, f64::max);
+    assert!(da < 1e-5, "{da:.3e}");
+}
+
+/// A slope below the static friction does not flow: the steady diagnosis.
+#[test]
+fn static_layer_ends_with_the_diagnosis() {
+    let mut p = paper(0.01, 0.05, 30);
+    // μ demanded ≈ tan γ / S, S ≈ 0.3 for these tensors: tan γ = 0.02 is static.
+    p.slope = 0.02f64.atan();
+    let mut o = options(1e-6, 1e-6);
+    o.t_end = 1e6;
+    let (_, ending, _) = run(&p, None, &o, &mut |_, _| ControlFlow::Continue(())).expect("run");
+    match ending {
+        Ending::Diagnosis(d) => {
+            assert!(
+                matches!(d.diagnosis, rheology::ShearDiagnosis::Static { .. }),
+                "{d}"
+            )
+        }
+        other => panic!("expected the static diagnosis, got {other:?}"),
+    }
+}
+
+/// A friction law that saturates below the friction the slope demands: the
+/// layer accelerates without bound, and the run ends with the steady
+/// solver's runaway diagnosis.
+#[test]
+fn runaway_layer_ends_with_the_diagnosis() {
+    let mut p = paper(0.01, 0.05, 30);
+    p.rheology.friction = Friction::Jop(rheology::JopLaw {
+        mu_s: 0.1,
+        mu_2: 0.5,
+        i_0: 0.3,
+    });
+    let o = options(1e-6, 1e-6);
+    let (fin, ending, _) = run(&p, None, &o, &mut |_, _| ControlFlow::Continue(())).expect("run");
+    match ending {
+        Ending::Diagnosis(d) => assert!(
+            matches!(d.diagnosis, rheology::ShearDiagnosis::Runaway { .. }),
+            "{d}"
+        ),
+        other => panic!("expected the runaway diagnosis, got {other:?}"),
+    }
+    println!(
+        "runaway detected at t = {:.3e} s, surface velocity {:.3e} m/s",
+        fin.time,
+        fin.velocity.last().unwrap()
+    );
+    assert!(steady::solve(&p, &Default::default()).is_err());
+}
