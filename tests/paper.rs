@@ -8,6 +8,9 @@
 //! variants where the printed one shows them, and on the dense one alone
 //! where the printed effect is below 1e-3 of the quantity.
 
+// The sweep is a 3×3 table indexed by (ᾱ, ν̄); index loops read as the table does.
+#![allow(clippy::needless_range_loop)]
+
 use orientation::SymTensor;
 use rodflow_acceptance::{paper_scenario, solve, Solved, ALPHA_BARS, NU_BARS};
 use std::sync::OnceLock;

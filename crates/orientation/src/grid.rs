@@ -72,7 +72,7 @@ impl Grid {
         if nodes.len() < 3 {
             return Err(GridError::TooFewCells(nodes.len().saturating_sub(1)));
         }
-        if nodes[0] != 0.0 || nodes.windows(2).any(|w| !(w[1] > w[0])) {
+        if nodes[0] != 0.0 || nodes.windows(2).any(|w| w[1] <= w[0] || w[1].is_nan()) {
             return Err(GridError::NotIncreasing);
         }
         let n = nodes.len() - 1;

@@ -158,7 +158,7 @@ impl ShearRheology {
         let (s, ds) = self.shear_factor(FRAC_1_SQRT_2, a);
         let (c, dc) = self.normal_factor(FRAC_1_SQRT_2, a);
         let den = s + tan_slope * c;
-        if !(den > 0.0) {
+        if den <= 0.0 || den.is_nan() {
             return Err(ShearDiagnosis::Runaway {
                 reason: RunawayReason::ShearDenominator(den),
             });
@@ -182,7 +182,7 @@ impl ShearRheology {
             });
         }
         let normal_den = 1.0 - mu * c;
-        if !(normal_den > 0.0) {
+        if normal_den <= 0.0 || normal_den.is_nan() {
             return Err(ShearDiagnosis::Runaway {
                 reason: RunawayReason::NormalDenominator(normal_den),
             });
@@ -237,7 +237,7 @@ impl ShearRheology {
         c: f64,
     ) -> Result<PressureClosure, ShearDiagnosis> {
         let mu_s = self.friction.static_friction();
-        if !(1.0 - mu_s * c > 0.0) {
+        if 1.0 - mu_s * c <= 0.0 || c.is_nan() {
             return Err(ShearDiagnosis::Runaway {
                 reason: RunawayReason::NormalDenominator(1.0 - mu_s * c),
             });
@@ -271,7 +271,7 @@ impl ShearRheology {
                 let mut converged = false;
                 for _ in 0..100 {
                     let (val, dq, _, _) = g(q);
-                    if !(dq > 0.0) {
+                    if dq <= 0.0 || dq.is_nan() {
                         break;
                     }
                     let step = val / dq;
@@ -293,7 +293,7 @@ impl ShearRheology {
         };
         let (_, dgdq, mu, i) = g(q);
         let nd = 1.0 - mu * c;
-        if !(nd > 0.0 && dgdq > 0.0) {
+        if nd <= 0.0 || dgdq <= 0.0 || nd.is_nan() || dgdq.is_nan() {
             return Err(ShearDiagnosis::Runaway {
                 reason: RunawayReason::NormalDenominator(nd),
             });

@@ -246,9 +246,9 @@ impl Assembly {
             Some(&mut self.node_jac),
         );
         let n = a.len() - 1;
-        for i in 0..=n {
+        for (i, ai) in a.iter().enumerate() {
             if let Some(fixed) = self.fixed[i] {
-                self.residual[i] = a[i].0 - fixed.0;
+                self.residual[i] = ai.0 - fixed.0;
                 self.matrix
                     .set_row(i, Jac6::zeros(), Jac6::identity(), Jac6::zeros());
                 continue;
