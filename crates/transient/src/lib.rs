@@ -28,8 +28,10 @@
 //!
 //! # Steady state
 //!
-//! After every step the right-hand side `F(y)` is evaluated at the new state
-//! and the *scaled* time derivative is formed:
+//! After every step the *scaled* time derivative is formed (first from the
+//! BDF's derivative estimate; once that is below ten times the tolerance, and
+//! every [`MONITOR_EVERY`] steps, from the right-hand side `F(y)` evaluated
+//! at the new state, which alone decides the steady end):
 //! `r = max( max_i |dv_i/dt| / (g sin γ), max_i max_k |dA_i,k/dt| / D'_i )`
 //! with `D'_i ≥ ε` the node rate. `1/D'` is the local relaxation time of the
 //! orientation (its production, randomisation and diffusion are all
@@ -63,6 +65,10 @@ use orientation::SymTensor;
 use std::ops::ControlFlow;
 use std::time::{Duration, Instant};
 use system::{Monitor, System};
+
+/// The exact right-hand side (and the runaway check) is evaluated at least
+/// every this many steps; see [`run`].
+pub const MONITOR_EVERY: usize = 10;
 
 /// Settings of a transient run.
 #[derive(Clone, Debug, PartialEq)]
@@ -143,7 +149,9 @@ pub struct StepInfo {
     pub time: f64,
     /// Size of the next step (s).
     pub step_size: f64,
-    /// Scaled time derivative at the last step (see the crate documentation).
+    /// Scaled time derivative at the last step (see the crate documentation):
+    /// from `F(y)` where that was evaluated, else from the BDF's derivative
+    /// estimate.
     pub residual: f64,
     /// Velocity of the free surface at the last step (m/s).
     pub surface_velocity: f64,
@@ -383,18 +391,32 @@ pub fn run(
         let state = solver.state();
         let (t, h) = (state.t, state.h);
         let y = state.y.clone_as_vec();
-        monitor_evaluations += 1;
-        let monitor = sys.rhs(&y, &mut scratch).unwrap_or(Monitor {
-            residual: f64::INFINITY,
-            surface_velocity: f64::NAN,
-            max_inertia: f64::INFINITY,
-        });
+        let steps = solver.get_statistics().number_of_steps;
+        // Cheap screen with the BDF's own derivative estimate; the exact F(y)
+        // (which also gives the inertia numbers for the runaway check) only
+        // near the steady end and every MONITOR_EVERY steps.
+        let estimate = sys.scaled_rate(&y, &state.dy.clone_as_vec());
+        let monitor = if estimate < 10.0 * options.steady_tolerance || steps % MONITOR_EVERY == 0 {
+            monitor_evaluations += 1;
+            sys.rhs(&y, &mut scratch).unwrap_or(Monitor {
+                residual: f64::INFINITY,
+                surface_velocity: f64::NAN,
+                max_inertia: f64::INFINITY,
+            })
+        } else {
+            Monitor {
+                residual: estimate,
+                surface_velocity: y
+                    [sys.layout().velocity[n].expect("the surface velocity is free")],
+                max_inertia: 0.0,
+            }
+        };
         let info = StepInfo {
             time: t,
             step_size: h,
             residual: monitor.residual,
             surface_velocity: monitor.surface_velocity,
-            steps: solver.get_statistics().number_of_steps,
+            steps,
         };
         while next_snapshot < times.len() && times[next_snapshot] <= t {
             let ts = times[next_snapshot];

@@ -366,6 +366,38 @@ impl<'p> System<'p> {
         Some(monitor)
     }
 
+    /// The steady measure of [`Monitor::residual`] for a given time
+    /// derivative `dydt` at `y` (e.g. the integrator's own estimate), without
+    /// evaluating the rheology: only the face rates are needed for the scales.
+    pub fn scaled_rate(&self, y: &[f64], dydt: &[f64]) -> f64 {
+        let g = self.problem.grid();
+        let n = g.cells();
+        let lay = &self.layout;
+        let eps2 = self.epsilon * self.epsilon;
+        let v = |i: usize| lay.velocity[i].map_or(0.0, |k| y[k]);
+        let rate = |f: usize| {
+            let s = (v(f + 1) - v(f)) / g.widths()[f];
+            (0.5 * s * s + eps2).sqrt()
+        };
+        let mut r: f64 = 0.0;
+        for i in 0..=n {
+            if let Some(k) = lay.velocity[i] {
+                r = r.max(dydt[k].abs() / self.g_sin);
+            }
+            if let Some(k) = lay.orientation[i] {
+                let (wl, wr) = g.node_weights(i);
+                let rl = if i > 0 { rate(i - 1) } else { 0.0 };
+                let rr = if i < n { rate(i) } else { 0.0 };
+                let node_rate = (wl * rl + wr * rr).max(self.epsilon);
+                let da = dydt[k..k + NCOMP]
+                    .iter()
+                    .fold(0.0f64, |m, x| m.max(x.abs()));
+                r = r.max(da / node_rate);
+            }
+        }
+        r
+    }
+
     /// Fill the Jacobian cache at `y` if it is not already for `y`.
     fn ensure_jacobian(&self, y: &[f64]) -> bool {
         let mut cache = self.cache.borrow_mut();
