@@ -14,8 +14,11 @@ fn sweep(variant: &str) -> Vec<(f64, f64, Scenario)> {
     let mut out = Vec::new();
     for a in ALPHAS {
         for n in NUS {
-            let path = scenarios_dir().join(variant).join(format!("alpha-{a}_nu-{n}.json"));
-            let s = Scenario::from_path(&path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+            let path = scenarios_dir()
+                .join(variant)
+                .join(format!("alpha-{a}_nu-{n}.json"));
+            let s =
+                Scenario::from_path(&path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
             out.push((a.parse().unwrap(), n.parse().unwrap(), s));
         }
     }
@@ -32,11 +35,21 @@ fn check_paper_case(abar: f64, nubar: f64, s: &Scenario, density: f64) {
     assert_eq!((d.shape.lambda, d.shape.psi), (0.8, 0.25));
     assert_eq!(d.bed, orientation::SymTensor::flat_bed());
     assert_eq!(d.bulk_density_kg_m3, density);
-    assert_eq!((d.rheology.anisotropy.phi, d.rheology.anisotropy.eta), (1.0, -0.9));
-    assert_eq!((d.rheology.solid_density, d.rheology.diameter), (2500.0, 0.0019));
+    assert_eq!(
+        (d.rheology.anisotropy.phi, d.rheology.anisotropy.eta),
+        (1.0, -0.9)
+    );
+    assert_eq!(
+        (d.rheology.solid_density, d.rheology.diameter),
+        (2500.0, 0.0019)
+    );
     assert_eq!(
         d.rheology.friction,
-        rheology::Friction::Power(rheology::PowerLaw { mu_s: 0.1, mu_1: 100.0, beta: 1.0 })
+        rheology::Friction::Power(rheology::PowerLaw {
+            mu_s: 0.1,
+            mu_1: 100.0,
+            beta: 1.0
+        })
     );
     assert_eq!(d.slip_m_per_pa_s, 0.0);
     assert_eq!(s.incline().unwrap().grid().cells(), 400);
@@ -64,7 +77,10 @@ fn paper_dense_scenarios_parse_and_build() {
 fn bagnold_scenario_is_isotropic_power_law() {
     let s = Scenario::from_path(&scenarios_dir().join("bagnold.json")).unwrap();
     let d = s.derived().unwrap();
-    assert_eq!((d.rheology.anisotropy.eta, d.rheology.anisotropy.phi), (0.0, 1.0));
+    assert_eq!(
+        (d.rheology.anisotropy.eta, d.rheology.anisotropy.phi),
+        (0.0, 1.0)
+    );
     let rheology::Friction::Power(law) = d.rheology.friction else {
         panic!("power law expected");
     };

@@ -70,21 +70,37 @@ fn parse_error(text: &str, field: &str) -> String {
 
 #[test]
 fn message_names_field_value_and_range() {
-    let msg = rejects("/orientation/alpha_bar", json!(-0.01), "orientation.alpha_bar");
+    let msg = rejects(
+        "/orientation/alpha_bar",
+        json!(-0.01),
+        "orientation.alpha_bar",
+    );
     assert_eq!(msg, "orientation.alpha_bar = -0.01: must be >= 0");
 }
 
 #[test]
 fn height_positive_and_exactly_one_form() {
-    rejects("/geometry/height_diameters", json!(0), "geometry.height_diameters");
-    rejects("/geometry/height_diameters", json!(-5), "geometry.height_diameters");
+    rejects(
+        "/geometry/height_diameters",
+        json!(0),
+        "geometry.height_diameters",
+    );
+    rejects(
+        "/geometry/height_diameters",
+        json!(-5),
+        "geometry.height_diameters",
+    );
     let mut v = edited("/geometry/height_diameters", None);
     invalid(&v, "geometry.height_m");
     v["geometry"]["height_m"] = json!(0.0);
     invalid(&v, "geometry.height_m");
     v["geometry"]["height_m"] = json!(0.19);
     assert_eq!(parse(&v).unwrap().incline().unwrap().height(), 0.19);
-    let msg = rejects("/geometry/height_m", json!(0.19), "geometry.height_diameters");
+    let msg = rejects(
+        "/geometry/height_m",
+        json!(0.19),
+        "geometry.height_diameters",
+    );
     assert!(msg.contains("exactly one"), "{msg}");
 }
 
@@ -119,10 +135,26 @@ fn non_finite_numbers_rejected() {
 
 #[test]
 fn densities_positive_and_packing_at_most_one() {
-    rejects("/rheology/solid_density_kg_m3", json!(0), "rheology.solid_density_kg_m3");
-    rejects("/rheology/bulk_density_kg_m3", json!(-1), "rheology.bulk_density_kg_m3");
-    rejects("/rheology/bulk_density_kg_m3", json!(0), "rheology.bulk_density_kg_m3");
-    let msg = rejects("/rheology/bulk_density_kg_m3", json!(3000), "rheology.bulk_density_kg_m3");
+    rejects(
+        "/rheology/solid_density_kg_m3",
+        json!(0),
+        "rheology.solid_density_kg_m3",
+    );
+    rejects(
+        "/rheology/bulk_density_kg_m3",
+        json!(-1),
+        "rheology.bulk_density_kg_m3",
+    );
+    rejects(
+        "/rheology/bulk_density_kg_m3",
+        json!(0),
+        "rheology.bulk_density_kg_m3",
+    );
+    let msg = rejects(
+        "/rheology/bulk_density_kg_m3",
+        json!(3000),
+        "rheology.bulk_density_kg_m3",
+    );
     assert!(msg.contains("packing fraction"), "{msg}");
     rejects("/gravity_m_s2", json!(0), "gravity_m_s2");
 }
@@ -142,7 +174,11 @@ fn grain_lengths_positive_discs_allowed() {
     v["grains"]["length_m"] = json!(3.5 * 0.0019);
     let d = parse(&v).unwrap().derived().unwrap();
     assert!((d.shape_factor.unwrap() - 5.0 / 9.0).abs() < 1e-12);
-    assert!((d.shape.lambda - 0.798_646).abs() < 1e-6, "{}", d.shape.lambda);
+    assert!(
+        (d.shape.lambda - 0.798_646).abs() < 1e-6,
+        "{}",
+        d.shape.lambda
+    );
     assert!((d.shape.psi - 0.247_316).abs() < 1e-6, "{}", d.shape.psi);
     // Discs: l < d gives r_g < 0 and λ < 0.
     v["grains"]["length_m"] = json!(0.5 * 0.0019);
@@ -165,11 +201,30 @@ fn shape_coefficients_in_range_and_one_form() {
 
 #[test]
 fn power_law_coefficients() {
-    let msg = rejects("/rheology/friction/mu_1", json!(0), "rheology.friction.mu_1");
-    assert!(msg.contains("rate-independent") && msg.contains("not unique"), "{msg}");
-    rejects("/rheology/friction/mu_1", json!(-1), "rheology.friction.mu_1");
-    rejects("/rheology/friction/beta", json!(0), "rheology.friction.beta");
-    rejects("/rheology/friction/mu_s", json!(-0.1), "rheology.friction.mu_s");
+    let msg = rejects(
+        "/rheology/friction/mu_1",
+        json!(0),
+        "rheology.friction.mu_1",
+    );
+    assert!(
+        msg.contains("rate-independent") && msg.contains("not unique"),
+        "{msg}"
+    );
+    rejects(
+        "/rheology/friction/mu_1",
+        json!(-1),
+        "rheology.friction.mu_1",
+    );
+    rejects(
+        "/rheology/friction/beta",
+        json!(0),
+        "rheology.friction.beta",
+    );
+    rejects(
+        "/rheology/friction/mu_s",
+        json!(-0.1),
+        "rheology.friction.mu_s",
+    );
     rejects("/rheology/phi", json!(0), "rheology.phi");
     accepts("/rheology/eta", json!(0.5));
 }
@@ -196,14 +251,21 @@ fn jop_law_coefficients() {
 
 #[test]
 fn diffusion_and_jump_coefficients_non_negative_one_form() {
-    rejects("/orientation/nu_bar_s", json!(-0.01), "orientation.nu_bar_s");
+    rejects(
+        "/orientation/nu_bar_s",
+        json!(-0.01),
+        "orientation.nu_bar_s",
+    );
     accepts("/orientation/alpha_bar", json!(0));
     let mut v = edited("/orientation/alpha_bar", None);
     invalid(&v, "orientation.alpha_bar");
     v["orientation"]["alpha_m2"] = json!(-1e-6);
     invalid(&v, "orientation.alpha_m2");
     v["orientation"]["alpha_m2"] = json!(1e-4);
-    assert_eq!(parse(&v).unwrap().incline().unwrap().orientation.alpha, 1e-4);
+    assert_eq!(
+        parse(&v).unwrap().incline().unwrap().orientation.alpha,
+        1e-4
+    );
     rejects("/orientation/alpha_m2", json!(1e-4), "orientation.alpha_m2");
     let mut v = edited("/orientation/nu_bar_s", None);
     invalid(&v, "orientation.nu_bar_s");
@@ -217,14 +279,25 @@ fn bed_tensor_named_or_admissible() {
     let bed = |b: Value| edited("/orientation/bed", Some(b));
     let s = parse(&bed(json!("isotropic"))).unwrap();
     let expect = orientation::SymTensor::isotropic();
-    assert!(matches!(s.incline().unwrap().orientation.bed, WallCondition::Jump { wall, .. } if wall == expect));
+    assert!(
+        matches!(s.incline().unwrap().orientation.bed, WallCondition::Jump { wall, .. } if wall == expect)
+    );
     parse(&bed(json!({"xx": 0.6, "yy": 0.2, "zz": 0.2, "xy": 0.1}))).unwrap();
-    let msg = invalid(&bed(json!({"xx": 0.5, "yy": 0.5, "zz": 0.5})), "orientation.bed");
+    let msg = invalid(
+        &bed(json!({"xx": 0.5, "yy": 0.5, "zz": 0.5})),
+        "orientation.bed",
+    );
     assert!(msg.contains("trace"), "{msg}");
-    let msg = invalid(&bed(json!({"xx": 1.2, "yy": -0.2, "zz": 0.0})), "orientation.bed");
+    let msg = invalid(
+        &bed(json!({"xx": 1.2, "yy": -0.2, "zz": 0.0})),
+        "orientation.bed",
+    );
     assert!(msg.contains("semi-definite"), "{msg}");
     // Unit trace, non-negative diagonal, but an off-diagonal part too large.
-    let msg = invalid(&bed(json!({"xx": 0.5, "yy": 0.5, "zz": 0.0, "xy": 0.6})), "orientation.bed");
+    let msg = invalid(
+        &bed(json!({"xx": 0.5, "yy": 0.5, "zz": 0.0, "xy": 0.6})),
+        "orientation.bed",
+    );
     assert!(msg.contains("eigenvalue"), "{msg}");
     let text = bed(json!("rough")).to_string();
     let msg = parse_error(&text, "orientation.bed");
@@ -241,14 +314,34 @@ fn numerics_in_range_and_public() {
     invalid(&numerics(json!({"cells": 1})), "numerics.cells");
     invalid(&numerics(json!({"cells": 2_000_000})), "numerics.cells");
     invalid(&numerics(json!({"clustering": 1.5})), "numerics.clustering");
-    invalid(&numerics(json!({"clustering": -0.1})), "numerics.clustering");
-    invalid(&numerics(json!({"newton_tolerance": 0})), "numerics.newton_tolerance");
-    invalid(&numerics(json!({"max_newton_iterations": 0})), "numerics.max_newton_iterations");
-    parse_error(&numerics(json!({"cells": -3})).to_string(), "numerics.cells");
-    parse_error(&numerics(json!({"cells": 40.5})).to_string(), "numerics.cells");
+    invalid(
+        &numerics(json!({"clustering": -0.1})),
+        "numerics.clustering",
+    );
+    invalid(
+        &numerics(json!({"newton_tolerance": 0})),
+        "numerics.newton_tolerance",
+    );
+    invalid(
+        &numerics(json!({"max_newton_iterations": 0})),
+        "numerics.max_newton_iterations",
+    );
+    parse_error(
+        &numerics(json!({"cells": -3})).to_string(),
+        "numerics.cells",
+    );
+    parse_error(
+        &numerics(json!({"cells": 40.5})).to_string(),
+        "numerics.cells",
+    );
     let mut s = parse(&base()).unwrap();
     assert_eq!(
-        (s.numerics.cells, s.numerics.clustering, s.numerics.newton_tolerance, s.numerics.max_newton_iterations),
+        (
+            s.numerics.cells,
+            s.numerics.clustering,
+            s.numerics.newton_tolerance,
+            s.numerics.max_newton_iterations
+        ),
         (400, 0.9, 1e-10, 60)
     );
     assert_eq!(s.incline().unwrap().grid().cells(), 400);
@@ -262,12 +355,18 @@ fn numerics_in_range_and_public() {
 fn transient_settings_in_range_with_defaults() {
     let s = parse(&base()).unwrap();
     let t = &s.transient;
-    assert_eq!((t.rtol, t.atol, t.regularisation_per_s, t.t_end_s), (1e-6, 1e-9, 1e-6, 2000.0));
+    assert_eq!(
+        (t.rtol, t.atol, t.regularisation_per_s, t.t_end_s),
+        (1e-6, 1e-9, 1e-6, 2000.0)
+    );
     let transient = |t: Value| edited("/transient", Some(t));
     invalid(&transient(json!({"rtol": 0})), "transient.rtol");
     invalid(&transient(json!({"rtol": 1})), "transient.rtol");
     invalid(&transient(json!({"atol": 0})), "transient.atol");
-    invalid(&transient(json!({"regularisation_per_s": 0})), "transient.regularisation_per_s");
+    invalid(
+        &transient(json!({"regularisation_per_s": 0})),
+        "transient.regularisation_per_s",
+    );
     invalid(&transient(json!({"t_end_s": -1})), "transient.t_end_s");
     let s = parse(&transient(json!({"t_end_s": 10}))).unwrap();
     assert_eq!((s.transient.t_end_s, s.transient.rtol), (10.0, 1e-6));
@@ -275,25 +374,44 @@ fn transient_settings_in_range_with_defaults() {
 
 #[test]
 fn slip_and_output_path() {
-    rejects("/velocity/slip_m_per_pa_s", json!(-1e-3), "velocity.slip_m_per_pa_s");
-    assert_eq!(accepts("/velocity/slip_m_per_pa_s", json!(1e-3)).incline().unwrap().slip, 1e-3);
+    rejects(
+        "/velocity/slip_m_per_pa_s",
+        json!(-1e-3),
+        "velocity.slip_m_per_pa_s",
+    );
+    assert_eq!(
+        accepts("/velocity/slip_m_per_pa_s", json!(1e-3))
+            .incline()
+            .unwrap()
+            .slip,
+        1e-3
+    );
     let s = parse(&edited("/velocity", None)).unwrap();
     assert_eq!(s.velocity.slip_m_per_pa_s, 0.0);
     invalid(&edited("/output", Some(json!({"path": ""}))), "output.path");
     let s = parse(&edited("/output", Some(json!({"path": "out/run.h5"})))).unwrap();
-    assert_eq!(s.output.path.as_deref(), Some(std::path::Path::new("out/run.h5")));
+    assert_eq!(
+        s.output.path.as_deref(),
+        Some(std::path::Path::new("out/run.h5"))
+    );
 }
 
 #[test]
 fn malformed_unknown_missing_and_mistyped() {
-    let msg = parse_error(&PAPER[..PAPER.len() - 10], &field_of(&PAPER[..PAPER.len() - 10]));
+    let msg = parse_error(
+        &PAPER[..PAPER.len() - 10],
+        &field_of(&PAPER[..PAPER.len() - 10]),
+    );
     assert!(msg.contains("malformed"), "{msg}");
     match Scenario::from_json_str("{ \"geometry\": ") {
         Err(ScenarioError::Parse { line, column, .. }) => assert!(line >= 1 && column >= 1),
         other => panic!("{other:?}"),
     }
     parse_error(&format!("{PAPER} {{}}"), ".");
-    let msg = parse_error(&edited("/orientation/alpha", Some(json!(1))).to_string(), "orientation.alpha");
+    let msg = parse_error(
+        &edited("/orientation/alpha", Some(json!(1))).to_string(),
+        "orientation.alpha",
+    );
     assert!(msg.contains("unknown field `alpha`"), "{msg}");
     parse_error(&edited("/colour", Some(json!("red"))).to_string(), "colour");
     parse_error(
@@ -306,7 +424,10 @@ fn malformed_unknown_missing_and_mistyped() {
     );
     let msg = parse_error(&edited("/geometry/slope_deg", None).to_string(), "geometry");
     assert!(msg.contains("missing field `slope_deg`"), "{msg}");
-    parse_error(&edited("/geometry/slope_deg", Some(json!("30"))).to_string(), "geometry.slope_deg");
+    parse_error(
+        &edited("/geometry/slope_deg", Some(json!("30"))).to_string(),
+        "geometry.slope_deg",
+    );
     let e = Scenario::from_path(std::path::Path::new("/nonexistent/scenario.json")).unwrap_err();
     assert!(matches!(e, ScenarioError::Read { .. }));
 }
@@ -324,7 +445,10 @@ fn field_of(text: &str) -> String {
 fn to_json_is_canonical_and_round_trips() {
     let s = parse(&base()).unwrap();
     let text = s.to_json();
-    assert!(text.contains("\"cells\": 400") && text.contains("\"t_end_s\": 2000.0"), "{text}");
+    assert!(
+        text.contains("\"cells\": 400") && text.contains("\"t_end_s\": 2000.0"),
+        "{text}"
+    );
     let again = Scenario::from_json_str(&text).unwrap();
     assert_eq!(again, s);
     assert_eq!(again.to_json(), text);
@@ -337,12 +461,17 @@ fn incline_resolves_si_units() {
     let h = 100.0 * 0.0019;
     assert!((p.height() - h).abs() < 1e-15);
     assert!((p.orientation.alpha - 0.01 * h * h).abs() < 1e-18);
-    assert!(matches!(p.orientation.bed, WallCondition::Jump { nu, .. } if (nu - 0.05 * h).abs() < 1e-15));
+    assert!(
+        matches!(p.orientation.bed, WallCondition::Jump { nu, .. } if (nu - 0.05 * h).abs() < 1e-15)
+    );
     assert_eq!((p.gravity, p.bulk_density, p.slip), (9.81, 0.1, 0.0));
     assert_eq!(p.orientation.shape.lambda, 0.8);
     let s = accepts("/orientation/nu_bar_s", json!(0));
     let flat = orientation::SymTensor::flat_bed();
-    assert_eq!(s.incline().unwrap().orientation.bed, WallCondition::Fixed(flat));
+    assert_eq!(
+        s.incline().unwrap().orientation.bed,
+        WallCondition::Fixed(flat)
+    );
     let s = parse(&edited("/gravity_m_s2", None)).unwrap();
     assert_eq!(s.gravity_m_s2, model::STANDARD_GRAVITY);
 }

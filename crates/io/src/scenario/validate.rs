@@ -63,7 +63,15 @@ impl ScenarioError {
 
     /// From a serde_json error with the path where it happened.
     pub(crate) fn from_serde(err: serde_path_to_error::Error<serde_json::Error>) -> Self {
-        let field = err.path().to_string();
+        // serde_path_to_error writes `?` for a segment it could not name
+        // (e.g. where the text ends); keep the part that is known.
+        let path = err.path().to_string();
+        let known: Vec<&str> = path.split('.').take_while(|s| *s != "?").collect();
+        let field = if known.is_empty() || known == [""] {
+            ".".to_owned()
+        } else {
+            known.join(".")
+        };
         Self::from_json(&field, err.into_inner())
     }
 
@@ -86,13 +94,21 @@ impl Display for ScenarioError {
                 write!(f, "cannot read scenario {}: {source}", path.display())
             }
             ScenarioError::Parse {
-                message, syntax: true, ..
-            } => write!(f, "malformed scenario JSON: {message}"),
-            ScenarioError::Parse { field, message, .. } if field == "." => {
-                write!(f, "invalid scenario JSON: {message}")
-            }
-            ScenarioError::Parse { field, message, .. } => {
-                write!(f, "invalid scenario JSON in {field}: {message}")
+                field,
+                message,
+                syntax,
+                ..
+            } => {
+                let (what, place) = if *syntax {
+                    ("malformed", "near")
+                } else {
+                    ("invalid", "in")
+                };
+                if field == "." {
+                    write!(f, "{what} scenario JSON: {message}")
+                } else {
+                    write!(f, "{what} scenario JSON {place} {field}: {message}")
+                }
             }
             ScenarioError::Invalid { field, value, rule } => write!(f, "{field} = {value}: {rule}"),
         }
