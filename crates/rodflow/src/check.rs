@@ -138,3 +138,65 @@ fn print_window(d: &Derived, slope_deg: f64, bulk: &SymTensor) {
          and can narrow it)"
     );
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use rheology::{Anisotropy, Friction, JopLaw, PowerLaw};
+    use std::f64::consts::SQRT_2;
+
+    fn isotropic(friction: Friction) -> ShearRheology {
+        ShearRheology {
+            friction,
+            anisotropy: Anisotropy { phi: 1.0, eta: 0.0 },
+            diameter: 1e-3,
+            solid_density: 2500.0,
+        }
+    }
+
+    #[test]
+    fn isotropic_window_is_exact() {
+        // η = 0: μ = √2 tan γ, so the layer flows for tan γ > μ_s/√2 and,
+        // with a saturating law, for tan γ < μ_2/√2.
+        let a = SymTensor::isotropic();
+        let power = isotropic(Friction::Power(PowerLaw {
+            mu_s: 0.1,
+            mu_1: 100.0,
+            beta: 1.0,
+        }));
+        let (lo, hi) = flow_window(&power, &a).unwrap();
+        assert!((lo - (0.1 / SQRT_2).atan()).abs() < 1e-12, "{lo}");
+        assert_eq!(hi, std::f64::consts::FRAC_PI_2);
+        let jop = isotropic(Friction::Jop(JopLaw {
+            mu_s: 0.38,
+            mu_2: 0.64,
+            i_0: 0.28,
+        }));
+        let (lo, hi) = flow_window(&jop, &a).unwrap();
+        assert!((lo - (0.38 / SQRT_2).atan()).abs() < 1e-12, "{lo}");
+        assert!((hi - (0.64 / SQRT_2).atan()).abs() < 1e-12, "{hi}");
+        assert_eq!(regime(&jop, 0.5 * (lo + hi), &a), Regime::Flowing);
+        assert_eq!(regime(&jop, 0.9 * lo, &a), Regime::Static);
+        assert_eq!(regime(&jop, 1.1 * hi, &a), Regime::Runaway);
+    }
+
+    #[test]
+    fn no_window_when_no_friction_balances_gravity() {
+        // η (A_xx + A_yy) < −1 with A_xy = 0: S < 0 and c = 0, so no slope
+        // has a steady state.
+        let never = ShearRheology {
+            anisotropy: Anisotropy {
+                phi: 1.0,
+                eta: -2.0,
+            },
+            ..isotropic(Friction::Power(PowerLaw {
+                mu_s: 0.1,
+                mu_1: 100.0,
+                beta: 1.0,
+            }))
+        };
+        let a = SymTensor::from_components([0.6, 0.3, 0.1, 0.0, 0.0, 0.0]);
+        assert_eq!(flow_window(&never, &a), None);
+        assert_eq!(regime(&never, 0.5, &a), Regime::Runaway);
+    }
+}

@@ -4,6 +4,7 @@ use crate::{load, Failure};
 use model::{Incline, LocatedDiagnosis};
 use orientation::invariants;
 use rheology::ShearDiagnosis;
+use rodflow_io::scenario::Numerics;
 use rodflow_io::{write_steady, OutputError, Scenario, SteadyProfiles};
 use std::path::{Path, PathBuf};
 use std::time::Instant;
@@ -30,7 +31,8 @@ pub fn run(
         max_iterations: scenario.numerics.max_newton_iterations,
     };
     let start = Instant::now();
-    let solution = steady::solve(&problem, &options).map_err(|e| explain(&e, &problem))?;
+    let solution =
+        steady::solve(&problem, &options).map_err(|e| explain(&e, &problem, &scenario.numerics))?;
     let elapsed_ms = start.elapsed().as_secs_f64() * 1e3;
     let profiles = profiles(&problem, &solution);
     write_steady(&out, &scenario.to_json(), &profiles, force)
@@ -58,9 +60,14 @@ fn output_path(scenario_path: &Path, output: Option<PathBuf>, scenario: &Scenari
 }
 
 /// The solver's failure as a user-facing message and exit code.
-fn explain(error: &SteadyError, problem: &Incline) -> Failure {
+fn explain(error: &SteadyError, problem: &Incline, numerics: &Numerics) -> Failure {
     match error {
         SteadyError::Diagnosis(located) => Failure::Diagnosis(diagnosis_sentence(located, problem)),
+        SteadyError::NotConverged { .. } => Failure::Other(format!(
+            "steady solve failed: {error}; raising numerics.max_newton_iterations \
+             (now {}) or numerics.cells (now {}) may help",
+            numerics.max_newton_iterations, numerics.cells
+        )),
         other => Failure::Other(format!("steady solve failed: {other}")),
     }
 }
