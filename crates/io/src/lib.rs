@@ -5,6 +5,8 @@
 //! the problem is solved: the binary converts solver results into the plain
 //! structs of [`output`].
 
+#![warn(missing_docs)]
+
 pub mod output;
 pub mod scenario;
 
