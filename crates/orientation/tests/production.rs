@@ -142,28 +142,22 @@ fn shape_functions_give_the_papers_rounded_values_for_l_over_d_3_5() {
 }
 
 #[test]
-fn homogeneous_equilibrium_is_a_fixed_point_reached_by_time_integration() {
-    // Independent method: integrate dA/dt = P(A, L) with classical RK4 from I/3.
+fn homogeneous_equilibrium_is_an_admissible_fixed_point() {
+    // (The steady solver's tests check it against RK4 time integration.)
     let shape = GrainShape {
         lambda: 0.8,
         psi: 0.25,
     };
     let l = unit_simple_shear();
     let eq = homogeneous_equilibrium(&l, &shape).expect("equilibrium exists in simple shear");
-    let f = |a: &Sym6| production(&SymTensor(*a), &l, &shape).0;
-    let mut a = SymTensor::isotropic().0;
-    let dt = 0.01;
-    for _ in 0..20_000 {
-        let k1 = f(&a);
-        let k2 = f(&(a + k1 * (dt / 2.0)));
-        let k3 = f(&(a + k2 * (dt / 2.0)));
-        let k4 = f(&(a + k3 * dt));
-        a += (k1 + k2 * 2.0 + k3 * 2.0 + k4) * (dt / 6.0);
-    }
-    assert!((a - eq.0).amax() < 1e-10, "RK4 {a:?} vs Newton {:?}", eq.0);
+    assert!(production(&eq, &l, &shape).0.amax() < 1e-15);
     assert!((eq.trace() - 1.0).abs() < 1e-14);
-    assert_eq!(eq.0[4], 0.0);
-    assert_eq!(eq.0[5], 0.0);
+    assert!(invariants(&eq).eigenvalues[0] > 0.0);
+    assert_eq!((eq.0[4], eq.0[5]), (0.0, 0.0));
+    // Spheres (λ = 0) stay isotropic.
+    let sphere = GrainShape::from_shape_factor(0.0);
+    let iso = homogeneous_equilibrium(&l, &sphere).unwrap();
+    assert!((iso.0 - SymTensor::isotropic().0).amax() < 1e-15);
 }
 
 #[test]

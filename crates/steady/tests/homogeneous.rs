@@ -1,25 +1,14 @@
 //! The steady solver without diffusion: the homogeneous model at every height.
 
-mod common;
+use orientation::{production, unit_simple_shear, Sym6, SymTensor};
+use rodflow_io::scenario::Scenario;
+use std::path::Path;
 
-use common::Case;
-use orientation::{
-    homogeneous_equilibrium, production, unit_simple_shear, GrainShape, Sym6, SymTensor,
-};
-
-fn solve(case: &Case) -> steady::SteadySolution {
-    steady::solve(&case.build(), &Default::default()).expect("steady flow exists")
-}
-
-#[test]
-fn without_diffusion_every_height_takes_the_homogeneous_equilibrium() {
-    // Reference by a different method: RK4 in time from I/3 of dA/dt = P(A, i⊗j).
-    let shape = GrainShape {
-        lambda: 0.8,
-        psi: 0.25,
-    };
+/// The fixed point of `dA/dt = P(A, i⊗j)` by classical RK4 in time from `I/3`:
+/// a method independent of the solver's Newton iterations.
+fn equilibrium_by_time_integration(shape: &orientation::GrainShape) -> Sym6 {
     let l = unit_simple_shear();
-    let f = |a: &Sym6| production(&SymTensor(*a), &l, &shape).0;
+    let f = |a: &Sym6| production(&SymTensor(*a), &l, shape).0;
     let mut a = SymTensor::isotropic().0;
     let dt = 0.01;
     for _ in 0..20_000 {
@@ -29,11 +18,30 @@ fn without_diffusion_every_height_takes_the_homogeneous_equilibrium() {
         let k4 = f(&(a + k3 * dt));
         a += (k1 + k2 * 2.0 + k3 * 2.0 + k4) * (dt / 6.0);
     }
+    // Converged in time: the production vanishes there.
+    assert!(f(&a).amax() < 1e-13);
+    a
+}
+
+#[test]
+fn without_diffusion_every_height_takes_the_homogeneous_equilibrium() {
+    let path =
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenarios/paper/alpha-0.01_nu-0.05.json");
+    let mut scenario = Scenario::from_path(&path).expect("shipped scenario");
+    scenario.orientation.alpha_bar = Some(0.0);
+    scenario.numerics.cells = 100;
     for nu_bar in [0.0, 0.05] {
-        let s = solve(&Case::paper(0.0, nu_bar, 100));
+        scenario.orientation.nu_bar_s = Some(nu_bar);
+        let problem = scenario.incline().unwrap();
+        let reference = equilibrium_by_time_integration(&problem.orientation.shape);
+        let s = steady::solve(&problem, &Default::default()).expect("flows");
+        // No boundary layer: the bed takes the bulk state too, whatever ν̄.
         for ai in &s.orientation {
-            assert!((ai.0 - a).amax() < 1e-10, "{:?} vs {a:?}", ai.0);
+            assert!(
+                (ai.0 - reference).amax() < 1e-10,
+                "{:?} vs {reference:?}",
+                ai.0
+            );
         }
     }
-    assert!((homogeneous_equilibrium(&l, &shape).unwrap().0 - a).amax() < 1e-10);
 }
