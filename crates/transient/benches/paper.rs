@@ -2,7 +2,7 @@
 //! from rest to steady state. Prints the median wall time over the runs and
 //! the work counters of one run.
 //!
-//! `cargo bench -p transient --bench paper [-- runs]`
+//! `cargo bench -p transient --bench paper [-- runs] [--baseline]`
 
 use model::Incline;
 use orientation::{GrainShape, Grid, SymTensor, WallCondition};
@@ -42,22 +42,21 @@ pub fn paper(cells: usize) -> Incline {
     )
 }
 
-fn main() {
-    let runs: usize = std::env::args()
-        .skip(1)
-        .find_map(|a| a.parse().ok())
-        .unwrap_or(11);
-    let problem = paper(200);
-    let options = transient::TransientOptions {
-        rtol: 1e-6,
-        ..Default::default()
-    };
+/// Median wall time and the work counters of `runs` runs with `options`.
+fn measure(
+    problem: &Incline,
+    options: &transient::TransientOptions,
+    runs: usize,
+) -> (Duration, f64, transient::RunStats, Vec<Duration>) {
     let mut times: Vec<Duration> = Vec::new();
     let mut last = None;
     for _ in 0..runs {
-        let (snapshot, ending, stats) = transient::run(&problem, None, &options, &mut |_, _| {
-            ControlFlow::Continue(())
-        })
+        let (snapshot, ending, stats) = transient::run(
+            problem,
+            None,
+            options,
+            &mut |_: &transient::Snapshot, _: &transient::StepInfo| ControlFlow::Continue(()),
+        )
         .expect("run succeeds");
         assert_eq!(ending, transient::Ending::Steady);
         times.push(stats.wall_time);
@@ -65,11 +64,44 @@ fn main() {
     }
     times.sort();
     let (t_final, stats) = last.expect("at least one run");
+    (times[runs / 2], t_final, stats, times)
+}
+
+fn main() {
+    let args: Vec<String> = std::env::args().skip(1).collect();
+    let runs: usize = args
+        .iter()
+        .find_map(|a| a.parse().ok())
+        .unwrap_or(11)
+        .max(1);
+    // `--baseline`: also time faer's sparse LU (the previous default) in the same process.
+    let baseline = args.iter().any(|a| a == "--baseline");
+    let problem = paper(200);
+    let options = transient::TransientOptions {
+        rtol: 1e-6,
+        ..Default::default()
+    };
+    let (median, t_final, stats, times) = measure(&problem, &options, runs);
     println!(
-        "paper case, 200 cells, rtol 1e-6: median {:.2} ms over {runs} runs (min {:.2}, max {:.2}); steady at t = {t_final:.1} s",
-        times[runs / 2].as_secs_f64() * 1e3,
+        "paper case, 200 cells, rtol 1e-6, {:?}: median {:.2} ms over {runs} runs (min {:.2}, max {:.2}); steady at t = {t_final:.1} s",
+        options.linear_solver,
+        median.as_secs_f64() * 1e3,
         times[0].as_secs_f64() * 1e3,
         times[runs - 1].as_secs_f64() * 1e3,
     );
     println!("{stats:#?}");
+    if baseline {
+        let faer = transient::TransientOptions {
+            linear_solver: transient::LinearSolverKind::FaerSparseLu,
+            ..options.clone()
+        };
+        let (base, _, base_stats, _) = measure(&problem, &faer, runs);
+        println!(
+            "baseline FaerSparseLu: median {:.2} ms ({} steps, {} factorisations); ratio {:.2}",
+            base.as_secs_f64() * 1e3,
+            base_stats.steps,
+            base_stats.factorisations,
+            base.as_secs_f64() / median.as_secs_f64()
+        );
+    }
 }

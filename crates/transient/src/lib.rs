@@ -54,12 +54,16 @@
 //! pressure closure itself (no positive pressure carries the overburden) that
 //! makes the integrator give up ends the same way, with that diagnosis.
 
+pub mod block;
+mod equations;
 pub mod system;
 
+use block::BlockTridiagonalLu;
 use diffsol::{
     FaerSparseLU, FaerSparseMat, OdeBuilder, OdeEquations, OdeSolverMethod, OdeSolverStopReason,
-    Op, Vector,
+    Op, Vector, VectorCommon,
 };
+use equations::Equations;
 use model::{Incline, LocatedDiagnosis};
 use orientation::SymTensor;
 use std::ops::ControlFlow;
@@ -94,6 +98,25 @@ pub struct TransientOptions {
     /// Cap on the number of BDF steps (diffsol's default of 5000 is far too
     /// small for a run to steady state).
     pub max_steps: usize,
+    /// The linear solver of the Newton iteration.
+    pub linear_solver: LinearSolverKind,
+}
+
+/// Which linear solver factorises the BDF iteration matrix `I − hγJ`.
+///
+/// Both solve exactly (to round-off) and give the same end state; the
+/// default [`LinearSolverKind::Banded`] is several times faster because the
+/// matrix is block tridiagonal (see [`block`]), where faer's general sparse
+/// LU pays for a fill-reducing ordering, a dynamic pivot search and indirect
+/// addressing on a matrix that needs none of them.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum LinearSolverKind {
+    /// faer's general sparse LU ([`diffsol::FaerSparseLU`]).
+    FaerSparseLu,
+    /// The block-tridiagonal LU of [`block::BlockTridiagonalLu`] (blocks of
+    /// one node's unknowns, partial pivoting within a block).
+    #[default]
+    Banded,
 }
 
 impl Default for TransientOptions {
@@ -107,6 +130,7 @@ impl Default for TransientOptions {
             snapshot_times: Vec::new(),
             runaway_inertia: 1.0,
             max_steps: 1_000_000,
+            linear_solver: LinearSolverKind::default(),
         }
     }
 }
@@ -271,18 +295,70 @@ fn check_options(options: &TransientOptions) -> Result<(), TransientError> {
     Ok(())
 }
 
-/// Integrate from `initial` (or from rest, [`rest_state`]) until the steady
-/// state, `t_end`, a diagnosis or an interrupt by the sink.
+/// What the driver reports while it runs.
 ///
-/// `sink` is called with the snapshot at each snapshot time passed (see
-/// [`TransientOptions::snapshot_times`]) and may return
-/// `ControlFlow::Break(())` to stop the run ([`Ending::Interrupted`]). The
-/// final state is returned with the ending and the work counters.
+/// Any closure `FnMut(&Snapshot, &StepInfo) -> ControlFlow<()>` is an
+/// observer of the snapshots only.
+pub trait Observer {
+    /// At each requested snapshot time (and the final state). Break stops the
+    /// run ([`Ending::Interrupted`]).
+    ///
+    /// The final state of every run (steady, `t_end`, interrupted or
+    /// diagnosis) is delivered here exactly once, last, so that a writer that
+    /// appends snapshots ends with the end state; when the last requested
+    /// snapshot time is the final time itself (e.g. `t_end`) that snapshot is
+    /// the final one and is not repeated. The return value of the final call
+    /// is ignored (the run is over).
+    fn snapshot(&mut self, snapshot: &Snapshot, info: &StepInfo) -> ControlFlow<()>;
+
+    /// After every accepted step, with the node fields at the step's end.
+    /// Break stops the run ([`Ending::Interrupted`]).
+    ///
+    /// Called only when [`Observer::wants_steps`] returns true: an observer
+    /// that implements `step` must also implement `wants_steps`.
+    fn step(&mut self, _state: &StepState<'_>, _info: &StepInfo) -> ControlFlow<()> {
+        ControlFlow::Continue(())
+    }
+
+    /// Whether [`Observer::step`] is to be called. The default (false) keeps
+    /// the per-step cost of observing nil: the node fields of a step are only
+    /// unpacked from the state vector for an observer that wants them.
+    fn wants_steps(&self) -> bool {
+        false
+    }
+}
+
+impl<F: FnMut(&Snapshot, &StepInfo) -> ControlFlow<()>> Observer for F {
+    fn snapshot(&mut self, snapshot: &Snapshot, info: &StepInfo) -> ControlFlow<()> {
+        self(snapshot, info)
+    }
+}
+
+/// Node fields at the end of a step, borrowed from the driver's buffers (no
+/// allocation per step).
+#[derive(Clone, Copy, Debug)]
+pub struct StepState<'a> {
+    /// Time at the end of the step (s).
+    pub time: f64,
+    /// Velocity at the nodes (m/s), bed included.
+    pub velocity: &'a [f64],
+    /// Orientation at the nodes.
+    pub orientation: &'a [SymTensor],
+}
+
+/// Integrate from `initial` (or from rest, [`rest_state`]) until the steady
+/// state, `t_end`, a diagnosis or an interrupt by the observer.
+///
+/// The observer receives the snapshot at each snapshot time passed (see
+/// [`TransientOptions::snapshot_times`]), the node fields after every step if
+/// it wants them, and the final state (see [`Observer`]); a Break from either
+/// stops the run ([`Ending::Interrupted`]). The final state is returned with
+/// the ending and the work counters.
 pub fn run(
     problem: &Incline,
     initial: Option<Snapshot>,
     options: &TransientOptions,
-    sink: &mut dyn FnMut(&Snapshot, &StepInfo) -> ControlFlow<()>,
+    observer: &mut dyn Observer,
 ) -> Result<(Snapshot, Ending, RunStats), TransientError> {
     let wall = Instant::now();
     check_options(options)?;
@@ -304,7 +380,6 @@ pub fn run(
     }
     let sys = System::new(problem, options.regularisation);
     let y0 = sys.layout().pack(&initial.velocity, &initial.orientation);
-    let nstates = y0.len();
     let t0 = initial.time;
 
     let mut ode = OdeBuilder::<FaerSparseMat<f64>>::new()
@@ -312,46 +387,63 @@ pub fn run(
         .h0(1e-6)
         .rtol(options.rtol)
         .atol([options.atol])
-        .rhs_implicit(
-            |x, _p, _t, y| {
-                sys.rhs(x, y);
-            },
-            |x, _p, _t, v, y| sys.jac_mul(x, v, y),
-        )
-        .init(|_p, _t, y| y.copy_from_slice(&y0), nstates)
-        .build()
-        .map_err(|e| TransientError::Solver {
-            time: t0,
-            message: e.to_string(),
-        })?;
+        .build_from_eqn(Equations::new(&sys, y0))
+        .map_err(|e| solver_error(t0, e))?;
     ode.ode_options.max_number_timesteps = options.max_steps;
-    let solver_error = |time: f64, e: diffsol::DiffsolError| TransientError::Solver {
+    let driver = Driver {
+        problem,
+        options,
+        sys: &sys,
+        wall,
+    };
+    match options.linear_solver {
+        LinearSolverKind::Banded => driver.drive(
+            ode.bdf::<BlockTridiagonalLu>()
+                .map_err(|e| solver_error(t0, e))?,
+            &ode,
+            observer,
+        ),
+        LinearSolverKind::FaerSparseLu => driver.drive(
+            ode.bdf::<FaerSparseLU<f64>>()
+                .map_err(|e| solver_error(t0, e))?,
+            &ode,
+            observer,
+        ),
+    }
+}
+
+fn solver_error(time: f64, e: diffsol::DiffsolError) -> TransientError {
+    TransientError::Solver {
         time,
         message: e.to_string(),
-    };
-    let mut solver = ode
-        .bdf::<FaerSparseLU<f64>>()
-        .map_err(|e| solver_error(t0, e))?;
-    solver
-        .set_stop_time(options.t_end)
-        .map_err(|e| solver_error(t0, e))?;
+    }
+}
 
-    let mut times = if options.snapshot_times.is_empty() {
-        default_snapshot_times(options.t_end)
-    } else {
-        options.snapshot_times.clone()
-    };
-    times.retain(|&t| t > t0 && t <= options.t_end);
-    times.sort_by(f64::total_cmp);
-    let mut next_snapshot = 0;
+/// The slice of a (single-batch) diffsol vector.
+fn slice_of(v: &diffsol::FaerVec<f64>) -> &[f64] {
+    v.inner()
+        .col(0)
+        .try_as_col_major()
+        .expect("a vector is contiguous")
+        .as_slice()
+}
 
-    let mut scratch = vec![0.0; nstates];
-    let mut monitor_evaluations = 0;
-    let snapshot_of = |time: f64, y: &[f64]| -> Snapshot {
+/// What the step loop needs besides the solver.
+struct Driver<'r, 's, 'p> {
+    problem: &'p Incline,
+    options: &'r TransientOptions,
+    sys: &'s System<'p>,
+    wall: Instant,
+}
+
+impl Driver<'_, '_, '_> {
+    fn snapshot_of(&self, time: f64, y: &[f64]) -> Snapshot {
+        let n = self.problem.grid().cells();
         let mut velocity = vec![0.0; n + 1];
         let mut orientation = vec![SymTensor::isotropic(); n + 1];
-        sys.layout().unpack(y, &mut velocity, &mut orientation);
-        let pressure = sys
+        self.sys.layout().unpack(y, &mut velocity, &mut orientation);
+        let pressure = self
+            .sys
             .node_pressure(y)
             .unwrap_or_else(|_| vec![f64::NAN; n + 1]);
         Snapshot {
@@ -360,104 +452,168 @@ pub fn run(
             pressure,
             orientation,
         }
-    };
+    }
 
-    let ending = loop {
-        let reason = match solver.step() {
-            Ok(r) => r,
-            Err(e) => {
-                let t = solver.state().t;
-                let y = solver.state().y.clone_as_vec();
-                // The integrator gave up: a physical reason is either a
-                // failure of the pressure closure it ran into, or the absence
-                // of a steady flowing state for the current orientation (a
-                // static layer creeps in the regularised band |v'| ~ ε, whose
-                // kink the Newton iteration may not get through).
-                let diagnosis = sys.failure().or_else(|| {
-                    let mut v = vec![0.0; n + 1];
-                    let mut a = vec![SymTensor::isotropic(); n + 1];
-                    sys.layout().unpack(&y, &mut v, &mut a);
-                    problem.steady_face_shear(&a).err()
-                });
-                if let Some(d) = diagnosis {
-                    let stats = stats_of(&solver, &ode, monitor_evaluations, nstates, wall);
-                    return Ok((snapshot_of(t, &y), Ending::Diagnosis(d), stats));
-                }
-                return Err(solver_error(t, e));
-            }
-        };
-        // Failures of rejected trial states do not matter once a step is accepted.
-        sys.clear_failure();
-        let state = solver.state();
-        let (t, h) = (state.t, state.h);
-        let y = state.y.clone_as_vec();
-        let steps = solver.get_statistics().number_of_steps;
-        // Cheap screen with the BDF's own derivative estimate; the exact F(y)
-        // (which also gives the inertia numbers for the runaway check) only
-        // near the steady end and every MONITOR_EVERY steps.
-        let estimate = sys.scaled_rate(&y, &state.dy.clone_as_vec());
-        let monitor = if estimate < 10.0 * options.steady_tolerance || steps % MONITOR_EVERY == 0 {
-            monitor_evaluations += 1;
-            sys.rhs(&y, &mut scratch).unwrap_or(Monitor {
-                residual: f64::INFINITY,
-                surface_velocity: f64::NAN,
-                max_inertia: f64::INFINITY,
-            })
+    fn orientation_of(&self, y: &[f64]) -> Vec<SymTensor> {
+        let n = self.problem.grid().cells();
+        let mut v = vec![0.0; n + 1];
+        let mut a = vec![SymTensor::isotropic(); n + 1];
+        self.sys.layout().unpack(y, &mut v, &mut a);
+        a
+    }
+
+    /// The step loop: see [`run`].
+    fn drive<'a, Eqn, S>(
+        &self,
+        mut solver: S,
+        ode: &'a diffsol::OdeSolverProblem<Eqn>,
+        observer: &mut dyn Observer,
+    ) -> Result<(Snapshot, Ending, RunStats), TransientError>
+    where
+        Eqn: OdeEquations<V = diffsol::FaerVec<f64>, T = f64> + 'a,
+        S: OdeSolverMethod<'a, Eqn>,
+    {
+        let (problem, options, sys) = (self.problem, self.options, self.sys);
+        let n = problem.grid().cells();
+        let nstates = sys.len();
+        let t0 = solver.state().t;
+        solver
+            .set_stop_time(options.t_end)
+            .map_err(|e| solver_error(t0, e))?;
+
+        let mut times = if options.snapshot_times.is_empty() {
+            default_snapshot_times(options.t_end)
         } else {
-            Monitor {
-                residual: estimate,
-                surface_velocity: y
-                    [sys.layout().velocity[n].expect("the surface velocity is free")],
-                max_inertia: 0.0,
-            }
+            options.snapshot_times.clone()
         };
-        let info = StepInfo {
-            time: t,
-            step_size: h,
-            residual: monitor.residual,
-            surface_velocity: monitor.surface_velocity,
-            steps,
+        times.retain(|&t| t > t0 && t <= options.t_end);
+        times.sort_by(f64::total_cmp);
+        let mut next_snapshot = 0;
+
+        let mut scratch = vec![0.0; nstates];
+        let mut y = vec![0.0; nstates];
+        let mut monitor_evaluations = 0;
+        // Step-state buffers, filled only for an observer that wants steps.
+        let wants_steps = observer.wants_steps();
+        let mut step_v = vec![0.0; n + 1];
+        let mut step_a = vec![SymTensor::isotropic(); n + 1];
+        // Time of the last snapshot delivered, so the final state is not repeated.
+        let mut delivered: Option<f64> = None;
+        let mut info = StepInfo {
+            time: t0,
+            step_size: 0.0,
+            residual: f64::NAN,
+            surface_velocity: f64::NAN,
+            steps: 0,
         };
-        while next_snapshot < times.len() && times[next_snapshot] <= t {
-            let ts = times[next_snapshot];
-            next_snapshot += 1;
-            let ys = if ts == t {
-                y.clone()
-            } else {
-                solver
-                    .interpolate(ts)
-                    .map_err(|e| solver_error(t, e))?
-                    .clone_as_vec()
+
+        let (ending, t) = loop {
+            let reason = match solver.step() {
+                Ok(r) => r,
+                Err(e) => {
+                    let t = solver.state().t;
+                    y.copy_from_slice(slice_of(solver.state().y));
+                    // The integrator gave up: a physical reason is either a
+                    // failure of the pressure closure it ran into, or the
+                    // absence of a steady flowing state for the current
+                    // orientation (a static layer creeps in the regularised
+                    // band |v'| ~ ε, whose kink the Newton iteration may not
+                    // get through).
+                    let diagnosis = sys
+                        .failure()
+                        .or_else(|| problem.steady_face_shear(&self.orientation_of(&y)).err());
+                    match diagnosis {
+                        Some(d) => break (Ending::Diagnosis(d), t),
+                        None => return Err(solver_error(t, e)),
+                    }
+                }
             };
-            if sink(&snapshot_of(ts, &ys), &info).is_break() {
-                let stats = stats_of(&solver, &ode, monitor_evaluations, nstates, wall);
-                return Ok((snapshot_of(t, &y), Ending::Interrupted, stats));
-            }
-        }
-        let final_orientation = || {
-            let mut v = vec![0.0; n + 1];
-            let mut a = vec![SymTensor::isotropic(); n + 1];
-            sys.layout().unpack(&y, &mut v, &mut a);
-            a
-        };
-        if monitor.residual < options.steady_tolerance {
-            break match problem.steady_face_shear(&final_orientation()) {
-                Ok(_) => (Ending::Steady, t, y),
-                Err(d) => (Ending::Diagnosis(d), t, y),
+            // Failures of rejected trial states do not matter once a step is accepted.
+            sys.clear_failure();
+            let state = solver.state();
+            let (t, h) = (state.t, state.h);
+            y.copy_from_slice(slice_of(state.y));
+            let steps = solver.get_statistics().number_of_steps;
+            // Cheap screen with the BDF's own derivative estimate; the exact
+            // F(y) (which also gives the inertia numbers for the runaway
+            // check) only near the steady end and every MONITOR_EVERY steps.
+            let estimate = sys.scaled_rate(&y, slice_of(state.dy));
+            let monitor =
+                if estimate < 10.0 * options.steady_tolerance || steps % MONITOR_EVERY == 0 {
+                    monitor_evaluations += 1;
+                    sys.rhs(&y, &mut scratch).unwrap_or(Monitor {
+                        residual: f64::INFINITY,
+                        surface_velocity: f64::NAN,
+                        max_inertia: f64::INFINITY,
+                    })
+                } else {
+                    Monitor {
+                        residual: estimate,
+                        surface_velocity: y
+                            [sys.layout().velocity[n].expect("the surface velocity is free")],
+                        max_inertia: 0.0,
+                    }
+                };
+            info = StepInfo {
+                time: t,
+                step_size: h,
+                residual: monitor.residual,
+                surface_velocity: monitor.surface_velocity,
+                steps,
             };
-        }
-        if monitor.max_inertia > options.runaway_inertia {
-            if let Err(d) = problem.steady_face_shear(&final_orientation()) {
-                break (Ending::Diagnosis(d), t, y);
+            let mut interrupted = false;
+            while next_snapshot < times.len() && times[next_snapshot] <= t {
+                let ts = times[next_snapshot];
+                next_snapshot += 1;
+                let snapshot = if ts == t {
+                    self.snapshot_of(ts, &y)
+                } else {
+                    let ys = solver.interpolate(ts).map_err(|e| solver_error(t, e))?;
+                    self.snapshot_of(ts, slice_of(&ys))
+                };
+                delivered = Some(ts);
+                if observer.snapshot(&snapshot, &info).is_break() {
+                    interrupted = true;
+                    break;
+                }
             }
+            if interrupted {
+                break (Ending::Interrupted, t);
+            }
+            if wants_steps {
+                sys.layout().unpack(&y, &mut step_v, &mut step_a);
+                let state = StepState {
+                    time: t,
+                    velocity: &step_v,
+                    orientation: &step_a,
+                };
+                if observer.step(&state, &info).is_break() {
+                    break (Ending::Interrupted, t);
+                }
+            }
+            if monitor.residual < options.steady_tolerance {
+                break match problem.steady_face_shear(&self.orientation_of(&y)) {
+                    Ok(_) => (Ending::Steady, t),
+                    Err(d) => (Ending::Diagnosis(d), t),
+                };
+            }
+            if monitor.max_inertia > options.runaway_inertia {
+                if let Err(d) = problem.steady_face_shear(&self.orientation_of(&y)) {
+                    break (Ending::Diagnosis(d), t);
+                }
+            }
+            if reason == OdeSolverStopReason::TstopReached {
+                break (Ending::TEnd, t);
+            }
+        };
+        let stats = stats_of(&solver, ode, monitor_evaluations, nstates, self.wall);
+        let fin = self.snapshot_of(t, &y);
+        if delivered != Some(t) {
+            // The run is over: a Break here changes nothing.
+            let _ = observer.snapshot(&fin, &info);
         }
-        if reason == OdeSolverStopReason::TstopReached {
-            break (Ending::TEnd, t, y);
-        }
-    };
-    let (ending, t, y) = ending;
-    let stats = stats_of(&solver, &ode, monitor_evaluations, nstates, wall);
-    Ok((snapshot_of(t, &y), ending, stats))
+        Ok((fin, ending, stats))
+    }
 }
 
 fn stats_of<'a, Eqn, S>(

@@ -495,46 +495,144 @@ impl<'p> System<'p> {
     }
 
     /// The analytic structural pattern of the Jacobian, as (row, column)
-    /// pairs sorted by column then row: velocity rows couple the unknowns of
-    /// nodes `i−1..=i+1` (all of `v` and `A`); orientation rows couple `v` of
-    /// nodes `i−1..=i+1` (through the two adjacent face rates), all of `A_i`
-    /// (dense 6×6) and, when `α > 0`, the same component of `A_{i±1}`.
+    /// pairs sorted by column then row (the order of a CSC matrix): velocity
+    /// rows couple the unknowns of nodes `i−1..=i+1` (all of `v` and `A`);
+    /// orientation rows couple `v` of nodes `i−1..=i+1` (through the two
+    /// adjacent face rates), all of `A_i` (dense 6×6) and, when `α > 0`, the
+    /// same component of `A_{i±1}`.
     pub fn pattern(&self) -> Vec<(usize, usize)> {
-        let lay = &self.layout;
-        let n = lay.velocity.len() - 1;
-        let diffusion = self.problem.orientation.alpha > 0.0;
         let mut nz = Vec::new();
-        for i in 0..=n {
-            let near = i.saturating_sub(1)..=(i + 1).min(n);
-            if let Some(row) = lay.velocity[i] {
-                for j in near.clone() {
-                    if let Some(c) = lay.velocity[j] {
-                        nz.push((row, c));
+        self.visit_jacobian(None, |row, col, _| nz.push((row, col)));
+        nz
+    }
+
+    /// The Jacobian `∂F/∂y` at `y` as the values of the CSC matrix with the
+    /// pattern [`System::pattern`], in that order, assembled directly from the
+    /// analytic derivatives (the same ones [`System::jac_mul`] applies). On a
+    /// failure of the pressure closure the values are NaN (so the Newton
+    /// iteration fails and the step is retried smaller) and `false` is
+    /// returned.
+    pub fn jacobian_values(&self, y: &[f64], values: &mut [f64]) -> bool {
+        if !self.ensure_jacobian(y) {
+            values.fill(f64::NAN);
+            return false;
+        }
+        let cache = self.cache.borrow();
+        let mut k = 0;
+        self.visit_jacobian(Some(&cache), |_, _, value| {
+            values[k] = value;
+            k += 1;
+        });
+        debug_assert_eq!(k, values.len(), "the values fill the pattern");
+        true
+    }
+
+    /// Visit the structural entries of the Jacobian column by column, the
+    /// rows of a column ascending (CSC order), with their values from `cache`
+    /// (zero without one). One routine gives both the pattern and the values,
+    /// so that the two cannot disagree.
+    ///
+    /// The unknowns of node `j` enter the residuals of nodes `j−1..=j+1` only:
+    /// `v_j` through the shear rates of faces `j−1` and `j`, which carry the
+    /// stresses of those faces (velocity rows) and the production terms of
+    /// the nodes on either side (orientation rows); `A_j` through the face
+    /// orientations of the same faces (velocity rows), the local balance of
+    /// node `j` (dense 6×6) and the diffusion of the neighbours.
+    fn visit_jacobian(&self, cache: Option<&JacCache>, mut emit: impl FnMut(usize, usize, f64)) {
+        let p = self.problem;
+        let g = p.grid();
+        let n = g.cells();
+        let vols = g.volumes();
+        let widths = g.widths();
+        let lay = &self.layout;
+        let diffusion = p.orientation.alpha > 0.0;
+        let rho = p.bulk_density;
+        // ∂v'_f/∂v_j.
+        let dshear = |f: usize, j: usize| {
+            if j == f + 1 {
+                1.0 / widths[f]
+            } else if j == f {
+                -1.0 / widths[f]
+            } else {
+                0.0
+            }
+        };
+        // The velocity residual of node i from the face-stress derivatives
+        // `dsig(f)` (faces i−1 and i) and the bed traction's `bed`.
+        let vel_row = |i: usize, dsig: &dyn Fn(usize) -> f64, bed: f64| {
+            let right = if i < n { dsig(i) } else { 0.0 };
+            let left = if i > 0 { dsig(i - 1) } else { bed };
+            (right - left) / (rho * vols[i])
+        };
+        for j in 0..=n {
+            let near = j.saturating_sub(1)..=(j + 1).min(n);
+            if let Some(col) = lay.velocity[j] {
+                let dsig =
+                    |f: usize| cache.map_or(0.0, |c| c.faces[f].dstress_dshear * dshear(f, j));
+                for i in near.clone() {
+                    if let Some(row) = lay.velocity[i] {
+                        // Slip law: the bed traction v_0/ν_t (v_0 is an unknown only for ν_t > 0).
+                        let bed = if i == 0 && j == 0 { 1.0 / p.slip } else { 0.0 };
+                        emit(row, col, cache.map_or(0.0, |_| vel_row(i, &dsig, bed)));
                     }
-                    if let Some(c) = lay.orientation[j] {
-                        nz.extend((0..NCOMP).map(|m| (row, c + m)));
+                    if let Some(row) = lay.orientation[i] {
+                        let r = cache.map_or(Sym6::zeros(), |c| {
+                            let nj = &c.node_jac[i];
+                            let mut r = Sym6::zeros();
+                            if i > 0 {
+                                r += (nj.d_shear[0] + nj.d_rate[0] * c.faces[i - 1].dbar)
+                                    * dshear(i - 1, j);
+                            }
+                            if i < n {
+                                r +=
+                                    (nj.d_shear[1] + nj.d_rate[1] * c.faces[i].dbar) * dshear(i, j);
+                            }
+                            r / vols[i]
+                        });
+                        for m in 0..NCOMP {
+                            emit(row + m, col, r[m]);
+                        }
                     }
                 }
             }
-            if let Some(row) = lay.orientation[i] {
-                for j in near {
-                    if let Some(c) = lay.velocity[j] {
-                        nz.extend((0..NCOMP).map(|m| (row + m, c)));
-                    }
-                    if let Some(c) = lay.orientation[j] {
-                        if j == i {
-                            for m in 0..NCOMP {
-                                nz.extend((0..NCOMP).map(|l| (row + m, c + l)));
+            if let Some(col0) = lay.orientation[j] {
+                for m in 0..NCOMP {
+                    let col = col0 + m;
+                    // The face orientation is the mean of the two nodes.
+                    let dsig = |f: usize| {
+                        cache.map_or(0.0, |c| {
+                            if j == f || j == f + 1 {
+                                0.5 * c.faces[f].dstress_da[m]
+                            } else {
+                                0.0
                             }
-                        } else if diffusion {
-                            nz.extend((0..NCOMP).map(|m| (row + m, c + m)));
+                        })
+                    };
+                    for i in near.clone() {
+                        if let Some(row) = lay.velocity[i] {
+                            emit(row, col, cache.map_or(0.0, |_| vel_row(i, &dsig, 0.0)));
+                        }
+                        if let Some(row) = lay.orientation[i] {
+                            if i == j {
+                                for l in 0..NCOMP {
+                                    emit(
+                                        row + l,
+                                        col,
+                                        cache.map_or(0.0, |c| c.node_jac[i].diag[(l, m)] / vols[i]),
+                                    );
+                                }
+                            } else if diffusion {
+                                let value = cache.map_or(0.0, |c| {
+                                    let nj = &c.node_jac[i];
+                                    (if j < i { nj.lower } else { nj.upper }) / vols[i]
+                                });
+                                emit(row + m, col, value);
+                            }
                         }
                     }
                 }
             }
         }
-        nz.sort_by_key(|&(r, c)| (c, r));
-        nz
     }
 
     /// Node pressures (Pa) at `y`: the closure at the node height with the

@@ -9,7 +9,7 @@ use orientation::{GrainShape, Grid, SymTensor, WallCondition};
 use rheology::{Anisotropy, Friction, PowerLaw, ShearRheology};
 use std::ops::ControlFlow;
 use transient::system::System;
-use transient::{run, Ending, Snapshot, TransientOptions};
+use transient::{run, Ending, Snapshot, StepInfo, TransientOptions};
 
 const D: f64 = 1.9e-3;
 
@@ -58,7 +58,7 @@ fn options(rtol: f64, eps: f64) -> TransientOptions {
 /// Run to steady state, collecting every snapshot.
 fn run_to_steady(p: &Incline, o: &TransientOptions) -> (Snapshot, Vec<Snapshot>) {
     let mut history = Vec::new();
-    let (fin, ending, stats) = run(p, None, o, &mut |s, _| {
+    let (fin, ending, stats) = run(p, None, o, &mut |s: &Snapshot, _: &StepInfo| {
         history.push(s.clone());
         ControlFlow::Continue(())
     })
@@ -279,7 +279,8 @@ fn random_state(p: &Incline, sys: &System, eps: f64, rng: &mut Lcg) -> Vec<f64> 
     sys.layout().pack(&v, &a)
 }
 
-/// The analytic Jacobian (by products with unit vectors) against central
+/// The analytic Jacobian (by products with unit vectors, and as assembled
+/// into the CSC matrix the integrator factorises) against central
 /// differences of the right-hand side at random states.
 #[test]
 fn analytic_jacobian_matches_finite_differences() {
@@ -300,11 +301,29 @@ fn analytic_jacobian_matches_finite_differences() {
             sys.rhs(&y, &mut base).expect("valid state");
             let fmax = base.iter().map(|x| x.abs()).fold(0.0, f64::max);
             let mut worst: f64 = 0.0;
+            // The assembled CSC Jacobian, as dense columns.
+            let pattern = sys.pattern();
+            let mut values = vec![0.0; pattern.len()];
+            assert!(sys.jacobian_values(&y, &mut values));
+            let mut assembled = vec![vec![0.0; m]; m];
+            for (&(r, c), &x) in pattern.iter().zip(&values) {
+                assembled[c][r] = x;
+            }
             for j in 0..m {
                 let mut e = vec![0.0; m];
                 e[j] = 1.0;
                 let mut col = vec![0.0; m];
                 sys.jac_mul(&y, &e, &mut col);
+                // The assembly and the product apply the same derivatives.
+                for i in 0..m {
+                    let scale = col[i].abs().max(assembled[j][i].abs()).max(1e-300);
+                    assert!(
+                        (col[i] - assembled[j][i]).abs() <= 1e-12 * scale,
+                        "{name}: J[{i}, {j}] assembled {} vs product {}",
+                        assembled[j][i],
+                        col[i]
+                    );
+                }
                 // Velocity entries are ~1e-3 m/s, tensor entries ~0.3; a step
                 // much below 1e-8 drowns in round-off of the stresses.
                 let h = 1e-6 * y[j].abs().max(1e-2);
@@ -337,7 +356,7 @@ fn resume_from_snapshot_reaches_the_same_state() {
     let p = paper(0.01, 0.05, 50);
     let o = options(1e-6, 1e-6);
     let mut mid = None;
-    let (fin, ending, _) = run(&p, None, &o, &mut |s, _| {
+    let (fin, ending, _) = run(&p, None, &o, &mut |s: &Snapshot, _: &StepInfo| {
         if s.time >= 10.0 && mid.is_none() {
             mid = Some(s.clone());
             ControlFlow::Break(())
@@ -349,8 +368,10 @@ fn resume_from_snapshot_reaches_the_same_state() {
     assert_eq!(ending, Ending::Interrupted);
     assert!(fin.time >= 10.0);
     let mid = mid.expect("a snapshot after 10 s");
-    let (resumed, ending, _) =
-        run(&p, Some(mid), &o, &mut |_, _| ControlFlow::Continue(())).expect("run");
+    let (resumed, ending, _) = run(&p, Some(mid), &o, &mut |_: &Snapshot, _: &StepInfo| {
+        ControlFlow::Continue(())
+    })
+    .expect("run");
     assert_eq!(ending, Ending::Steady);
     let (full, _) = run_to_steady(&p, &o);
     let da = resumed
@@ -370,7 +391,10 @@ fn static_layer_ends_with_the_diagnosis() {
     p.slope = 0.02f64.atan();
     let mut o = options(1e-6, 1e-6);
     o.t_end = 1e6;
-    let (_, ending, _) = run(&p, None, &o, &mut |_, _| ControlFlow::Continue(())).expect("run");
+    let (_, ending, _) = run(&p, None, &o, &mut |_: &Snapshot, _: &StepInfo| {
+        ControlFlow::Continue(())
+    })
+    .expect("run");
     match ending {
         Ending::Diagnosis(d) => {
             assert!(
@@ -394,7 +418,10 @@ fn runaway_layer_ends_with_the_diagnosis() {
         i_0: 0.3,
     });
     let o = options(1e-6, 1e-6);
-    let (fin, ending, _) = run(&p, None, &o, &mut |_, _| ControlFlow::Continue(())).expect("run");
+    let (fin, ending, _) = run(&p, None, &o, &mut |_: &Snapshot, _: &StepInfo| {
+        ControlFlow::Continue(())
+    })
+    .expect("run");
     match ending {
         Ending::Diagnosis(d) => assert!(
             matches!(d.diagnosis, rheology::ShearDiagnosis::Runaway { .. }),
@@ -408,4 +435,284 @@ fn runaway_layer_ends_with_the_diagnosis() {
         fin.velocity.last().unwrap()
     );
     assert!(steady::solve(&p, &Default::default()).is_err());
+}
+
+/// A fixed sparse matrix as the linear operator a linear solver factorises.
+struct MatrixOp(diffsol::FaerSparseMat<f64>, diffsol::FaerContext);
+
+impl diffsol::LaLinearOp for MatrixOp {
+    type T = f64;
+    type V = diffsol::FaerVec<f64>;
+    type M = diffsol::FaerSparseMat<f64>;
+    type C = diffsol::FaerContext;
+    fn nrows(&self) -> usize {
+        diffsol::MatrixCommon::nrows(&self.0)
+    }
+    fn ncols(&self) -> usize {
+        diffsol::MatrixCommon::ncols(&self.0)
+    }
+    fn context(&self) -> &Self::C {
+        &self.1
+    }
+    fn matrix_inplace(&self, y: &mut Self::M) {
+        diffsol::Matrix::copy_from(y, &self.0);
+    }
+    fn sparsity(&self) -> Option<faer::sparse::SymbolicSparseColMat<usize>> {
+        Some(
+            diffsol::MatrixCommon::inner(&self.0)[0]
+                .symbolic()
+                .to_owned()
+                .expect("copy"),
+        )
+    }
+}
+
+/// The block-tridiagonal LU solves `(I − cJ) x = b` and its transpose like
+/// faer's sparse LU, for step factors `c` from tiny (near the identity) to
+/// huge (near `−cJ`), at random states of the four bed/slip cases.
+#[test]
+fn block_tridiagonal_lu_agrees_with_faer_sparse_lu() {
+    use diffsol::{FaerContext, FaerSparseLU, FaerSparseMat, FaerVec, Vector};
+    use diffsol_la::LinearSolver;
+    use transient::block::BlockTridiagonalLu;
+    let eps = 1e-2;
+    let cases = [
+        ("jump", paper(0.01, 0.05, 40)),
+        ("dirichlet", paper(0.01, 0.0, 40)),
+        ("no diffusion", paper(0.0, 0.05, 40)),
+        ("slip", incline(0.01, 0.05, 40, 0.1, -0.9, 1e-2)),
+    ];
+    let mut rng = Lcg(777);
+    for (name, p) in cases {
+        let sys = System::new(&p, eps);
+        let m = sys.len();
+        let y = random_state(&p, &sys, eps, &mut rng);
+        let pattern = sys.pattern();
+        let mut values = vec![0.0; pattern.len()];
+        assert!(sys.jacobian_values(&y, &mut values));
+        for c in [1e-8, 1e-4, 1e-1, 1e2, 1e5] {
+            // I − cJ on the pattern (which holds the diagonal).
+            let triplets: Vec<(usize, usize, f64)> = pattern
+                .iter()
+                .zip(&values)
+                .map(|(&(r, col), &v)| (r, col, if r == col { 1.0 } else { 0.0 } - c * v))
+                .collect();
+            let ctx = FaerContext::default();
+            let mat = <FaerSparseMat<f64> as diffsol::Matrix>::try_from_triplets(
+                m,
+                m,
+                triplets.iter().map(|&(r, col, _)| (r, col)).collect(),
+                triplets.iter().map(|&(_, _, v)| v).collect(),
+                ctx,
+            )
+            .expect("valid triplets");
+            let op = MatrixOp(mat, ctx);
+            let mut block = BlockTridiagonalLu::default();
+            block.set_sparsity(&op);
+            block.set_linearisation(&op);
+            // At most one block per node (the node partition is one valid choice).
+            let blocks = block.block_starts().len() - 1;
+            assert!(blocks <= p.grid().cells() + 1, "{name}: {blocks} blocks");
+            let mut faer = FaerSparseLU::<f64>::default();
+            faer.set_sparsity(&op);
+            faer.set_linearisation(&op);
+            let b: Vec<f64> = (0..m).map(|_| rng.next() - 0.5).collect();
+            for transpose in [false, true] {
+                let mut x1 = FaerVec::from_slice(&b, ctx);
+                let mut x2 = FaerVec::from_slice(&b, ctx);
+                if transpose {
+                    block.solve_transpose_in_place(&mut x1).expect("solve");
+                    faer.solve_transpose_in_place(&mut x2).expect("solve");
+                } else {
+                    block.solve_in_place(&mut x1).expect("solve");
+                    faer.solve_in_place(&mut x2).expect("solve");
+                }
+                let (x1, x2) = (x1.clone_as_vec(), x2.clone_as_vec());
+                // Residual of the block solution, relative to |M| |x| + |b|.
+                let mut res = b.clone();
+                let mut scale = b.iter().map(|v| v.abs()).collect::<Vec<_>>();
+                for &(r, col, v) in &triplets {
+                    let (i, j) = if transpose { (col, r) } else { (r, col) };
+                    res[i] -= v * x1[j];
+                    scale[i] += (v * x1[j]).abs();
+                }
+                let worst_res = res
+                    .iter()
+                    .zip(&scale)
+                    .map(|(r, s)| r.abs() / s)
+                    .fold(0.0, f64::max);
+                let xmax = x2.iter().map(|v| v.abs()).fold(0.0, f64::max);
+                let diff = x1
+                    .iter()
+                    .zip(&x2)
+                    .map(|(a, b)| (a - b).abs())
+                    .fold(0.0, f64::max)
+                    / xmax;
+                println!("{name}, c = {c:e}, transpose {transpose}: residual {worst_res:.2e}, |x − x_faer|/|x| {diff:.2e}");
+                assert!(
+                    worst_res < 1e-12,
+                    "{name}, c = {c:e}: residual {worst_res:.3e}"
+                );
+                assert!(
+                    diff < 1e-8,
+                    "{name}, c = {c:e}: differs from faer by {diff:.3e}"
+                );
+            }
+        }
+    }
+}
+
+/// Both linear solvers take the paper case to the same end state.
+#[test]
+fn linear_solvers_give_the_same_end_state() {
+    let p = paper(0.01, 0.05, 100);
+    let mut o = options(1e-6, 1e-6);
+    o.linear_solver = transient::LinearSolverKind::Banded;
+    let (banded, _) = run_to_steady(&p, &o);
+    o.linear_solver = transient::LinearSolverKind::FaerSparseLu;
+    let (faer, _) = run_to_steady(&p, &o);
+    let da = banded
+        .orientation
+        .iter()
+        .zip(&faer.orientation)
+        .map(|(a, b)| (a.0 - b.0).amax())
+        .fold(0.0, f64::max);
+    let vmax = faer.velocity.iter().cloned().fold(0.0, f64::max);
+    let dv = banded
+        .velocity
+        .iter()
+        .zip(&faer.velocity)
+        .map(|(a, b)| (a - b).abs())
+        .fold(0.0, f64::max)
+        / vmax;
+    println!(
+        "|dA| = {da:.3e}, |dv|/vmax = {dv:.3e}, t = {} vs {}",
+        banded.time, faer.time
+    );
+    assert!(da < 1e-7, "{da:.3e}");
+    assert!(dv < 1e-7, "{dv:.3e}");
+}
+
+/// An observer of every step: admissible node fields at each accepted step,
+/// one call per step; a Break ends the run as interrupted, with the final
+/// state delivered as the last snapshot.
+#[test]
+fn step_observer_sees_every_step_and_can_stop_the_run() {
+    struct Steps {
+        calls: usize,
+        last_steps: usize,
+        last_time: f64,
+        worst_trace: f64,
+        lowest: f64,
+        stop_after: Option<usize>,
+        snapshots: Vec<f64>,
+    }
+    impl transient::Observer for Steps {
+        fn snapshot(&mut self, s: &Snapshot, _: &StepInfo) -> ControlFlow<()> {
+            self.snapshots.push(s.time);
+            ControlFlow::Continue(())
+        }
+        fn step(&mut self, state: &transient::StepState<'_>, info: &StepInfo) -> ControlFlow<()> {
+            self.calls += 1;
+            assert_eq!(
+                info.steps,
+                self.last_steps + 1,
+                "one call per accepted step"
+            );
+            assert!(state.time > self.last_time);
+            assert_eq!(state.time, info.time);
+            self.last_steps = info.steps;
+            self.last_time = state.time;
+            for a in state.orientation {
+                self.worst_trace = self.worst_trace.max((a.trace() - 1.0).abs());
+                self.lowest = self.lowest.min(orientation::invariants(a).eigenvalues[0]);
+            }
+            assert_eq!(state.velocity[0], 0.0, "no slip");
+            match self.stop_after {
+                Some(n) if self.calls >= n => ControlFlow::Break(()),
+                _ => ControlFlow::Continue(()),
+            }
+        }
+        fn wants_steps(&self) -> bool {
+            true
+        }
+    }
+    let new = |stop_after| Steps {
+        calls: 0,
+        last_steps: 0,
+        last_time: 0.0,
+        worst_trace: 0.0,
+        lowest: 1.0,
+        stop_after,
+        snapshots: Vec::new(),
+    };
+    let p = paper(0.01, 0.05, 50);
+    let o = options(1e-6, 1e-6);
+    let mut all = new(None);
+    let (fin, ending, stats) = run(&p, None, &o, &mut all).expect("run");
+    assert_eq!(ending, Ending::Steady);
+    assert_eq!(all.calls, stats.steps);
+    assert_eq!(all.last_time, fin.time);
+    assert_eq!(
+        *all.snapshots.last().expect("snapshots"),
+        fin.time,
+        "final state delivered"
+    );
+    assert_eq!(
+        all.snapshots.iter().filter(|&&t| t == fin.time).count(),
+        1,
+        "once"
+    );
+    println!(
+        "{} steps: max |tr A − 1| = {:.3e}, smallest eigenvalue {:.3e}",
+        all.calls, all.worst_trace, all.lowest
+    );
+    assert!(all.worst_trace < 1e-9);
+    assert!(all.lowest >= -1e-10);
+
+    let mut stop = new(Some(25));
+    let (fin, ending, stats) = run(&p, None, &o, &mut stop).expect("run");
+    assert_eq!(ending, Ending::Interrupted);
+    assert_eq!(stop.calls, 25);
+    assert_eq!(stats.steps, 25);
+    assert_eq!(fin.time, stop.last_time);
+    assert_eq!(
+        *stop.snapshots.last().expect("snapshots"),
+        fin.time,
+        "final state delivered"
+    );
+}
+
+/// A Break from a snapshot ends the run as interrupted and the final state
+/// still arrives, once, as the last snapshot; so does the `t_end` state.
+#[test]
+fn final_state_is_the_last_snapshot() {
+    let p = paper(0.01, 0.05, 30);
+    let o = options(1e-6, 1e-6);
+    let mut times = Vec::new();
+    let (fin, ending, _) = run(&p, None, &o, &mut |s: &Snapshot, _: &StepInfo| {
+        times.push(s.time);
+        if s.time >= 1e-2 {
+            ControlFlow::Break(())
+        } else {
+            ControlFlow::Continue(())
+        }
+    })
+    .expect("run");
+    assert_eq!(ending, Ending::Interrupted);
+    assert_eq!(*times.last().expect("snapshots"), fin.time);
+    assert!(times[times.len() - 2] >= 1e-2 && times[times.len() - 2] <= fin.time);
+
+    let mut o = options(1e-6, 1e-6);
+    o.t_end = 1.0;
+    let mut times = Vec::new();
+    let (fin, ending, _) = run(&p, None, &o, &mut |s: &Snapshot, _: &StepInfo| {
+        times.push(s.time);
+        ControlFlow::Continue(())
+    })
+    .expect("run");
+    assert_eq!(ending, Ending::TEnd);
+    assert_eq!(fin.time, 1.0);
+    assert_eq!(times.iter().filter(|&&t| t == 1.0).count(), 1, "{times:?}");
+    assert_eq!(*times.last().expect("snapshots"), 1.0);
 }

@@ -1,0 +1,403 @@
+//! A block-tridiagonal LU solver for diffsol's sparse matrices.
+//!
+//! The unknowns of node `i` couple only to those of nodes `i−1..=i+1`, so
+//! with the state interleaved per node (see [`crate::system::Layout`]) the
+//! iteration matrix `I − hγJ` is block tridiagonal with blocks of at most
+//! [`crate::system::FIELDS_PER_NODE`] rows. Block LU (the block Thomas
+//! algorithm, partial pivoting inside each diagonal block) costs a few small
+//! dense block products per node and creates no fill outside the blocks,
+//! where a general sparse LU spends most of its time on ordering, pivot
+//! search and indirect addressing for a matrix this regular.
+//!
+//! The block partition is inferred from the sparsity pattern alone (see
+//! [`BlockTridiagonalLu::set_sparsity`]), so the solver works for any matrix
+//! that is block tridiagonal in its given ordering; it does not pivot across
+//! blocks, which is safe for `I − hγJ` here: for small `hγ` it is close to the
+//! identity, for large `hγ` its velocity part is a diffusion operator
+//! (diagonally dominant) and the orientation blocks are coupled by a
+//! diffusion that is diagonal.
+
+use diffsol::{
+    FaerContext, FaerSparseMat, FaerVec, LaError, LaLinearOp as LinearOp, Matrix, MatrixCommon,
+    Vector,
+};
+use diffsol_la::LinearSolver;
+use std::cell::RefCell;
+
+type Mat = FaerSparseMat<f64>;
+
+/// The padded block size: blocks are stored as `P × P` (zero rows and
+/// columns beyond the block's own size, identity on the padded diagonal), so
+/// that every block operation has fixed trip counts the compiler unrolls and
+/// vectorises. Blocks of more than `P` unknowns are not supported (use faer's
+/// sparse LU for such matrices).
+pub const MAX_BLOCK: usize = 8;
+const P: usize = MAX_BLOCK;
+
+/// A padded block, column-major: `m[c][r]` is row `r`, column `c`.
+type Block = [[f64; P]; P];
+/// A padded block of a vector.
+type Part = [f64; P];
+
+const ZERO: Block = [[0.0; P]; P];
+
+/// `y += m x`.
+#[inline(always)]
+fn mul_add(m: &Block, x: &Part, y: &mut Part) {
+    for c in 0..P {
+        let xc = x[c];
+        for r in 0..P {
+            y[r] += m[c][r] * xc;
+        }
+    }
+}
+
+/// `y −= m x`.
+#[inline(always)]
+fn mul_sub(m: &Block, x: &Part, y: &mut Part) {
+    for c in 0..P {
+        let xc = x[c];
+        for r in 0..P {
+            y[r] -= m[c][r] * xc;
+        }
+    }
+}
+
+/// `y −= mᵀ x`.
+#[inline(always)]
+fn mul_sub_transpose(m: &Block, x: &Part, y: &mut Part) {
+    for c in 0..P {
+        let mut s = 0.0;
+        for r in 0..P {
+            s += m[c][r] * x[r];
+        }
+        y[c] -= s;
+    }
+}
+
+/// `a b`.
+fn mat_mul(a: &Block, b: &Block) -> Block {
+    let mut out = ZERO;
+    for c in 0..P {
+        mul_add(a, &b[c], &mut out[c]);
+    }
+    out
+}
+
+/// The inverse of `a` by Gauss–Jordan elimination with partial pivoting.
+/// A singular block gives non-finite entries, so the Newton iteration that
+/// uses it fails and the step is retried smaller.
+fn invert(mut a: Block) -> Block {
+    // Row-major working copies: rows are swapped and combined.
+    let mut m = [[0.0; P]; P];
+    let mut inv = [[0.0; P]; P];
+    for r in 0..P {
+        for c in 0..P {
+            m[r][c] = a[c][r];
+        }
+        inv[r][r] = 1.0;
+    }
+    for j in 0..P {
+        let mut p = j;
+        for i in j + 1..P {
+            if m[i][j].abs() > m[p][j].abs() {
+                p = i;
+            }
+        }
+        m.swap(j, p);
+        inv.swap(j, p);
+        let d = 1.0 / m[j][j];
+        for c in 0..P {
+            m[j][c] *= d;
+            inv[j][c] *= d;
+        }
+        for i in 0..P {
+            if i != j {
+                let f = m[i][j];
+                for c in 0..P {
+                    m[i][c] -= f * m[j][c];
+                    inv[i][c] -= f * inv[j][c];
+                }
+            }
+        }
+    }
+    for r in 0..P {
+        for c in 0..P {
+            a[c][r] = inv[r][c];
+        }
+    }
+    a
+}
+
+/// Block-tridiagonal LU factorisation of a [`FaerSparseMat`], a
+/// [`LinearSolver`] for diffsol's BDF.
+///
+/// With `M = L̃ Ũ`, `L̃` block lower bidiagonal (diagonal `D'_k`,
+/// sub-diagonal `L_k`) and `Ũ` unit block upper bidiagonal (`W_k`), the
+/// Schur complements are `D'_k = D_k − L_k W_{k−1}` and
+/// `W_k = D'_k⁻¹ U_k`. The inverses `D'_k⁻¹` are kept explicitly (a pivoted
+/// Gauss–Jordan inversion of each block): a solve is then three small
+/// matrix–vector products per block.
+#[derive(Default)]
+pub struct BlockTridiagonalLu {
+    /// Block `k` holds the unknowns `starts[k]..starts[k + 1]`.
+    starts: Vec<usize>,
+    /// The diagonal blocks `D_k`, then (in place) `D'_k⁻¹`.
+    diag: Vec<Block>,
+    /// The sub-diagonal blocks `L_k` (`L_0` is zero).
+    lower: Vec<Block>,
+    /// The super-diagonal blocks `U_k`, then (in place) `W_k` (the last is zero).
+    upper: Vec<Block>,
+    /// Where each stored entry of the CSC matrix goes: (block kind, block, column, row).
+    map: Vec<(u8, u32, u8, u8)>,
+    /// Padded work vector of a solve.
+    work: RefCell<Vec<Part>>,
+    /// The matrix diffsol evaluates the operator into.
+    a: Option<Mat>,
+}
+
+impl BlockTridiagonalLu {
+    /// The inferred block partition: block `k` is `starts[k]..starts[k + 1]`.
+    pub fn block_starts(&self) -> &[usize] {
+        &self.starts
+    }
+
+    fn blocks(&self) -> usize {
+        self.starts.len() - 1
+    }
+
+    /// The block-tridiagonal partition of an `n × n` pattern (given by its
+    /// CSC arrays) with the fewest blocks of at most [`MAX_BLOCK`] unknowns
+    /// (every padded block costs the same), `None` if there is none.
+    ///
+    /// With `hi(r)` the largest index coupled to `r` (by row or by column),
+    /// blocks `…, [s_k, s_{k+1}), …` make the matrix block tridiagonal iff
+    /// `hi(r) < s_{k+2}` for every `r` in block `k` (the lower side follows
+    /// by symmetry of the coupling). A dynamic programme over (end, size of
+    /// the last block) finds the partition: appending a block of size `b'`
+    /// after a last block `[e − b, e)` is allowed iff
+    /// `max hi([e − b, e)) < e + b'`.
+    fn partition(n: usize, col_ptr: &[usize], row_idx: &[usize]) -> Option<Vec<usize>> {
+        if n == 0 {
+            return Some(vec![0]);
+        }
+        let mut hi: Vec<usize> = (0..n).collect();
+        for c in 0..n {
+            for &r in &row_idx[col_ptr[c]..col_ptr[c + 1]] {
+                hi[r] = hi[r].max(c);
+                hi[c] = hi[c].max(r);
+            }
+        }
+        const NONE: usize = usize::MAX;
+        // count[e][b]: fewest blocks covering 0..e with a last block of size b.
+        let mut count = vec![[NONE; P + 1]; n + 1];
+        let mut back = vec![[0u8; P + 1]; n + 1];
+        for (b, row) in count.iter_mut().enumerate().take(P.min(n) + 1).skip(1) {
+            row[b] = 1;
+        }
+        for e in 1..n {
+            for b in 1..=P.min(e) {
+                if count[e][b] == NONE {
+                    continue;
+                }
+                let reach = hi[e - b..e].iter().max().expect("non-empty block") + 1;
+                for next in 1..=P.min(n - e) {
+                    if reach <= e + next && count[e][b] + 1 < count[e + next][next] {
+                        count[e + next][next] = count[e][b] + 1;
+                        back[e + next][next] = b as u8;
+                    }
+                }
+            }
+        }
+        let mut b = (1..=P.min(n))
+            .filter(|&b| count[n][b] != NONE)
+            .min_by_key(|&b| count[n][b])?;
+        let mut starts = vec![n];
+        let mut e = n;
+        while e > 0 {
+            let prev = back[e][b] as usize;
+            e -= b;
+            starts.push(e);
+            b = prev;
+        }
+        starts.reverse();
+        Some(starts)
+    }
+
+    /// Factor: replace `D_k` by `D'_k⁻¹` and `U_k` by `W_k`.
+    fn factor(&mut self) {
+        let nb = self.blocks();
+        for k in 0..nb {
+            if k > 0 {
+                let lw = mat_mul(&self.lower[k], &self.upper[k - 1]);
+                let d = &mut self.diag[k];
+                for c in 0..P {
+                    for r in 0..P {
+                        d[c][r] -= lw[c][r];
+                    }
+                }
+            }
+            self.diag[k] = invert(self.diag[k]);
+            if k + 1 < nb {
+                self.upper[k] = mat_mul(&self.diag[k], &self.upper[k]);
+            }
+        }
+    }
+
+    /// Copy `x` into the padded work vector.
+    fn load(&self, x: &[f64], work: &mut [Part]) {
+        for (k, part) in work.iter_mut().enumerate() {
+            let (s, e) = (self.starts[k], self.starts[k + 1]);
+            part[..e - s].copy_from_slice(&x[s..e]);
+            part[e - s..].fill(0.0);
+        }
+    }
+
+    /// Copy the padded work vector back into `x`.
+    fn store(&self, work: &[Part], x: &mut [f64]) {
+        for (k, part) in work.iter().enumerate() {
+            let (s, e) = (self.starts[k], self.starts[k + 1]);
+            x[s..e].copy_from_slice(&part[..e - s]);
+        }
+    }
+
+    /// Solve `M x = r` in place: `y_k = D'_k⁻¹ (r_k − L_k y_{k−1})`, then
+    /// `x_k = y_k − W_k x_{k+1}`.
+    fn solve(&self, x: &mut [f64]) {
+        let nb = self.blocks();
+        let mut work = self.work.borrow_mut();
+        let w = &mut work[..];
+        self.load(x, w);
+        let mut prev: Part = [0.0; P];
+        for (k, part) in w.iter_mut().enumerate() {
+            let mut t = *part;
+            if k > 0 {
+                mul_sub(&self.lower[k], &prev, &mut t);
+            }
+            let mut y = [0.0; P];
+            mul_add(&self.diag[k], &t, &mut y);
+            *part = y;
+            prev = y;
+        }
+        for k in (0..nb.saturating_sub(1)).rev() {
+            let next = w[k + 1];
+            mul_sub(&self.upper[k], &next, &mut w[k]);
+        }
+        self.store(w, x);
+    }
+
+    /// Solve `Mᵀ x = r` in place: `Mᵀ = Ũᵀ L̃ᵀ`, so first
+    /// `z_k = r_k − W_{k−1}ᵀ z_{k−1}`, then
+    /// `x_k = D'_k⁻ᵀ (z_k − L_{k+1}ᵀ x_{k+1})`.
+    fn solve_transpose(&self, x: &mut [f64]) {
+        let nb = self.blocks();
+        let mut work = self.work.borrow_mut();
+        let w = &mut work[..];
+        self.load(x, w);
+        for k in 1..nb {
+            let prev = w[k - 1];
+            mul_sub_transpose(&self.upper[k - 1], &prev, &mut w[k]);
+        }
+        for k in (0..nb).rev() {
+            let mut t = w[k];
+            if k + 1 < nb {
+                mul_sub_transpose(&self.lower[k + 1], &w[k + 1], &mut t);
+            }
+            let mut y = [0.0; P];
+            mul_sub_transpose(&self.diag[k], &t, &mut y);
+            w[k] = y.map(|v| -v);
+        }
+        self.store(w, x);
+    }
+}
+
+impl LinearSolver<Mat> for BlockTridiagonalLu {
+    /// Infer the block partition from the pattern and map the entries of the
+    /// CSC matrix onto the blocks.
+    ///
+    /// # Panics
+    ///
+    /// If the pattern is not block tridiagonal with blocks of at most
+    /// [`MAX_BLOCK`] unknowns.
+    fn set_sparsity<C: LinearOp<V = FaerVec<f64>, T = f64, M = Mat, C = FaerContext>>(
+        &mut self,
+        op: &C,
+    ) {
+        let n = op.nrows();
+        let a = Mat::new_from_sparsity(n, op.ncols(), op.sparsity(), *op.context());
+        let pattern = a.inner()[0].symbolic();
+        let (col_ptr, row_idx) = (pattern.col_ptr(), pattern.row_idx());
+        self.starts = Self::partition(n, col_ptr, row_idx).unwrap_or_else(|| {
+            panic!(
+                "block-tridiagonal LU: the matrix is not block tridiagonal with blocks of at most {MAX_BLOCK} unknowns; use faer's sparse LU"
+            )
+        });
+        let nb = self.blocks();
+        let mut block_of = vec![0; n];
+        for k in 0..nb {
+            block_of[self.starts[k]..self.starts[k + 1]].fill(k);
+        }
+        self.map.clear();
+        for c in 0..n {
+            let kc = block_of[c];
+            for &r in &row_idx[col_ptr[c]..col_ptr[c + 1]] {
+                let kr = block_of[r];
+                let (i, j) = (r - self.starts[kr], c - self.starts[kc]);
+                let kind = match kc as isize - kr as isize {
+                    0 => 0,
+                    -1 => 1,
+                    1 => 2,
+                    _ => unreachable!("the partition is block tridiagonal"),
+                };
+                self.map.push((kind, kr as u32, j as u8, i as u8));
+            }
+        }
+        self.diag = vec![ZERO; nb];
+        self.lower = vec![ZERO; nb];
+        self.upper = vec![ZERO; nb];
+        self.work = RefCell::new(vec![[0.0; P]; nb]);
+        self.a = Some(a);
+    }
+
+    fn set_linearisation<C: LinearOp<V = FaerVec<f64>, T = f64, M = Mat, C = FaerContext>>(
+        &mut self,
+        op: &C,
+    ) {
+        let a = self
+            .a
+            .as_mut()
+            .expect("set_sparsity before set_linearisation");
+        op.matrix_inplace(a);
+        let nb = self.starts.len() - 1;
+        for k in 0..nb {
+            // Identity on the padding, so that D'_k stays invertible there.
+            let b = self.starts[k + 1] - self.starts[k];
+            self.diag[k] = ZERO;
+            for r in b..P {
+                self.diag[k][r][r] = 1.0;
+            }
+            self.lower[k] = ZERO;
+            self.upper[k] = ZERO;
+        }
+        let values = a.inner()[0].val();
+        for (&(kind, k, c, r), &v) in self.map.iter().zip(values) {
+            let block = match kind {
+                0 => &mut self.diag[k as usize],
+                1 => &mut self.lower[k as usize],
+                _ => &mut self.upper[k as usize],
+            };
+            block[c as usize][r as usize] = v;
+        }
+        self.factor();
+    }
+
+    fn solve_in_place(&self, b: &mut FaerVec<f64>) -> Result<(), LaError> {
+        b.for_each_batch_host([], |x, [], _| self.solve(x));
+        Ok(())
+    }
+
+    fn solve_transpose_in_place(&self, b: &mut FaerVec<f64>) -> Result<(), LaError> {
+        b.for_each_batch_host([], |x, [], _| self.solve_transpose(x));
+        Ok(())
+    }
+}
