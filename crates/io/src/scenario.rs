@@ -15,7 +15,7 @@ use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
 use validate::{
     at_most, count_in, exactly_one, finite, greater_than, in_closed, in_open, invalid,
-    non_negative, positive, Check, Either,
+    non_negative, positive, snapshot_times, Check, Either,
 };
 
 pub use validate::ScenarioError;
@@ -273,6 +273,15 @@ pub struct TransientSpec {
     pub regularisation_per_s: f64,
     /// End time (s, default 2000).
     pub t_end_s: f64,
+    /// The run is steady once the scaled time derivative (the change of `v`
+    /// per `g sin γ` and of `A` per unit of local strain) is below this
+    /// (default 1e-6).
+    pub steady_tolerance: f64,
+    /// Times (s) at which the state is recorded: strictly increasing,
+    /// positive, at most `t_end_s`. Default (absent): log-spaced from 1e-4 s
+    /// to `t_end_s`, ten per decade. The final state is always recorded.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub snapshot_times_s: Option<Vec<f64>>,
 }
 
 impl Default for TransientSpec {
@@ -282,6 +291,8 @@ impl Default for TransientSpec {
             atol: 1e-9,
             regularisation_per_s: 1e-6,
             t_end_s: 2000.0,
+            steady_tolerance: 1e-6,
+            snapshot_times_s: None,
         }
     }
 }
@@ -615,7 +626,11 @@ impl TransientSpec {
         in_open("transient.rtol", self.rtol, 0.0, 1.0)?;
         positive("transient.atol", self.atol)?;
         positive("transient.regularisation_per_s", self.regularisation_per_s)?;
-        positive("transient.t_end_s", self.t_end_s)?;
+        let t_end = positive("transient.t_end_s", self.t_end_s)?;
+        positive("transient.steady_tolerance", self.steady_tolerance)?;
+        if let Some(times) = &self.snapshot_times_s {
+            snapshot_times("transient.snapshot_times_s", times, t_end)?;
+        }
         Ok(())
     }
 }

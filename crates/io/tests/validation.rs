@@ -370,6 +370,25 @@ fn transient_settings_in_range_with_defaults() {
     invalid(&transient(json!({"t_end_s": -1})), "transient.t_end_s");
     let s = parse(&transient(json!({"t_end_s": 10}))).unwrap();
     assert_eq!((s.transient.t_end_s, s.transient.rtol), (10.0, 1e-6));
+    assert_eq!(
+        (s.transient.steady_tolerance, &s.transient.snapshot_times_s),
+        (1e-6, &None)
+    );
+    invalid(
+        &transient(json!({"steady_tolerance": 0})),
+        "transient.steady_tolerance",
+    );
+    let times = |t: Value| transient(json!({"t_end_s": 10, "snapshot_times_s": t}));
+    let s = parse(&times(json!([0.1, 1, 10]))).unwrap();
+    assert_eq!(s.transient.snapshot_times_s, Some(vec![0.1, 1.0, 10.0]));
+    // The explicit times survive the canonical JSON.
+    assert_eq!(Scenario::from_json_str(&s.to_json()).unwrap(), s);
+    invalid(&times(json!([])), "transient.snapshot_times_s");
+    invalid(&times(json!([0, 1])), "transient.snapshot_times_s[0]");
+    invalid(&times(json!([1, 0.5])), "transient.snapshot_times_s[1]");
+    invalid(&times(json!([1, 11])), "transient.snapshot_times_s[1]");
+    let e = parse(&times(json!("1 2"))).unwrap_err();
+    assert_eq!(e.field(), Some("transient.snapshot_times_s"), "{e}");
 }
 
 #[test]

@@ -205,6 +205,31 @@ pub(crate) fn count_in(field: &str, n: usize, lo: usize, hi: usize) -> Check<usi
     }
 }
 
+/// A non-empty list of finite times, each `> 0`, strictly increasing and at
+/// most `t_end` (named `transient.t_end_s`); an element is named `field[k]`.
+pub(crate) fn snapshot_times(field: &str, times: &[f64], t_end: f64) -> Check<()> {
+    if times.is_empty() {
+        return Err(invalid(
+            field,
+            "[]",
+            "must list at least one time (leave the field out for the default times)",
+        ));
+    }
+    let mut previous = 0.0;
+    for (k, &t) in times.iter().enumerate() {
+        let name = format!("{field}[{k}]");
+        let bound = if k == 0 {
+            "0".to_owned()
+        } else {
+            format!("the previous time {previous}: the times must increase strictly")
+        };
+        greater_than(&name, t, previous, &bound)?;
+        at_most(&name, t, t_end, &format!("transient.t_end_s = {t_end}"))?;
+        previous = t;
+    }
+    Ok(())
+}
+
 /// Which of two alternative fields was given.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub(crate) enum Either<T> {
@@ -250,6 +275,24 @@ mod tests {
         assert_eq!(e.to_string(), "geometry.slope_deg = 95: must be in (0, 90)");
         let e = positive("x", f64::NAN).unwrap_err();
         assert_eq!(e.to_string(), "x = NaN: must be a finite number");
+    }
+
+    #[test]
+    fn snapshot_times_increase_strictly_up_to_t_end() {
+        let f = "transient.snapshot_times_s";
+        assert!(snapshot_times(f, &[0.5, 1.0, 10.0], 10.0).is_ok());
+        let e = snapshot_times(f, &[], 10.0).unwrap_err();
+        assert_eq!(e.field(), Some(f));
+        let e = snapshot_times(f, &[0.0], 10.0).unwrap_err();
+        assert_eq!(e.to_string(), "transient.snapshot_times_s[0] = 0: must be > 0");
+        let e = snapshot_times(f, &[1.0, 1.0], 10.0).unwrap_err();
+        assert_eq!(e.field(), Some("transient.snapshot_times_s[1]"));
+        assert!(e.to_string().contains("increase strictly"), "{e}");
+        let e = snapshot_times(f, &[1.0, 20.0], 10.0).unwrap_err();
+        assert_eq!(
+            e.to_string(),
+            "transient.snapshot_times_s[1] = 20: must be <= transient.t_end_s = 10"
+        );
     }
 
     #[test]
