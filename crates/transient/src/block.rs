@@ -75,11 +75,20 @@ fn mul_sub_transpose(m: &Block, x: &Part, y: &mut Part) {
     }
 }
 
-/// `a b`.
+/// `a b`, skipping the zero entries of `b` (the off-diagonal blocks of
+/// the matrix are mostly zero: a node's orientation couples to its
+/// neighbours' through one diffusion entry per component).
 fn mat_mul(a: &Block, b: &Block) -> Block {
     let mut out = ZERO;
     for c in 0..P {
-        mul_add(a, &b[c], &mut out[c]);
+        for j in 0..P {
+            let x = b[c][j];
+            if x != 0.0 {
+                for r in 0..P {
+                    out[c][r] += a[j][r] * x;
+                }
+            }
+        }
     }
     out
 }
@@ -106,16 +115,21 @@ fn invert(mut a: Block) -> Block {
         }
         m.swap(j, p);
         inv.swap(j, p);
+        // Columns left of j are eliminated already (not read again).
         let d = 1.0 / m[j][j];
-        for c in 0..P {
+        for c in j + 1..P {
             m[j][c] *= d;
+        }
+        for c in 0..P {
             inv[j][c] *= d;
         }
         for i in 0..P {
             if i != j {
                 let f = m[i][j];
-                for c in 0..P {
+                for c in j + 1..P {
                     m[i][c] -= f * m[j][c];
+                }
+                for c in 0..P {
                     inv[i][c] -= f * inv[j][c];
                 }
             }
@@ -142,12 +156,16 @@ fn invert(mut a: Block) -> Block {
 pub struct BlockTridiagonalLu {
     /// Block `k` holds the unknowns `starts[k]..starts[k + 1]`.
     starts: Vec<usize>,
-    /// The diagonal blocks `D_k`, then (in place) `D'_k⁻¹`.
+    /// The diagonal blocks `D_k` (identity on the padding).
     diag: Vec<Block>,
     /// The sub-diagonal blocks `L_k` (`L_0` is zero).
     lower: Vec<Block>,
-    /// The super-diagonal blocks `U_k`, then (in place) `W_k` (the last is zero).
+    /// The super-diagonal blocks `U_k` (the last is zero).
     upper: Vec<Block>,
+    /// `D'_k⁻¹`.
+    dinv: Vec<Block>,
+    /// `W_k = D'_k⁻¹ U_k`.
+    w: Vec<Block>,
     /// Where each stored entry of the CSC matrix goes: (block kind, block, column, row).
     map: Vec<(u8, u32, u8, u8)>,
     /// Padded work vector of a solve.
@@ -224,22 +242,24 @@ impl BlockTridiagonalLu {
         Some(starts)
     }
 
-    /// Factor: replace `D_k` by `D'_k⁻¹` and `U_k` by `W_k`.
+    /// Factor: `D'_k⁻¹` and `W_k` from the blocks (which are left as they
+    /// are, so that the entries outside the pattern stay zero without
+    /// clearing them for every factorisation).
     fn factor(&mut self) {
         let nb = self.blocks();
         for k in 0..nb {
+            let mut d = self.diag[k];
             if k > 0 {
-                let lw = mat_mul(&self.lower[k], &self.upper[k - 1]);
-                let d = &mut self.diag[k];
+                let lw = mat_mul(&self.lower[k], &self.w[k - 1]);
                 for c in 0..P {
                     for r in 0..P {
                         d[c][r] -= lw[c][r];
                     }
                 }
             }
-            self.diag[k] = invert(self.diag[k]);
+            self.dinv[k] = invert(d);
             if k + 1 < nb {
-                self.upper[k] = mat_mul(&self.diag[k], &self.upper[k]);
+                self.w[k] = mat_mul(&self.dinv[k], &self.upper[k]);
             }
         }
     }
@@ -275,13 +295,13 @@ impl BlockTridiagonalLu {
                 mul_sub(&self.lower[k], &prev, &mut t);
             }
             let mut y = [0.0; P];
-            mul_add(&self.diag[k], &t, &mut y);
+            mul_add(&self.dinv[k], &t, &mut y);
             *part = y;
             prev = y;
         }
         for k in (0..nb.saturating_sub(1)).rev() {
             let next = w[k + 1];
-            mul_sub(&self.upper[k], &next, &mut w[k]);
+            mul_sub(&self.w[k], &next, &mut w[k]);
         }
         self.store(w, x);
     }
@@ -296,7 +316,7 @@ impl BlockTridiagonalLu {
         self.load(x, w);
         for k in 1..nb {
             let prev = w[k - 1];
-            mul_sub_transpose(&self.upper[k - 1], &prev, &mut w[k]);
+            mul_sub_transpose(&self.w[k - 1], &prev, &mut w[k]);
         }
         for k in (0..nb).rev() {
             let mut t = w[k];
@@ -304,7 +324,7 @@ impl BlockTridiagonalLu {
                 mul_sub_transpose(&self.lower[k + 1], &w[k + 1], &mut t);
             }
             let mut y = [0.0; P];
-            mul_sub_transpose(&self.diag[k], &t, &mut y);
+            mul_sub_transpose(&self.dinv[k], &t, &mut y);
             w[k] = y.map(|v| -v);
         }
         self.store(w, x);
@@ -353,8 +373,17 @@ impl LinearSolver<Mat> for BlockTridiagonalLu {
             }
         }
         self.diag = vec![ZERO; nb];
+        for k in 0..nb {
+            // Identity on the padding, so that D'_k stays invertible there.
+            let b = self.starts[k + 1] - self.starts[k];
+            for r in b..P {
+                self.diag[k][r][r] = 1.0;
+            }
+        }
         self.lower = vec![ZERO; nb];
         self.upper = vec![ZERO; nb];
+        self.dinv = vec![ZERO; nb];
+        self.w = vec![ZERO; nb];
         self.work = RefCell::new(vec![[0.0; P]; nb]);
         self.a = Some(a);
     }
@@ -368,17 +397,6 @@ impl LinearSolver<Mat> for BlockTridiagonalLu {
             .as_mut()
             .expect("set_sparsity before set_linearisation");
         op.matrix_inplace(a);
-        let nb = self.starts.len() - 1;
-        for k in 0..nb {
-            // Identity on the padding, so that D'_k stays invertible there.
-            let b = self.starts[k + 1] - self.starts[k];
-            self.diag[k] = ZERO;
-            for r in b..P {
-                self.diag[k][r][r] = 1.0;
-            }
-            self.lower[k] = ZERO;
-            self.upper[k] = ZERO;
-        }
         let values = a.inner()[0].val();
         for (&(kind, k, c, r), &v) in self.map.iter().zip(values) {
             let block = match kind {

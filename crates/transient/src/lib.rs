@@ -74,6 +74,15 @@ use system::{Monitor, System};
 /// every this many steps; see [`run`].
 pub const MONITOR_EVERY: usize = 10;
 
+/// The Jacobian `∂F/∂y` is re-evaluated (and `I − hγJ` refactorised) at
+/// least every this many steps. diffsol's defaults (50 steps for `J`, 20 for
+/// the factorisation) suit Jacobians that are expensive to form; this one is
+/// assembled analytically for about the cost of a right-hand side, and a
+/// fresher `J` through the yield transient and the slow orientation drift
+/// saves more Newton iterations (and failed ones) than it costs: for the
+/// paper case 577 instead of 925 iterations, 381 instead of 446 steps.
+pub const JACOBIAN_EVERY: usize = 10;
+
 /// Settings of a transient run.
 #[derive(Clone, Debug, PartialEq)]
 pub struct TransientOptions {
@@ -390,6 +399,8 @@ pub fn run(
         .build_from_eqn(Equations::new(&sys, y0))
         .map_err(|e| solver_error(t0, e))?;
     ode.ode_options.max_number_timesteps = options.max_steps;
+    ode.ode_options.update_jacobian_after_steps = JACOBIAN_EVERY;
+    ode.ode_options.update_rhs_jacobian_after_steps = JACOBIAN_EVERY;
     let driver = Driver {
         problem,
         options,
