@@ -1,5 +1,6 @@
 //! File formats of rodflow: scenario files (JSON, [`scenario`]) and result
-//! files (HDF5, [`output`]).
+//! files (HDF5: [`output`] for steady results, [`transient_output`] for the
+//! time history of a transient run).
 //!
 //! This crate knows the problem's parameters and the output layout, not how
 //! the problem is solved: the binary converts solver results into the plain
@@ -9,6 +10,7 @@
 
 pub mod output;
 pub mod scenario;
+pub mod sweep;
 
 pub use output::{write_steady, OutputError, SteadyProfiles};
 pub use scenario::{Scenario, ScenarioError};

@@ -7,6 +7,7 @@
 
 mod check;
 mod steady_run;
+mod sweep;
 
 use clap::{Parser, Subcommand};
 use std::path::PathBuf;
@@ -37,6 +38,28 @@ enum Command {
         /// Print nothing on success.
         #[arg(short, long)]
         quiet: bool,
+    },
+    /// Run the cases of a sweep file in parallel: one HDF5 file per case and
+    /// an index (see docs/figures.md).
+    Sweep {
+        /// Sweep file (JSON: a base scenario and lists of values to vary).
+        #[arg(required_unless_present = "merge")]
+        sweep: Option<PathBuf>,
+        /// Output directory [default: the sweep file's stem, here].
+        #[arg(short, long, value_name = "OUTDIR")]
+        output: Option<PathBuf>,
+        /// Overwrite existing case files and indexes.
+        #[arg(long)]
+        force: bool,
+        /// No progress bar and no summary line.
+        #[arg(short, long)]
+        quiet: bool,
+        /// Run only the cases with index = i-1 (mod n), e.g. for a Slurm job array.
+        #[arg(long, value_name = "i/n")]
+        shard: Option<rodflow_io::sweep::Shard>,
+        /// Merge the shard indexes in OUTDIR into index.csv/json instead of running.
+        #[arg(long, value_name = "OUTDIR", conflicts_with_all = ["sweep", "shard", "output"])]
+        merge: Option<PathBuf>,
     },
     /// Validate a scenario and print the numbers derived from it.
     Check {
@@ -82,6 +105,21 @@ fn main() -> ExitCode {
             force,
             quiet,
         } => steady_run::run(&scenario, output, force, quiet),
+        Command::Sweep {
+            sweep,
+            output,
+            force,
+            quiet,
+            shard,
+            merge,
+        } => sweep::run(sweep::Args {
+            sweep,
+            output,
+            force,
+            quiet,
+            shard,
+            merge,
+        }),
         Command::Check { scenario } => check::run(&scenario),
     };
     match result {

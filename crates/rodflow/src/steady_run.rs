@@ -26,21 +26,67 @@ pub fn run(
         // Fail before the solve, not after it.
         return Err(Failure::Other(OutputError::Exists(out).to_string()));
     }
-    let options = NewtonOptions {
-        tolerance: scenario.numerics.newton_tolerance,
-        max_iterations: scenario.numerics.max_newton_iterations,
-    };
-    let start = Instant::now();
-    let solution =
-        steady::solve(&problem, &options).map_err(|e| explain(&e, &problem, &scenario.numerics))?;
-    let elapsed_ms = start.elapsed().as_secs_f64() * 1e3;
-    let profiles = profiles(&problem, &solution);
-    write_steady(&out, &scenario.to_json(), &profiles, force)
-        .map_err(|e| Failure::Other(e.to_string()))?;
+    let solved = solve(&problem, &scenario.numerics)?;
+    write(&out, &scenario, &solved, force)?;
     if !quiet {
-        println!("{}", summary(&problem, &solution, elapsed_ms, &out)?);
+        println!("{}", summary_line(&solved.summary, &out));
     }
     Ok(())
+}
+
+/// A solved steady problem: the profiles as written to `/steady` and the
+/// numbers derived from them.
+#[derive(Clone, Debug)]
+pub struct Solved {
+    /// The solution in plain arrays.
+    pub profiles: SteadyProfiles,
+    /// Summary numbers.
+    pub summary: Summary,
+}
+
+/// The numbers a steady run reports (in its summary line and in a sweep index).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Summary {
+    /// Velocity at the free surface (m/s).
+    pub surface_velocity_m_s: f64,
+    /// θ of the homogeneous (bulk) equilibrium (degree).
+    pub bulk_theta_deg: f64,
+    /// a_3 of the bulk equilibrium.
+    pub bulk_a3: f64,
+    /// ζ of the bulk equilibrium.
+    pub bulk_zeta: f64,
+    /// Largest height where a_3 differs from its free-surface value by more
+    /// than 1 % (m); 0 if nowhere.
+    pub boundary_layer_thickness_m: f64,
+    /// Largest θ of the profile (degree; NaN if θ is undefined everywhere).
+    pub theta_max_deg: f64,
+    /// Height of the largest θ (m; NaN with it).
+    pub theta_max_height_m: f64,
+    /// Newton iterations taken.
+    pub newton_iterations: usize,
+    /// Wall time of the solve (ms).
+    pub solve_ms: f64,
+}
+
+/// Solve the steady problem: the profiles and summary numbers, or the
+/// failure (`Failure::Diagnosis` when no steady flow exists).
+pub fn solve(problem: &Incline, numerics: &Numerics) -> Result<Solved, Failure> {
+    let options = NewtonOptions {
+        tolerance: numerics.newton_tolerance,
+        max_iterations: numerics.max_newton_iterations,
+    };
+    let start = Instant::now();
+    let solution = steady::solve(problem, &options).map_err(|e| explain(&e, problem, numerics))?;
+    let solve_ms = start.elapsed().as_secs_f64() * 1e3;
+    let profiles = profiles(problem, &solution);
+    let summary = summarise(problem, &profiles, solve_ms)?;
+    Ok(Solved { profiles, summary })
+}
+
+/// Write a solved problem of `scenario` to `out` (see `docs/output.md`).
+pub fn write(out: &Path, scenario: &Scenario, solved: &Solved, force: bool) -> Result<(), Failure> {
+    write_steady(out, &scenario.to_json(), &solved.profiles, force)
+        .map_err(|e| Failure::Other(e.to_string()))
 }
 
 /// `-o`, else the scenario's `output.path`, else `<scenario stem>.h5` in the
@@ -121,23 +167,62 @@ fn profiles(problem: &Incline, s: &SteadySolution) -> SteadyProfiles {
     }
 }
 
-/// The one-line summary printed on success.
-fn summary(
-    problem: &Incline,
-    s: &SteadySolution,
-    elapsed_ms: f64,
-    out: &Path,
-) -> Result<String, Failure> {
+/// The summary numbers of a solution.
+fn summarise(problem: &Incline, p: &SteadyProfiles, solve_ms: f64) -> Result<Summary, Failure> {
     let bulk = steady::bulk_orientation(problem).map_err(|e| Failure::Other(e.to_string()))?;
     let inv = invariants(&bulk);
-    let surface = s.velocity.last().copied().unwrap_or(f64::NAN);
-    Ok(format!(
-        "steady: surface velocity {surface:.4e} m/s, bulk theta {:.3} deg, bulk a_3 {:.4}, \
-         zeta {:.4}, {} Newton iterations, {elapsed_ms:.1} ms, wrote {}",
-        inv.theta.to_degrees(),
-        inv.nematic_order,
-        inv.ordering,
-        s.iterations,
+    let nodes: Vec<_> = p.orientation.iter().map(invariants).collect();
+    let a3: Vec<f64> = nodes.iter().map(|i| i.nematic_order).collect();
+    let (theta_max_deg, theta_max_height_m) = nodes
+        .iter()
+        .zip(&p.heights_m)
+        .filter(|(i, _)| i.theta.is_finite())
+        .map(|(i, &y)| (i.theta.to_degrees(), y))
+        .fold((f64::NAN, f64::NAN), |best, (t, y)| {
+            if best.0.is_nan() || t > best.0 {
+                (t, y)
+            } else {
+                best
+            }
+        });
+    Ok(Summary {
+        surface_velocity_m_s: p.velocity_m_s.last().copied().unwrap_or(f64::NAN),
+        bulk_theta_deg: inv.theta.to_degrees(),
+        bulk_a3: inv.nematic_order,
+        bulk_zeta: inv.ordering,
+        boundary_layer_thickness_m: boundary_layer_thickness(&p.heights_m, &a3),
+        theta_max_deg,
+        theta_max_height_m,
+        newton_iterations: p.iterations,
+        solve_ms,
+    })
+}
+
+/// The largest height where the nematic order `a3` differs from its
+/// free-surface (last) value by more than 1 %; 0 if nowhere.
+pub fn boundary_layer_thickness(heights_m: &[f64], a3: &[f64]) -> f64 {
+    let Some(&surface) = a3.last() else {
+        return f64::NAN;
+    };
+    heights_m
+        .iter()
+        .zip(a3)
+        .filter(|(_, &a)| (a - surface).abs() > 0.01 * surface.abs())
+        .map(|(&y, _)| y)
+        .fold(0.0, f64::max)
+}
+
+/// The one-line summary printed on success.
+fn summary_line(s: &Summary, out: &Path) -> String {
+    format!(
+        "steady: surface velocity {:.4e} m/s, bulk theta {:.3} deg, bulk a_3 {:.4}, \
+         zeta {:.4}, {} Newton iterations, {:.1} ms, wrote {}",
+        s.surface_velocity_m_s,
+        s.bulk_theta_deg,
+        s.bulk_a3,
+        s.bulk_zeta,
+        s.newton_iterations,
+        s.solve_ms,
         out.display()
-    ))
+    )
 }

@@ -1,0 +1,864 @@
+//! Sweep files (JSON) and sweep indexes (CSV and JSON); layout: `docs/figures.md`.
+//!
+//! A sweep file names a base scenario and list-valued overrides by dotted
+//! field path:
+//!
+//! ```json
+//! {"name": "paper", "base": "../paper/alpha-0.01_nu-0.05.json",
+//!  "set": {"numerics.cells": 400},
+//!  "vary": {"orientation.alpha_bar": [0.001, 0.005, 0.01],
+//!           "orientation.nu_bar_s": [0, 0.02, 0.05]}}
+//! ```
+//!
+//! Its cases are the Cartesian product of the `vary` lists, the first entry
+//! outermost. Each case's scenario is the base's JSON with the `set` and the
+//! case's `vary` values written in, then parsed and validated exactly like a
+//! scenario file, so an invalid case is reported by case name and field.
+//!
+//! This module knows no physics: the binary solves the cases and fills in
+//! [`IndexRow`]s, which [`write_index`] writes as `<stem>.csv` and
+//! `<stem>.json`.
+
+use crate::scenario::{Scenario, ScenarioError};
+use serde::de::{MapAccess, Visitor};
+use serde::{Deserialize, Deserializer, Serialize, Serializer};
+use serde_json::Value;
+use std::fmt;
+use std::path::{Path, PathBuf};
+
+/// Which solver the cases run with.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Solver {
+    /// `steady::solve`, as `rodflow steady` (the default).
+    #[default]
+    Steady,
+}
+
+/// A JSON object whose entries keep the order of the file.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct Ordered<T>(pub Vec<(String, T)>);
+
+impl<'de, T: Deserialize<'de>> Deserialize<'de> for Ordered<T> {
+    fn deserialize<D: Deserializer<'de>>(deserializer: D) -> Result<Self, D::Error> {
+        struct Entries<T>(std::marker::PhantomData<T>);
+        impl<'de, T: Deserialize<'de>> Visitor<'de> for Entries<T> {
+            type Value = Ordered<T>;
+            fn expecting(&self, f: &mut fmt::Formatter) -> fmt::Result {
+                f.write_str("an object keyed by dotted scenario field paths")
+            }
+            fn visit_map<M: MapAccess<'de>>(self, mut map: M) -> Result<Self::Value, M::Error> {
+                let mut entries: Vec<(String, T)> = Vec::new();
+                while let Some(key) = map.next_key::<String>()? {
+                    if entries.iter().any(|(k, _)| *k == key) {
+                        return Err(serde::de::Error::custom(format!("duplicate key `{key}`")));
+                    }
+                    let value = map.next_value()?;
+                    entries.push((key, value));
+                }
+                Ok(Ordered(entries))
+            }
+        }
+        deserializer.deserialize_map(Entries(std::marker::PhantomData))
+    }
+}
+
+/// The contents of a sweep file.
+#[derive(Clone, Debug, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SweepFile {
+    /// Name of the sweep (default: the sweep file's stem).
+    #[serde(default)]
+    pub name: Option<String>,
+    /// Free text.
+    #[serde(default)]
+    pub description: Option<String>,
+    /// Base scenario file, relative to the sweep file's directory.
+    pub base: PathBuf,
+    /// Solver of every case (default `steady`).
+    #[serde(default)]
+    pub solver: Solver,
+    /// Overrides applied to every case, by dotted field path.
+    #[serde(default)]
+    pub set: Ordered<Value>,
+    /// Value lists by dotted field path; the cases are their Cartesian product.
+    pub vary: Ordered<Vec<Value>>,
+}
+
+/// One case of a sweep: a validated scenario and where it came from.
+#[derive(Clone, Debug)]
+pub struct Case {
+    /// Position in the Cartesian product (0-based, first `vary` entry outermost).
+    pub index: usize,
+    /// File-name-safe name built from the overrides, e.g. `alpha_bar-0.001_nu_bar_s-0.02`.
+    pub name: String,
+    /// This case's `vary` values, in the order of the sweep file.
+    pub overrides: Vec<(String, Value)>,
+    /// The validated scenario (`output.path` cleared: the sweep decides).
+    pub scenario: Scenario,
+}
+
+impl Case {
+    /// The case's `vary` values as a JSON object (as in [`IndexRow::overrides`]).
+    pub fn override_map(&self) -> serde_json::Map<String, Value> {
+        self.overrides.iter().cloned().collect()
+    }
+}
+
+/// A loaded sweep: the file, its base and its validated cases.
+#[derive(Clone, Debug)]
+pub struct Sweep {
+    /// The sweep file as given.
+    pub path: PathBuf,
+    /// Its contents.
+    pub file: SweepFile,
+    /// Name of the sweep: `name`, else the file stem.
+    pub name: String,
+    /// The base scenario file, resolved against the sweep file's directory.
+    pub base_path: PathBuf,
+    /// Every case, in product order.
+    pub cases: Vec<Case>,
+}
+
+/// Why a sweep file was rejected (all of these are invalid input).
+#[derive(Debug)]
+pub enum SweepError {
+    /// A file could not be read.
+    Read {
+        /// The file.
+        path: PathBuf,
+        /// The operating system's reason.
+        source: std::io::Error,
+    },
+    /// The sweep file is not valid JSON or does not fit the schema.
+    Parse {
+        /// The sweep file.
+        path: PathBuf,
+        /// Dotted path of the offending field (`.` for the root).
+        field: String,
+        /// serde's message.
+        message: String,
+    },
+    /// The sweep file parses but makes no sense (e.g. an empty value list).
+    Invalid {
+        /// The sweep file.
+        path: PathBuf,
+        /// What is wrong.
+        message: String,
+    },
+    /// The base scenario itself is invalid.
+    Base {
+        /// The base scenario file.
+        path: PathBuf,
+        /// Why.
+        source: ScenarioError,
+    },
+    /// One case's scenario is invalid.
+    Case {
+        /// The case's name.
+        case: String,
+        /// Why, naming the field.
+        source: ScenarioError,
+    },
+}
+
+impl fmt::Display for SweepError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            SweepError::Read { path, source } => {
+                write!(f, "cannot read {}: {source}", path.display())
+            }
+            SweepError::Parse {
+                path,
+                field,
+                message,
+            } => {
+                if field == "." {
+                    write!(f, "{}: invalid sweep file: {message}", path.display())
+                } else {
+                    write!(
+                        f,
+                        "{}: invalid sweep file in {field}: {message}",
+                        path.display()
+                    )
+                }
+            }
+            SweepError::Invalid { path, message } => {
+                write!(f, "{}: invalid sweep file: {message}", path.display())
+            }
+            SweepError::Base { path, source } => {
+                write!(f, "base scenario {}: {source}", path.display())
+            }
+            SweepError::Case { case, source } => write!(f, "sweep case {case}: {source}"),
+        }
+    }
+}
+
+impl std::error::Error for SweepError {
+    fn source(&self) -> Option<&(dyn std::error::Error + 'static)> {
+        match self {
+            SweepError::Read { source, .. } => Some(source),
+            SweepError::Base { source, .. } | SweepError::Case { source, .. } => Some(source),
+            _ => None,
+        }
+    }
+}
+
+impl SweepFile {
+    /// Parse a sweep file's text; `path` only names it in errors.
+    pub fn from_json_str(text: &str, path: &Path) -> Result<SweepFile, SweepError> {
+        let mut de = serde_json::Deserializer::from_str(text);
+        let parse_error = |field: String, message: String| SweepError::Parse {
+            path: path.to_owned(),
+            field,
+            message,
+        };
+        let file: SweepFile = serde_path_to_error::deserialize(&mut de).map_err(|e| {
+            let field = e.path().to_string();
+            let field = if field.is_empty() { ".".into() } else { field };
+            parse_error(field, e.into_inner().to_string())
+        })?;
+        de.end()
+            .map_err(|e| parse_error(".".into(), e.to_string()))?;
+        Ok(file)
+    }
+}
+
+impl Sweep {
+    /// Read a sweep file and its base scenario, and build and validate every case.
+    pub fn from_path(path: &Path) -> Result<Sweep, SweepError> {
+        let text = read(path)?;
+        let file = SweepFile::from_json_str(&text, path)?;
+        let name = file.name.clone().unwrap_or_else(|| {
+            path.file_stem()
+                .map(|s| s.to_string_lossy().into_owned())
+                .unwrap_or_else(|| "sweep".into())
+        });
+        let base_path = path
+            .parent()
+            .unwrap_or_else(|| Path::new(""))
+            .join(&file.base);
+        let base_text = read(&base_path)?;
+        // The base must be a valid scenario in its own right.
+        Scenario::from_json_str(&base_text).map_err(|source| SweepError::Base {
+            path: base_path.clone(),
+            source,
+        })?;
+        let base: Value = serde_json::from_str(&base_text).map_err(|e| SweepError::Base {
+            path: base_path.clone(),
+            source: ScenarioError::Parse {
+                field: ".".into(),
+                message: e.to_string(),
+                syntax: true,
+                line: e.line(),
+                column: e.column(),
+            },
+        })?;
+        let cases = file.cases(&base, &name, path)?;
+        Ok(Sweep {
+            path: path.to_owned(),
+            file,
+            name,
+            base_path,
+            cases,
+        })
+    }
+}
+
+fn read(path: &Path) -> Result<String, SweepError> {
+    std::fs::read_to_string(path).map_err(|source| SweepError::Read {
+        path: path.to_owned(),
+        source,
+    })
+}
+
+impl SweepFile {
+    /// The cases of this sweep on the base scenario `base` (parsed JSON);
+    /// `sweep_name` goes into each case scenario's `name`, `path` names the
+    /// sweep file in errors.
+    pub fn cases(
+        &self,
+        base: &Value,
+        sweep_name: &str,
+        path: &Path,
+    ) -> Result<Vec<Case>, SweepError> {
+        let invalid = |message: String| SweepError::Invalid {
+            path: path.to_owned(),
+            message,
+        };
+        let mut fields: Vec<&str> = Vec::new();
+        for key in self
+            .set
+            .0
+            .iter()
+            .map(|(k, _)| k)
+            .chain(self.vary.0.iter().map(|(k, _)| k))
+        {
+            check_field_path(key).map_err(&invalid)?;
+            if fields.contains(&key.as_str()) {
+                return Err(invalid(format!(
+                    "`{key}` appears twice (in set and vary, or twice in vary)"
+                )));
+            }
+            fields.push(key);
+        }
+        if let Some((key, _)) = self.vary.0.iter().find(|(_, values)| values.is_empty()) {
+            return Err(invalid(format!("vary.{key} is an empty list")));
+        }
+        let labels = labels(&self.vary.0);
+        let sets_name = fields.contains(&"name");
+        let total: usize = self.vary.0.iter().map(|(_, v)| v.len()).product();
+        let mut cases = Vec::with_capacity(total);
+        let mut names: Vec<String> = Vec::with_capacity(total);
+        for index in 0..total {
+            // Mixed-radix digits of `index`, the last vary entry fastest.
+            let mut rest = index;
+            let mut picks = vec![0; self.vary.0.len()];
+            for (k, (_, values)) in self.vary.0.iter().enumerate().rev() {
+                picks[k] = rest % values.len();
+                rest /= values.len();
+            }
+            let overrides: Vec<(String, Value)> = self
+                .vary
+                .0
+                .iter()
+                .zip(&picks)
+                .map(|((key, values), &i)| (key.clone(), values[i].clone()))
+                .collect();
+            let name = if overrides.is_empty() {
+                "base".to_owned()
+            } else {
+                labels
+                    .iter()
+                    .zip(&overrides)
+                    .map(|(label, (_, value))| format!("{label}-{}", value_label(value)))
+                    .collect::<Vec<_>>()
+                    .join("_")
+            };
+            if let Some(other) = names.iter().position(|n| *n == name) {
+                return Err(invalid(format!(
+                    "cases {other} and {index} both get the name `{name}` (a value repeated in a vary list?)"
+                )));
+            }
+            let mut value = base.clone();
+            if !sets_name {
+                if let Value::Object(map) = &mut value {
+                    map.insert("name".into(), Value::String(format!("{sweep_name} {name}")));
+                }
+            }
+            for (key, v) in self.set.0.iter().chain(&overrides) {
+                set_field(&mut value, key, v.clone()).map_err(|message| SweepError::Case {
+                    case: name.clone(),
+                    source: ScenarioError::Invalid {
+                        field: key.clone(),
+                        value: v.to_string(),
+                        rule: message,
+                    },
+                })?;
+            }
+            let mut scenario =
+                Scenario::from_json_str(&value.to_string()).map_err(|source| SweepError::Case {
+                    case: name.clone(),
+                    source,
+                })?;
+            scenario.output.path = None;
+            names.push(name.clone());
+            cases.push(Case {
+                index,
+                name,
+                overrides,
+                scenario,
+            });
+        }
+        Ok(cases)
+    }
+}
+
+/// A dotted field path: non-empty segments of letters, digits and `_`.
+fn check_field_path(key: &str) -> Result<(), String> {
+    let ok = !key.is_empty()
+        && key
+            .split('.')
+            .all(|s| !s.is_empty() && s.chars().all(|c| c.is_ascii_alphanumeric() || c == '_'));
+    if ok {
+        Ok(())
+    } else {
+        Err(format!(
+            "`{key}` is not a dotted field path such as `orientation.alpha_bar`"
+        ))
+    }
+}
+
+/// Write `v` at the dotted `key` of `target`, creating missing objects on the way.
+fn set_field(target: &mut Value, key: &str, v: Value) -> Result<(), String> {
+    let mut node = target;
+    let mut walked = String::new();
+    for segment in key.split('.') {
+        let Value::Object(map) = node else {
+            let at = if walked.is_empty() { "." } else { &walked };
+            return Err(format!("cannot set it: `{at}` is not an object"));
+        };
+        if !walked.is_empty() {
+            walked.push('.');
+        }
+        walked.push_str(segment);
+        node = map
+            .entry(segment.to_owned())
+            .or_insert_with(|| Value::Object(Default::default()));
+    }
+    *node = v;
+    Ok(())
+}
+
+/// Column labels of the vary entries in case names: the last path segment,
+/// or the whole path (dots as `_`) where two entries share it.
+fn labels(vary: &[(String, Vec<Value>)]) -> Vec<String> {
+    let last = |k: &str| k.rsplit('.').next().unwrap_or(k).to_owned();
+    vary.iter()
+        .map(|(key, _)| {
+            let short = last(key);
+            let shared = vary.iter().filter(|(k, _)| last(k) == short).count() > 1;
+            if shared {
+                key.replace('.', "_")
+            } else {
+                short
+            }
+        })
+        .collect()
+}
+
+/// A value as it appears in a case name (file-name safe).
+fn value_label(value: &Value) -> String {
+    let text = match value {
+        Value::String(s) => s.clone(),
+        other => other.to_string(),
+    };
+    text.chars()
+        .map(|c| {
+            if c.is_ascii_alphanumeric() || matches!(c, '.' | '+' | '-') {
+                c
+            } else {
+                '_'
+            }
+        })
+        .collect()
+}
+
+/// `--shard i/n`: run the cases whose index is `i − 1` modulo `n`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+pub struct Shard {
+    /// Which shard, 1-based.
+    pub index: usize,
+    /// How many shards.
+    pub count: usize,
+}
+
+impl Shard {
+    /// Whether the case with 0-based `case_index` belongs to this shard.
+    pub fn selects(&self, case_index: usize) -> bool {
+        case_index % self.count == self.index - 1
+    }
+
+    /// Stem of this shard's index files: `index-shard-i-of-n`.
+    pub fn index_stem(&self) -> String {
+        format!("index-shard-{}-of-{}", self.index, self.count)
+    }
+}
+
+impl std::str::FromStr for Shard {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Shard, String> {
+        let bad = || format!("`{s}` is not a shard i/n with 1 <= i <= n (e.g. 2/4)");
+        let (i, n) = s.split_once('/').ok_or_else(bad)?;
+        let index: usize = i.trim().parse().map_err(|_| bad())?;
+        let count: usize = n.trim().parse().map_err(|_| bad())?;
+        if index == 0 || index > count {
+            return Err(bad());
+        }
+        Ok(Shard { index, count })
+    }
+}
+
+/// Outcome of one case.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum CaseStatus {
+    /// Solved and written.
+    Ok,
+    /// No steady flow exists (static or runaway layer): a physical diagnosis.
+    Diagnosis,
+    /// Anything unexpected (Newton did not converge, the file could not be written, …).
+    Error,
+}
+
+impl CaseStatus {
+    /// `ok`, `diagnosis` or `error`.
+    pub fn as_str(&self) -> &'static str {
+        match self {
+            CaseStatus::Ok => "ok",
+            CaseStatus::Diagnosis => "diagnosis",
+            CaseStatus::Error => "error",
+        }
+    }
+}
+
+/// The numbers of a solved case (NaN where undefined; `null` in JSON, empty in CSV).
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct CaseResults {
+    /// Velocity at the free surface (m/s).
+    #[serde(with = "nullable")]
+    pub surface_velocity_m_s: f64,
+    /// θ of the homogeneous (bulk) equilibrium (degree).
+    #[serde(with = "nullable")]
+    pub bulk_theta_deg: f64,
+    /// a_3 of the bulk equilibrium.
+    #[serde(with = "nullable")]
+    pub bulk_a3: f64,
+    /// ζ of the bulk equilibrium.
+    #[serde(with = "nullable")]
+    pub bulk_zeta: f64,
+    /// Largest height where a_3 differs from its free-surface value by more than 1 % (m).
+    #[serde(with = "nullable")]
+    pub boundary_layer_thickness_m: f64,
+    /// Largest θ of the profile (degree).
+    #[serde(with = "nullable")]
+    pub theta_max_deg: f64,
+    /// Height of the largest θ (m).
+    #[serde(with = "nullable")]
+    pub theta_max_height_m: f64,
+    /// Newton iterations taken.
+    pub newton_iterations: usize,
+}
+
+/// One line of a sweep index.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct IndexRow {
+    /// Position of the case in the sweep (0-based).
+    pub index: usize,
+    /// Case name (the HDF5 file's stem).
+    pub name: String,
+    /// The case's `vary` values by dotted path.
+    pub overrides: serde_json::Map<String, Value>,
+    /// Outcome.
+    pub status: CaseStatus,
+    /// The diagnosis or error; empty when `ok`.
+    pub message: String,
+    /// The numbers, when `ok`.
+    pub results: Option<CaseResults>,
+    /// Wall time of the case: solve and write (ms).
+    pub wall_time_ms: f64,
+    /// The HDF5 file, relative to the index's directory, when `ok`.
+    pub file: Option<String>,
+}
+
+/// How many cases ended how.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+pub struct Counts {
+    /// Cases solved.
+    pub ok: usize,
+    /// Cases without a steady flow.
+    pub diagnosis: usize,
+    /// Cases that failed unexpectedly.
+    pub error: usize,
+}
+
+impl Counts {
+    /// Count the statuses of `rows`.
+    pub fn of(rows: &[IndexRow]) -> Counts {
+        let mut c = Counts::default();
+        for row in rows {
+            match row.status {
+                CaseStatus::Ok => c.ok += 1,
+                CaseStatus::Diagnosis => c.diagnosis += 1,
+                CaseStatus::Error => c.error += 1,
+            }
+        }
+        c
+    }
+
+    /// "9 cases: 8 ok, 1 diagnosis" (zero counts other than `ok` left out).
+    pub fn sentence(&self) -> String {
+        let total = self.ok + self.diagnosis + self.error;
+        let mut parts = vec![format!("{} ok", self.ok)];
+        if self.diagnosis > 0 {
+            let noun = if self.diagnosis == 1 {
+                "diagnosis"
+            } else {
+                "diagnoses"
+            };
+            parts.push(format!("{} {noun}", self.diagnosis));
+        }
+        if self.error > 0 {
+            parts.push(format!(
+                "{} error{}",
+                self.error,
+                if self.error == 1 { "" } else { "s" }
+            ));
+        }
+        format!(
+            "{total} case{}: {}",
+            if total == 1 { "" } else { "s" },
+            parts.join(", ")
+        )
+    }
+}
+
+/// A sweep index: what was run and how each case ended (`index.json`).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct SweepIndex {
+    /// Name of the sweep.
+    pub sweep: String,
+    /// The sweep file, as given on the command line.
+    pub sweep_file: String,
+    /// The base scenario file.
+    pub base: String,
+    /// Solver of the cases.
+    pub solver: Solver,
+    /// The varied fields, in the order of the sweep file (the CSV's columns).
+    pub vary: Vec<String>,
+    /// Number of cases of the whole sweep (all shards).
+    pub cases_total: usize,
+    /// The shard this index covers; `null` for a whole (or merged) sweep.
+    pub shard: Option<Shard>,
+    /// Outcomes of the cases listed.
+    pub counts: Counts,
+    /// The cases run, by index.
+    pub cases: Vec<IndexRow>,
+}
+
+/// The two files an index is written to: `<stem>.csv` and `<stem>.json` in `dir`.
+pub fn index_paths(dir: &Path, stem: &str) -> [PathBuf; 2] {
+    [
+        dir.join(format!("{stem}.csv")),
+        dir.join(format!("{stem}.json")),
+    ]
+}
+
+/// Columns of the CSV after the vary columns.
+const CSV_TAIL: [&str; 12] = [
+    "status",
+    "message",
+    "surface_velocity_m_s",
+    "bulk_theta_deg",
+    "bulk_a3",
+    "bulk_zeta",
+    "boundary_layer_thickness_m",
+    "theta_max_deg",
+    "theta_max_height_m",
+    "newton_iterations",
+    "wall_time_ms",
+    "file",
+];
+
+impl SweepIndex {
+    /// The index as CSV: `index,name,<vary fields…>,status,message,<numbers…>,file`.
+    pub fn to_csv(&self) -> String {
+        let mut header: Vec<String> = vec!["index".into(), "name".into()];
+        header.extend(self.vary.iter().cloned());
+        header.extend(CSV_TAIL.iter().map(|s| s.to_string()));
+        let mut out = csv_line(&header);
+        for row in &self.cases {
+            let mut cells = vec![row.index.to_string(), row.name.clone()];
+            cells.extend(self.vary.iter().map(|k| match row.overrides.get(k) {
+                Some(Value::String(s)) => s.clone(),
+                Some(v) => v.to_string(),
+                None => String::new(),
+            }));
+            cells.push(row.status.as_str().into());
+            cells.push(row.message.clone());
+            let number = |x: f64| {
+                if x.is_finite() {
+                    x.to_string()
+                } else {
+                    String::new()
+                }
+            };
+            match &row.results {
+                Some(r) => {
+                    cells.extend(
+                        [
+                            r.surface_velocity_m_s,
+                            r.bulk_theta_deg,
+                            r.bulk_a3,
+                            r.bulk_zeta,
+                            r.boundary_layer_thickness_m,
+                            r.theta_max_deg,
+                            r.theta_max_height_m,
+                        ]
+                        .map(number),
+                    );
+                    cells.push(r.newton_iterations.to_string());
+                }
+                None => cells.extend(std::iter::repeat_n(String::new(), 8)),
+            }
+            cells.push(number(row.wall_time_ms));
+            cells.push(row.file.clone().unwrap_or_default());
+            out.push_str(&csv_line(&cells));
+        }
+        out
+    }
+
+    /// The index as pretty JSON.
+    pub fn to_json(&self) -> String {
+        // Plain data with string keys (NaN written as null) always serialises.
+        serde_json::to_string_pretty(self).expect("index types serialise infallibly") + "\n"
+    }
+}
+
+/// One CSV record (RFC 4180 quoting), with its line end.
+fn csv_line(cells: &[String]) -> String {
+    let quoted: Vec<String> = cells
+        .iter()
+        .map(|c| {
+            if c.contains([',', '"', '\n', '\r']) {
+                format!("\"{}\"", c.replace('"', "\"\""))
+            } else {
+                c.clone()
+            }
+        })
+        .collect();
+    quoted.join(",") + "\n"
+}
+
+/// Write `index` as `<stem>.csv` and `<stem>.json` in `dir`, each under a
+/// temporary name renamed into place when complete.
+pub fn write_index(dir: &Path, stem: &str, index: &SweepIndex) -> std::io::Result<()> {
+    let [csv, json] = index_paths(dir, stem);
+    write_atomically(&csv, &index.to_csv())?;
+    write_atomically(&json, &index.to_json())
+}
+
+fn write_atomically(path: &Path, text: &str) -> std::io::Result<()> {
+    let mut tmp = path.as_os_str().to_owned();
+    tmp.push(format!(".{}.tmp", std::process::id()));
+    let tmp = PathBuf::from(tmp);
+    std::fs::write(&tmp, text)?;
+    std::fs::rename(&tmp, path).inspect_err(|_| {
+        let _ = std::fs::remove_file(&tmp);
+    })
+}
+
+/// Why shard indexes could not be merged.
+#[derive(Debug)]
+pub enum MergeError {
+    /// The directory or an index file could not be read.
+    Read {
+        /// The file or directory.
+        path: PathBuf,
+        /// The operating system's reason.
+        source: std::io::Error,
+    },
+    /// An index file is not a sweep index.
+    Parse {
+        /// The file.
+        path: PathBuf,
+        /// serde's message.
+        message: String,
+    },
+    /// The shard indexes do not fit together (missing shards, different sweeps, …).
+    Mismatch(String),
+}
+
+impl fmt::Display for MergeError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            MergeError::Read { path, source } => {
+                write!(f, "cannot read {}: {source}", path.display())
+            }
+            MergeError::Parse { path, message } => {
+                write!(f, "{} is not a sweep index: {message}", path.display())
+            }
+            MergeError::Mismatch(m) => write!(f, "cannot merge the shard indexes: {m}"),
+        }
+    }
+}
+
+impl std::error::Error for MergeError {}
+
+/// Merge the shard indexes `index-shard-i-of-n.json` in `dir` into one index
+/// of the whole sweep; every shard 1..=n must be there exactly once.
+pub fn merge_shards(dir: &Path) -> Result<SweepIndex, MergeError> {
+    let read_err = |path: &Path| {
+        let path = path.to_owned();
+        move |source| MergeError::Read { path, source }
+    };
+    let mut shards: Vec<SweepIndex> = Vec::new();
+    for entry in std::fs::read_dir(dir).map_err(read_err(dir))? {
+        let path = entry.map_err(read_err(dir))?.path();
+        let name = path.file_name().and_then(|n| n.to_str()).unwrap_or("");
+        if !(name.starts_with("index-shard-") && name.ends_with(".json")) {
+            continue;
+        }
+        let text = std::fs::read_to_string(&path).map_err(read_err(&path))?;
+        let index: SweepIndex = serde_json::from_str(&text).map_err(|e| MergeError::Parse {
+            path: path.clone(),
+            message: e.to_string(),
+        })?;
+        if index.shard.is_none() {
+            return Err(MergeError::Mismatch(format!(
+                "{} has no shard",
+                path.display()
+            )));
+        }
+        shards.push(index);
+    }
+    let Some(first) = shards.first().cloned() else {
+        return Err(MergeError::Mismatch(format!(
+            "no index-shard-*.json in {}",
+            dir.display()
+        )));
+    };
+    let count = first.shard.map_or(0, |s| s.count);
+    for s in &shards {
+        if (&s.sweep, &s.vary, s.cases_total, s.shard.map(|s| s.count))
+            != (&first.sweep, &first.vary, first.cases_total, Some(count))
+        {
+            return Err(MergeError::Mismatch(
+                "the shard indexes come from different sweeps or shard counts".into(),
+            ));
+        }
+    }
+    shards.sort_by_key(|s| s.shard.map_or(0, |s| s.index));
+    let present: Vec<usize> = shards
+        .iter()
+        .filter_map(|s| s.shard.map(|s| s.index))
+        .collect();
+    if present != (1..=count).collect::<Vec<_>>() {
+        return Err(MergeError::Mismatch(format!(
+            "expected shards 1..={count} once each, found {present:?}"
+        )));
+    }
+    let mut cases: Vec<IndexRow> = shards.into_iter().flat_map(|s| s.cases).collect();
+    cases.sort_by_key(|c| c.index);
+    let indexes: Vec<usize> = cases.iter().map(|c| c.index).collect();
+    if indexes != (0..first.cases_total).collect::<Vec<_>>() {
+        return Err(MergeError::Mismatch(format!(
+            "the shards list {} cases, the sweep has {}",
+            cases.len(),
+            first.cases_total
+        )));
+    }
+    Ok(SweepIndex {
+        shard: None,
+        counts: Counts::of(&cases),
+        cases,
+        ..first
+    })
+}
+
+/// Serialise NaN as `null` and read `null` back as NaN.
+mod nullable {
+    use super::*;
+
+    pub fn serialize<S: Serializer>(x: &f64, s: S) -> Result<S::Ok, S::Error> {
+        if x.is_finite() {
+            s.serialize_f64(*x)
+        } else {
+            s.serialize_none()
+        }
+    }
+
+    pub fn deserialize<'de, D: Deserializer<'de>>(d: D) -> Result<f64, D::Error> {
+        Ok(Option::<f64>::deserialize(d)?.unwrap_or(f64::NAN))
+    }
+}
