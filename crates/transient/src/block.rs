@@ -117,20 +117,17 @@ fn invert(mut a: Block) -> Block {
         inv.swap(j, p);
         // Columns left of j are eliminated already (not read again).
         let d = 1.0 / m[j][j];
-        for c in j + 1..P {
-            m[j][c] *= d;
-        }
-        for c in 0..P {
-            inv[j][c] *= d;
-        }
+        m[j][j + 1..].iter_mut().for_each(|x| *x *= d);
+        inv[j].iter_mut().for_each(|x| *x *= d);
+        let (pivot_m, pivot_inv) = (m[j], inv[j]);
         for i in 0..P {
             if i != j {
                 let f = m[i][j];
-                for c in j + 1..P {
-                    m[i][c] -= f * m[j][c];
+                for (x, p) in m[i][j + 1..].iter_mut().zip(&pivot_m[j + 1..]) {
+                    *x -= f * p;
                 }
-                for c in 0..P {
-                    inv[i][c] -= f * inv[j][c];
+                for (x, p) in inv[i].iter_mut().zip(&pivot_inv) {
+                    *x -= f * p;
                 }
             }
         }
@@ -156,18 +153,17 @@ fn invert(mut a: Block) -> Block {
 pub struct BlockTridiagonalLu {
     /// Block `k` holds the unknowns `starts[k]..starts[k + 1]`.
     starts: Vec<usize>,
-    /// The diagonal blocks `D_k` (identity on the padding).
-    diag: Vec<Block>,
-    /// The sub-diagonal blocks `L_k` (`L_0` is zero).
-    lower: Vec<Block>,
-    /// The super-diagonal blocks `U_k` (the last is zero).
-    upper: Vec<Block>,
+    /// The matrix: the diagonal blocks `D_k` (identity on the padding), then
+    /// the sub-diagonal blocks `L_k` (`L_0` is zero), then the
+    /// super-diagonal blocks `U_k` (the last is zero); see [`Self::diag`].
+    matrix: Vec<Block>,
     /// `D'_k⁻¹`.
     dinv: Vec<Block>,
     /// `W_k = D'_k⁻¹ U_k`.
     w: Vec<Block>,
-    /// Where each stored entry of the CSC matrix goes: (block kind, block, column, row).
-    map: Vec<(u8, u32, u8, u8)>,
+    /// Where each stored entry of the CSC matrix goes in `matrix`, as an
+    /// index into its entries (so the scatter is one store per entry).
+    map: Vec<usize>,
     /// Padded work vector of a solve.
     work: RefCell<Vec<Part>>,
     /// The matrix diffsol evaluates the operator into.
@@ -182,6 +178,21 @@ impl BlockTridiagonalLu {
 
     fn blocks(&self) -> usize {
         self.starts.len() - 1
+    }
+
+    /// `D_k`.
+    fn diag(&self, k: usize) -> &Block {
+        &self.matrix[k]
+    }
+
+    /// `L_k`.
+    fn lower(&self, k: usize) -> &Block {
+        &self.matrix[self.blocks() + k]
+    }
+
+    /// `U_k`.
+    fn upper(&self, k: usize) -> &Block {
+        &self.matrix[2 * self.blocks() + k]
     }
 
     /// The block-tridiagonal partition of an `n × n` pattern (given by its
@@ -248,9 +259,9 @@ impl BlockTridiagonalLu {
     fn factor(&mut self) {
         let nb = self.blocks();
         for k in 0..nb {
-            let mut d = self.diag[k];
+            let mut d = *self.diag(k);
             if k > 0 {
-                let lw = mat_mul(&self.lower[k], &self.w[k - 1]);
+                let lw = mat_mul(self.lower(k), &self.w[k - 1]);
                 for c in 0..P {
                     for r in 0..P {
                         d[c][r] -= lw[c][r];
@@ -259,7 +270,7 @@ impl BlockTridiagonalLu {
             }
             self.dinv[k] = invert(d);
             if k + 1 < nb {
-                self.w[k] = mat_mul(&self.dinv[k], &self.upper[k]);
+                self.w[k] = mat_mul(&self.dinv[k], self.upper(k));
             }
         }
     }
@@ -292,7 +303,7 @@ impl BlockTridiagonalLu {
         for (k, part) in w.iter_mut().enumerate() {
             let mut t = *part;
             if k > 0 {
-                mul_sub(&self.lower[k], &prev, &mut t);
+                mul_sub(self.lower(k), &prev, &mut t);
             }
             let mut y = [0.0; P];
             mul_add(&self.dinv[k], &t, &mut y);
@@ -321,7 +332,7 @@ impl BlockTridiagonalLu {
         for k in (0..nb).rev() {
             let mut t = w[k];
             if k + 1 < nb {
-                mul_sub_transpose(&self.lower[k + 1], &w[k + 1], &mut t);
+                mul_sub_transpose(self.lower(k + 1), &w[k + 1], &mut t);
             }
             let mut y = [0.0; P];
             mul_sub_transpose(&self.dinv[k], &t, &mut y);
@@ -363,25 +374,23 @@ impl LinearSolver<Mat> for BlockTridiagonalLu {
             for &r in &row_idx[col_ptr[c]..col_ptr[c + 1]] {
                 let kr = block_of[r];
                 let (i, j) = (r - self.starts[kr], c - self.starts[kc]);
-                let kind = match kc as isize - kr as isize {
-                    0 => 0,
-                    -1 => 1,
-                    1 => 2,
+                let block = match kc as isize - kr as isize {
+                    0 => kr,
+                    -1 => nb + kr,
+                    1 => 2 * nb + kr,
                     _ => unreachable!("the partition is block tridiagonal"),
                 };
-                self.map.push((kind, kr as u32, j as u8, i as u8));
+                self.map.push((block * P + j) * P + i);
             }
         }
-        self.diag = vec![ZERO; nb];
+        self.matrix = vec![ZERO; 3 * nb];
         for k in 0..nb {
             // Identity on the padding, so that D'_k stays invertible there.
             let b = self.starts[k + 1] - self.starts[k];
             for r in b..P {
-                self.diag[k][r][r] = 1.0;
+                self.matrix[k][r][r] = 1.0;
             }
         }
-        self.lower = vec![ZERO; nb];
-        self.upper = vec![ZERO; nb];
         self.dinv = vec![ZERO; nb];
         self.w = vec![ZERO; nb];
         self.work = RefCell::new(vec![[0.0; P]; nb]);
@@ -398,13 +407,9 @@ impl LinearSolver<Mat> for BlockTridiagonalLu {
             .expect("set_sparsity before set_linearisation");
         op.matrix_inplace(a);
         let values = a.inner()[0].val();
-        for (&(kind, k, c, r), &v) in self.map.iter().zip(values) {
-            let block = match kind {
-                0 => &mut self.diag[k as usize],
-                1 => &mut self.lower[k as usize],
-                _ => &mut self.upper[k as usize],
-            };
-            block[c as usize][r as usize] = v;
+        let flat = self.matrix.as_flattened_mut().as_flattened_mut();
+        for (&place, &v) in self.map.iter().zip(values) {
+            flat[place] = v;
         }
         self.factor();
     }
