@@ -11,6 +11,11 @@
 pub mod output;
 pub mod scenario;
 pub mod sweep;
+pub mod transient_output;
 
-pub use output::{write_steady, OutputError, SteadyProfiles};
+pub use output::{write_steady, write_steady_group, OutputError, SteadyProfiles};
 pub use scenario::{Scenario, ScenarioError};
+pub use transient_output::{
+    ResumeError, RunStatistics, RunStatus, SnapshotFields, StepRecord, StoredSnapshot,
+    TransientFile,
+};

@@ -1,13 +1,14 @@
 //! HDF5 result files (layout: `docs/output.md`).
 //!
 //! Root attributes `scenario` (the resolved scenario JSON), `rodflow_version`
-//! and `status`; one group per kind of run (`/steady`). Every dataset carries
+//! and `status`; one group per kind of run (`/steady`, `/transient`). Every dataset carries
 //! CF-style `units`, `long_name` and `coordinates` (the name of the dataset
 //! holding its heights) attributes.
 //!
-//! A file is written under a temporary name in the target directory and
-//! renamed into place only when complete, so a failed run never leaves a
+//! A steady file is written under a temporary name in the target directory
+//! and renamed into place only when complete, so a failed run never leaves a
 //! (partial) result file; an existing file is kept unless `force` is set.
+//! Transient files grow in place instead (see [`crate::transient_output`]).
 
 use hdf5::types::VarLenUnicode;
 use hdf5::{Dataset, Group, Location};
@@ -174,12 +175,29 @@ pub fn write_steady(
     profiles.check()?;
     write_atomically(path, force, |file| {
         root_attributes(file, scenario_json, "steady")?;
-        profiles.write(&file.create_group("steady")?)
+        profiles.write_group(file)
     })
 }
 
+/// Write the `/steady` group of `profiles` into an open file (used by
+/// [`write_steady`], and by the transient writer after a steady ending so
+/// that the steady solver's result sits beside the time history).
+pub fn write_steady_group(file: &hdf5::File, profiles: &SteadyProfiles) -> Result<(), OutputError> {
+    profiles.check()?;
+    profiles
+        .write_group(file)
+        .map_err(|source| OutputError::Hdf5 {
+            path: PathBuf::from(file.filename()),
+            source,
+        })
+}
+
 /// Root attributes shared by every kind of run.
-fn root_attributes(file: &hdf5::File, scenario_json: &str, status: &str) -> hdf5::Result<()> {
+pub(crate) fn root_attributes(
+    file: &hdf5::File,
+    scenario_json: &str,
+    status: &str,
+) -> hdf5::Result<()> {
     string_attr(file, "scenario", scenario_json)?;
     string_attr(file, "rodflow_version", RODFLOW_VERSION)?;
     string_attr(file, "status", status)
@@ -221,7 +239,9 @@ impl SteadyProfiles {
         Ok(n)
     }
 
-    fn write(&self, group: &Group) -> hdf5::Result<()> {
+    /// Create `/steady` in `file` and fill it (after [`Self::check`]).
+    fn write_group(&self, file: &hdf5::File) -> hdf5::Result<()> {
+        let group = &file.create_group("steady")?;
         let n = self.heights_m.len();
         let h = self.heights_m[n - 1];
         number_attr(group, "height_m", h)?;
@@ -241,17 +261,7 @@ impl SteadyProfiles {
         };
         let y_bar: Vec<f64> = self.heights_m.iter().map(|y| y / h).collect();
         let inv: Vec<_> = self.orientation.iter().map(invariants).collect();
-        let matrices: Vec<f64> = self
-            .orientation
-            .iter()
-            .flat_map(|a| {
-                a.to_matrix()
-                    .transpose()
-                    .iter()
-                    .copied()
-                    .collect::<Vec<_>>()
-            })
-            .collect();
+        let matrices = row_major_matrices(&self.orientation);
         let theta: Vec<f64> = inv.iter().map(|i| i.theta.to_degrees()).collect();
         let nematic: Vec<f64> = inv.iter().map(|i| i.nematic_order).collect();
         let ordering: Vec<f64> = inv.iter().map(|i| i.ordering).collect();
@@ -337,6 +347,22 @@ impl SteadyProfiles {
         )?;
         Ok(())
     }
+}
+
+/// The tensors as full 3×3 matrices, row-major, one after the other (the
+/// layout of the `A` datasets).
+pub(crate) fn row_major_matrices(orientation: &[SymTensor]) -> Vec<f64> {
+    orientation
+        .iter()
+        .flat_map(|a| {
+            // nalgebra iterates column-major: the transpose's columns are rows.
+            a.to_matrix()
+                .transpose()
+                .iter()
+                .copied()
+                .collect::<Vec<_>>()
+        })
+        .collect()
 }
 
 /// Create `path` through a temporary file filled by `fill`; publish it only

@@ -284,7 +284,10 @@ mod tests {
         let e = snapshot_times(f, &[], 10.0).unwrap_err();
         assert_eq!(e.field(), Some(f));
         let e = snapshot_times(f, &[0.0], 10.0).unwrap_err();
-        assert_eq!(e.to_string(), "transient.snapshot_times_s[0] = 0: must be > 0");
+        assert_eq!(
+            e.to_string(),
+            "transient.snapshot_times_s[0] = 0: must be > 0"
+        );
         let e = snapshot_times(f, &[1.0, 1.0], 10.0).unwrap_err();
         assert_eq!(e.field(), Some("transient.snapshot_times_s[1]"));
         assert!(e.to_string().contains("increase strictly"), "{e}");
