@@ -188,9 +188,12 @@ fn run_case(case: &Case, solver: Solver, out_dir: &Path, force: bool) -> IndexRo
             file: Some(file),
         },
         Err(Failure::Diagnosis(m)) => failed_row(case, CaseStatus::Diagnosis, m, wall_time_ms),
-        Err(Failure::Input(m) | Failure::Other(m)) => {
-            failed_row(case, CaseStatus::Error, m, wall_time_ms)
-        }
+        Err(other) => failed_row(
+            case,
+            CaseStatus::Error,
+            other.message().to_owned(),
+            wall_time_ms,
+        ),
     }
 }
 
