@@ -4,7 +4,7 @@
 //! The discretisation is the steady solver's (vertex-centred
 //! [`orientation::Grid`], face rates, flux-form momentum; see [`system`]), so
 //! that at steady state the face stress is `σ_xy = ρ g sin γ (h − y_f)`
-//! exactly and the end state differs from [`steady`]'s only by the
+//! exactly and the end state differs from the `steady` crate's only by the
 //! regularisation `ε` (`O(ε²)`) and the integration tolerances.
 //!
 //! # Regularisation (MODEL.md Sec. 6)
@@ -17,14 +17,28 @@
 //!
 //! # Integrator
 //!
-//! diffsol 0.19: [`diffsol::OdeBuilder`] with `rhs_implicit` (the right-hand
-//! side and the analytic Jacobian-vector product of [`system::System`]),
-//! matrix type [`diffsol::FaerSparseMat<f64>`] (the sparsity pattern is
-//! detected by diffsol from the product, and the sparse Jacobian assembled by
-//! colouring, one product per colour, all exact), the [`diffsol::Bdf`] solver
-//! with the sparse LU [`diffsol::FaerSparseLU<f64>`], stepped one step at a
-//! time so that the steady state is checked after every step. Snapshots are
-//! taken by the BDF interpolant, not by forcing steps onto the snapshot times.
+//! diffsol 0.19: the system is given to [`diffsol::OdeBuilder::build_from_eqn`]
+//! as its own [`diffsol::OdeEquations`] (module `equations`) with matrix type
+//! [`diffsol::FaerSparseMat<f64>`]: the sparsity pattern is declared from the
+//! analytic structure ([`system::System::pattern`]) and the Jacobian written
+//! directly into the CSC values ([`system::System::jacobian_values`]), instead
+//! of letting diffsol detect the pattern by pushing NaN through the
+//! Jacobian-vector product and assemble each Jacobian from one product per
+//! colour (the tests check that the declared pattern is the detected one and
+//! that the assembled Jacobian is the product's and matches finite
+//! differences). Since a Jacobian then costs about one right-hand side, it is
+//! re-evaluated every [`JACOBIAN_EVERY`] steps. The [`diffsol::Bdf`] solver
+//! factorises `I − hγJ` with [`TransientOptions::linear_solver`] (by default
+//! the block-tridiagonal LU of [`block`]) and is stepped one step at a time so
+//! that the steady state is checked after every step. Snapshots are taken by
+//! the BDF interpolant, not by forcing steps onto the snapshot times.
+//!
+//! # Observing a run
+//!
+//! [`run`] reports to an [`Observer`]: the snapshots at the requested times,
+//! optionally the node fields after every step ([`Observer::step`], only for
+//! an observer whose [`Observer::wants_steps`] is true), and the final state,
+//! always, as the last snapshot.
 //!
 //! # Steady state
 //!
@@ -98,7 +112,7 @@ pub struct TransientOptions {
     /// Threshold of the scaled time derivative below which the state counts
     /// as steady (see the crate documentation).
     pub steady_tolerance: f64,
-    /// Times (s) at which the sink receives a snapshot; empty for the default
+    /// Times (s) at which the observer receives a snapshot; empty for the default
     /// [`default_snapshot_times`]. Times at or before the start are skipped.
     pub snapshot_times: Vec<f64>,
     /// Largest face inertia number before the runaway check (see the crate
@@ -174,7 +188,7 @@ pub struct Snapshot {
     pub orientation: Vec<SymTensor>,
 }
 
-/// Progress information passed to the sink with each snapshot.
+/// Progress information passed to the observer with each snapshot and step.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct StepInfo {
     /// Time of the last accepted step (s); the snapshot may be interpolated
@@ -199,7 +213,7 @@ pub enum Ending {
     Steady,
     /// `t_end` was reached first.
     TEnd,
-    /// The sink asked to stop.
+    /// The observer asked to stop.
     Interrupted,
     /// No steady flowing state exists (the steady solver's diagnosis).
     Diagnosis(LocatedDiagnosis),
@@ -220,10 +234,10 @@ pub struct RunStats {
     pub rhs_evaluations: usize,
     /// Right-hand side evaluations by the driver (the steady check after each step).
     pub monitor_evaluations: usize,
-    /// Jacobian-vector products (diffsol assembles the sparse Jacobian from
-    /// one product per colour).
+    /// Jacobian-vector products asked for by diffsol (none: the Jacobian is
+    /// assembled directly).
     pub jacobian_products: usize,
-    /// Jacobian evaluations (assemblies of the sparse matrix).
+    /// Jacobian evaluations (direct assemblies of the sparse matrix).
     pub jacobian_evaluations: usize,
     /// Linear solver setups: factorisations of `I − hγJ` by the sparse LU.
     pub factorisations: usize,
