@@ -12,6 +12,7 @@ pub struct Grid {
     faces: Vec<f64>,
     widths: Vec<f64>,
     volumes: Vec<f64>,
+    weights: Vec<(f64, f64)>,
 }
 
 /// Why a grid could not be built.
@@ -78,11 +79,22 @@ impl Grid {
         let n = nodes.len() - 1;
         let faces = nodes.windows(2).map(|w| 0.5 * (w[0] + w[1])).collect();
         let widths: Vec<f64> = nodes.windows(2).map(|w| w[1] - w[0]).collect();
+        let halves = |i: usize| {
+            let left = if i > 0 { widths[i - 1] } else { 0.0 };
+            let right = if i < n { widths[i] } else { 0.0 };
+            (left, right)
+        };
         let volumes = (0..=n)
             .map(|i| {
-                let left = if i > 0 { widths[i - 1] } else { 0.0 };
-                let right = if i < n { widths[i] } else { 0.0 };
+                let (left, right) = halves(i);
                 0.5 * (left + right)
+            })
+            .collect();
+        // Precomputed: the grid code asks for them at every node of every evaluation.
+        let weights = (0..=n)
+            .map(|i| {
+                let (left, right) = halves(i);
+                (left / (left + right), right / (left + right))
             })
             .collect();
         Ok(Self {
@@ -90,6 +102,7 @@ impl Grid {
             faces,
             widths,
             volumes,
+            weights,
         })
     }
 
@@ -127,10 +140,7 @@ impl Grid {
     /// face quantity: proportional to the share of the control volume each
     /// half cell covers (so the end nodes take their single face).
     pub fn node_weights(&self, i: usize) -> (f64, f64) {
-        let n = self.cells();
-        let left = if i > 0 { self.widths[i - 1] } else { 0.0 };
-        let right = if i < n { self.widths[i] } else { 0.0 };
-        (left / (left + right), right / (left + right))
+        self.weights[i]
     }
 
     /// Node averages of a face quantity, with [`Grid::node_weights`].

@@ -29,7 +29,12 @@ pub struct PowerLaw {
 
 impl FrictionLaw for PowerLaw {
     fn friction(&self, i: f64) -> f64 {
-        self.mu_s + self.mu_1 * i.powf(self.beta)
+        // β = 1 (the paper's law) is common enough to spare the powf.
+        if self.beta == 1.0 {
+            self.mu_s + self.mu_1 * i
+        } else {
+            self.mu_s + self.mu_1 * i.powf(self.beta)
+        }
     }
     fn friction_slope(&self, i: f64) -> f64 {
         if self.beta == 1.0 {
@@ -49,7 +54,11 @@ impl FrictionLaw for PowerLaw {
             return None;
         }
         let x = (mu - self.mu_s) / self.mu_1;
-        let i = x.powf(1.0 / self.beta);
+        let i = if self.beta == 1.0 {
+            x
+        } else {
+            x.powf(1.0 / self.beta)
+        };
         Some((i, i / (self.beta * (mu - self.mu_s))))
     }
 }
