@@ -307,7 +307,13 @@ impl SweepFile {
         }
         let labels = labels(&self.vary.0);
         let sets_name = fields.contains(&"name");
-        let total: usize = self.vary.0.iter().map(|(_, v)| v.len()).product();
+        let total = self
+            .vary
+            .0
+            .iter()
+            .try_fold(1usize, |n, (_, v)| n.checked_mul(v.len()))
+            .filter(|&n| n <= MAX_CASES)
+            .ok_or_else(|| invalid(format!("more than {MAX_CASES} cases; split the sweep")))?;
         let mut cases = Vec::with_capacity(total);
         let mut names: Vec<String> = Vec::with_capacity(total);
         for index in 0..total {
@@ -373,6 +379,9 @@ impl SweepFile {
         Ok(cases)
     }
 }
+
+/// Most cases a sweep may have (a guard against typos in huge products).
+pub const MAX_CASES: usize = 1_000_000;
 
 /// A dotted field path: non-empty segments of letters, digits and `_`.
 fn check_field_path(key: &str) -> Result<(), String> {

@@ -284,7 +284,7 @@ fn invalid_sweep_files_exit_2_naming_the_problem() {
     let dir = temp_dir("invalid");
     let base = base_scenario();
     let vary = json!({"orientation.alpha_bar": [0.001]});
-    let cases: Vec<(String, &str)> = vec![
+    let mut cases: Vec<(String, &str)> = vec![
         ("{\"base\": ".into(), "invalid sweep file"),
         (json!({"vary": vary}).to_string(), "missing field `base`"),
         (
@@ -332,6 +332,13 @@ fn invalid_sweep_files_exit_2_naming_the_problem() {
             "is not a dotted field path",
         ),
     ];
+    let huge: serde_json::Map<String, Value> = (0..12)
+        .map(|i| (format!("a{i}.b"), json!((0..100).collect::<Vec<_>>())))
+        .collect();
+    cases.push((
+        json!({"base": base, "vary": huge}).to_string(),
+        "more than 1000000 cases",
+    ));
     for (k, (content, expected)) in cases.iter().enumerate() {
         let file = dir.join(format!("bad-{k}.json"));
         std::fs::write(&file, content).unwrap();
