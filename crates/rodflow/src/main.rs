@@ -3,9 +3,11 @@
 //!
 //! Exit codes: 0 success, 2 invalid input (scenario or command line),
 //! 3 no steady flow exists for the scenario (static or runaway layer),
-//! 1 anything else. Errors go to stderr, prefixed `rodflow: error:`.
+//! 1 anything else; `rodflow run` stopped by SIGINT 130, by SIGTERM 143.
+//! Errors go to stderr, prefixed `rodflow: error:`.
 
 mod check;
+mod run;
 mod steady_run;
 mod sweep;
 
@@ -60,6 +62,24 @@ enum Command {
         /// Merge the shard indexes in OUTDIR into index.csv/json instead of running.
         #[arg(long, value_name = "OUTDIR", conflicts_with_all = ["sweep", "shard", "output"])]
         merge: Option<PathBuf>,
+    },
+    /// Integrate a scenario in time (from rest to steady state, t_end, a
+    /// diagnosis or a signal), writing its history to an HDF5 file as it goes.
+    Run {
+        /// Scenario file (JSON, see docs/scenarios.md).
+        scenario: PathBuf,
+        /// Output file [default: the scenario's output.path, else <scenario stem>.h5 here].
+        #[arg(short, long, value_name = "OUT.h5", conflicts_with = "resume")]
+        output: Option<PathBuf>,
+        /// Overwrite the output file if it exists.
+        #[arg(long, conflicts_with = "resume")]
+        force: bool,
+        /// No progress bar and no summary line.
+        #[arg(short, long)]
+        quiet: bool,
+        /// Continue the (interrupted or killed) run in OUT.h5 from its last snapshot.
+        #[arg(long, value_name = "OUT.h5")]
+        resume: Option<PathBuf>,
     },
     /// Validate a scenario and print the numbers derived from it.
     Check {
@@ -120,6 +140,23 @@ fn main() -> ExitCode {
             shard,
             merge,
         }),
+        Command::Run {
+            scenario,
+            output,
+            force,
+            quiet,
+            resume,
+        } => match run::run(run::Args {
+            scenario,
+            output,
+            force,
+            quiet,
+            resume,
+        }) {
+            // 0, or 130/143 after a signal (the run reported it).
+            Ok(code) => return code,
+            Err(failure) => Err(failure),
+        },
         Command::Check { scenario } => check::run(&scenario),
     };
     match result {

@@ -91,7 +91,11 @@ pub fn write(out: &Path, scenario: &Scenario, solved: &Solved, force: bool) -> R
 
 /// `-o`, else the scenario's `output.path`, else `<scenario stem>.h5` in the
 /// working directory.
-fn output_path(scenario_path: &Path, output: Option<PathBuf>, scenario: &Scenario) -> PathBuf {
+pub(crate) fn output_path(
+    scenario_path: &Path,
+    output: Option<PathBuf>,
+    scenario: &Scenario,
+) -> PathBuf {
     output
         .or_else(|| scenario.output.path.clone())
         .unwrap_or_else(|| {
@@ -141,7 +145,7 @@ pub fn diagnosis_sentence(located: &LocatedDiagnosis, problem: &Incline) -> Stri
 
 /// A number with about four significant digits, in plain notation where
 /// that reads well.
-fn significant(x: f64) -> String {
+pub(crate) fn significant(x: f64) -> String {
     if x == 0.0 {
         "0".to_owned()
     } else if (1e-3..1e4).contains(&x.abs()) {
