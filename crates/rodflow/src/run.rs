@@ -390,7 +390,7 @@ impl Progress {
             )
         };
         // A fixed template: parsing it cannot fail; fall back to the default.
-        if let Ok(style) = ProgressStyle::with_template("[{bar:30}] {msg}") {
+        if let Ok(style) = ProgressStyle::with_template("[{bar:20}] {msg}") {
             bar.set_style(style.progress_chars("=> "));
         }
         let log_start = t_start.max(PROGRESS_T_MIN).log10();
@@ -416,7 +416,8 @@ impl Progress {
         self.bar
             .set_position((fraction.clamp(0.0, 1.0) * PROGRESS_LENGTH as f64) as u64);
         self.bar.set_message(format!(
-            "t = {:.3e} s, {} steps, step {:.2e} s, residual {:.2e}, {:.1} s",
+            // Short enough for an 80-column terminal with the bar.
+            "t {:.2e} s | {} steps | dt {:.1e} s | res {:.1e} | {:.1} s",
             info.time,
             info.steps,
             info.step_size,
