@@ -23,6 +23,7 @@ use diffsol::{
 };
 use diffsol_la::LinearSolver;
 use std::cell::RefCell;
+use std::rc::Rc;
 
 type Mat = FaerSparseMat<f64>;
 
@@ -140,6 +141,32 @@ fn invert(mut a: Block) -> Block {
     a
 }
 
+/// The entry `(row, column)` of the BDF matrix that carries the step factor
+/// `c` when the Jacobian is handed over directly (see [`SharedJacobian`]).
+pub(crate) const MARKER: (usize, usize) = (0, 1);
+
+/// The Jacobian `J` of the right-hand side, handed from the equations to the
+/// solver directly instead of through diffsol's matrix `I − cJ`.
+///
+/// diffsol's BDF forms its iteration matrix `I − cJ` (`c = hγ`) with a general
+/// sparse `scale_add` every time it refactorises (whenever the step or the
+/// order changes), and the solver then copies it into its blocks. With a
+/// shared Jacobian the equations declare to diffsol a Jacobian with the single
+/// entry [`MARKER`] of value −1, so that diffsol's matrix is the identity plus
+/// `c` at the marker (formed in `O(n)`), while the true `J` (pattern and
+/// values in CSC order) is written here at every Jacobian evaluation; the
+/// solver reads `c` off the marker and writes `I − cJ` straight into its
+/// blocks. The values are those diffsol's matrix would hold, to round-off.
+#[derive(Debug, Default)]
+pub(crate) struct SharedJacobian {
+    /// Column pointers of the CSC pattern of `J`.
+    pub(crate) col_ptr: Vec<usize>,
+    /// Row indices of the CSC pattern of `J`.
+    pub(crate) row_idx: Vec<usize>,
+    /// The values of `J` in CSC order, from the last Jacobian evaluation.
+    pub(crate) values: RefCell<Vec<f64>>,
+}
+
 /// Block-tridiagonal LU factorisation of a [`FaerSparseMat`], a
 /// [`LinearSolver`] for diffsol's BDF.
 ///
@@ -168,9 +195,24 @@ pub struct BlockTridiagonalLu {
     work: RefCell<Vec<Part>>,
     /// The matrix diffsol evaluates the operator into.
     a: Option<Mat>,
+    /// The Jacobian handed over directly, if any (see [`SharedJacobian`]).
+    shared: Option<Rc<SharedJacobian>>,
+    /// With a shared Jacobian: the index of [`MARKER`] in the values of `a`.
+    marker: usize,
+    /// With a shared Jacobian: where each diagonal entry goes in `matrix`.
+    diag_places: Vec<usize>,
 }
 
 impl BlockTridiagonalLu {
+    /// A solver that takes `J` from `shared` and only `c` from diffsol's
+    /// matrix (see [`SharedJacobian`]).
+    pub(crate) fn with_shared_jacobian(shared: Rc<SharedJacobian>) -> Self {
+        Self {
+            shared: Some(shared),
+            ..Default::default()
+        }
+    }
+
     /// The inferred block partition: block `k` is `starts[k]..starts[k + 1]`.
     pub fn block_starts(&self) -> &[usize] {
         &self.starts
@@ -356,8 +398,18 @@ impl LinearSolver<Mat> for BlockTridiagonalLu {
     ) {
         let n = op.nrows();
         let a = Mat::new_from_sparsity(n, op.ncols(), op.sparsity(), *op.context());
-        let pattern = a.inner()[0].symbolic();
-        let (col_ptr, row_idx) = (pattern.col_ptr(), pattern.row_idx());
+        let shared = self.shared.clone();
+        let own;
+        let (col_ptr, row_idx) = match &shared {
+            Some(s) => (&s.col_ptr[..], &s.row_idx[..]),
+            None => {
+                own = a.inner()[0]
+                    .symbolic()
+                    .to_owned()
+                    .expect("copy of the pattern");
+                (own.col_ptr(), own.row_idx())
+            }
+        };
         self.starts = Self::partition(n, col_ptr, row_idx).unwrap_or_else(|| {
             panic!(
                 "block-tridiagonal LU: the matrix is not block tridiagonal with blocks of at most {MAX_BLOCK} unknowns; use faer's sparse LU"
@@ -391,6 +443,29 @@ impl LinearSolver<Mat> for BlockTridiagonalLu {
                 self.matrix[k][r][r] = 1.0;
             }
         }
+        if shared.is_some() {
+            let pattern = a.inner()[0].symbolic();
+            let (m_row, m_col) = MARKER;
+            let column = pattern.col_ptr()[m_col]..pattern.col_ptr()[m_col + 1];
+            self.marker = column
+                .clone()
+                .find(|&k| pattern.row_idx()[k] == m_row)
+                .expect("the BDF matrix holds the marker entry");
+            // I − cJ is written as −cJ on the pattern of J, then 1 added on the
+            // diagonal: every diagonal entry must be in the pattern (else the
+            // additions would pile up over the factorisations).
+            self.diag_places = (0..n)
+                .map(|r| {
+                    assert!(
+                        row_idx[col_ptr[r]..col_ptr[r + 1]].contains(&r),
+                        "block-tridiagonal LU: the shared Jacobian pattern lacks the diagonal entry {r}"
+                    );
+                    let k = block_of[r];
+                    let j = r - self.starts[k];
+                    (k * P + j) * P + j
+                })
+                .collect();
+        }
         self.dinv = vec![ZERO; nb];
         self.w = vec![ZERO; nb];
         self.work = RefCell::new(vec![[0.0; P]; nb]);
@@ -408,8 +483,23 @@ impl LinearSolver<Mat> for BlockTridiagonalLu {
         op.matrix_inplace(a);
         let values = a.inner()[0].val();
         let flat = self.matrix.as_flattened_mut().as_flattened_mut();
-        for (&place, &v) in self.map.iter().zip(values) {
-            flat[place] = v;
+        match &self.shared {
+            None => {
+                for (&place, &v) in self.map.iter().zip(values) {
+                    flat[place] = v;
+                }
+            }
+            Some(shared) => {
+                // diffsol's matrix is I + c e_r e_cᵀ at the marker: M = I − cJ.
+                let c = values[self.marker];
+                let jac = shared.values.borrow();
+                for (&place, &v) in self.map.iter().zip(jac.iter()) {
+                    flat[place] = -c * v;
+                }
+                for &place in &self.diag_places {
+                    flat[place] += 1.0;
+                }
+            }
         }
         self.factor();
     }

@@ -8,6 +8,7 @@
 //! analytic derivatives, which [`System::jacobian_values`] does in the CSC
 //! order of [`System::pattern`].
 
+use crate::block::{SharedJacobian, MARKER};
 use crate::system::System;
 use diffsol::{
     op::OpStatistics, ConstantOp, FaerContext, FaerSparseMat, FaerVec, Matrix, NonLinearOp,
@@ -15,6 +16,7 @@ use diffsol::{
 };
 use faer::sparse::SymbolicSparseColMat;
 use std::cell::RefCell;
+use std::rc::Rc;
 
 /// The matrix type of the integrator.
 pub(crate) type Mat = FaerSparseMat<f64>;
@@ -23,14 +25,19 @@ pub(crate) type Mat = FaerSparseMat<f64>;
 pub(crate) struct Equations<'s, 'p> {
     sys: &'s System<'p>,
     y0: Vec<f64>,
+    /// The Jacobian sparsity declared to diffsol: the full pattern, or with
+    /// a shared Jacobian only the marker.
     sparsity: SymbolicSparseColMat<usize>,
+    shared: Option<Rc<SharedJacobian>>,
     ctx: FaerContext,
     stats: RefCell<OpStatistics>,
 }
 
 impl<'s, 'p> Equations<'s, 'p> {
-    /// The equations of `sys` starting from `y0`.
-    pub(crate) fn new(sys: &'s System<'p>, y0: Vec<f64>) -> Self {
+    /// The equations of `sys` starting from `y0`. With `share`, the Jacobian
+    /// goes to a [`SharedJacobian`] (see [`Equations::shared_jacobian`]) and
+    /// diffsol sees only the marker; without, diffsol gets the full Jacobian.
+    pub(crate) fn new(sys: &'s System<'p>, y0: Vec<f64>, share: bool) -> Self {
         let n = sys.len();
         // The pattern comes sorted by column, then row: CSC order.
         let pattern = sys.pattern();
@@ -41,15 +48,37 @@ impl<'s, 'p> Equations<'s, 'p> {
         for c in 0..n {
             col_ptr[c + 1] += col_ptr[c];
         }
-        let row_idx = pattern.iter().map(|&(r, _)| r).collect();
-        let sparsity = SymbolicSparseColMat::new_checked(n, n, col_ptr, None, row_idx);
+        let row_idx: Vec<usize> = pattern.iter().map(|&(r, _)| r).collect();
+        let (m_row, m_col) = MARKER;
+        let (sparsity, shared) = if share && n > m_row.max(m_col) {
+            let marker_ptr = (0..=n).map(|c| usize::from(c > m_col)).collect();
+            let marker = SymbolicSparseColMat::new_checked(n, n, marker_ptr, None, vec![m_row]);
+            let values = RefCell::new(vec![0.0; row_idx.len()]);
+            let shared = SharedJacobian {
+                col_ptr,
+                row_idx,
+                values,
+            };
+            (marker, Some(Rc::new(shared)))
+        } else {
+            let full = SymbolicSparseColMat::new_checked(n, n, col_ptr, None, row_idx);
+            (full, None)
+        };
         Self {
             sys,
             y0,
             sparsity,
+            shared,
             ctx: FaerContext::default(),
             stats: RefCell::new(OpStatistics::default()),
         }
+    }
+}
+
+impl Equations<'_, '_> {
+    /// The shared Jacobian, if the equations were built with one.
+    pub(crate) fn shared_jacobian(&self) -> Option<Rc<SharedJacobian>> {
+        self.shared.clone()
     }
 }
 
@@ -130,8 +159,21 @@ impl NonLinearOpJacobian for Rhs<'_, '_, '_> {
     fn jacobian_inplace(&self, x: &FaerVec<f64>, _t: f64, y: &mut Mat) {
         self.eqn.stats.borrow_mut().increment_matrix();
         let x = x.clone_as_vec();
-        for block in y.inner_mut() {
-            self.eqn.sys.jacobian_values(&x, block.val_mut());
+        match &self.eqn.shared {
+            None => {
+                for block in y.inner_mut() {
+                    self.eqn.sys.jacobian_values(&x, block.val_mut());
+                }
+            }
+            Some(shared) => {
+                self.eqn
+                    .sys
+                    .jacobian_values(&x, &mut shared.values.borrow_mut());
+                // The marker: diffsol's I − cJ then holds c there.
+                for block in y.inner_mut() {
+                    block.val_mut().fill(-1.0);
+                }
+            }
         }
     }
     fn jacobian_sparsity(&self) -> Option<SymbolicSparseColMat<usize>> {

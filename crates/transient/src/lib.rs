@@ -410,7 +410,11 @@ pub fn run(
         .h0(1e-6)
         .rtol(options.rtol)
         .atol([options.atol])
-        .build_from_eqn(Equations::new(&sys, y0))
+        .build_from_eqn(Equations::new(
+            &sys,
+            y0,
+            options.linear_solver == LinearSolverKind::Banded,
+        ))
         .map_err(|e| solver_error(t0, e))?;
     ode.ode_options.max_number_timesteps = options.max_steps;
     ode.ode_options.update_jacobian_after_steps = JACOBIAN_EVERY;
@@ -422,12 +426,20 @@ pub fn run(
         wall,
     };
     match options.linear_solver {
-        LinearSolverKind::Banded => driver.drive(
-            ode.bdf::<BlockTridiagonalLu>()
-                .map_err(|e| solver_error(t0, e))?,
-            &ode,
-            observer,
-        ),
+        LinearSolverKind::Banded => {
+            let lu = match ode.eqn.shared_jacobian() {
+                Some(shared) => BlockTridiagonalLu::with_shared_jacobian(shared),
+                None => BlockTridiagonalLu::default(),
+            };
+            let state = ode
+                .bdf_state::<BlockTridiagonalLu>()
+                .map_err(|e| solver_error(t0, e))?;
+            driver.drive(
+                diffsol::Bdf::<_, _>::new(&ode, state, lu).map_err(|e| solver_error(t0, e))?,
+                &ode,
+                observer,
+            )
+        }
         LinearSolverKind::FaerSparseLu => driver.drive(
             ode.bdf::<FaerSparseLU<f64>>()
                 .map_err(|e| solver_error(t0, e))?,
