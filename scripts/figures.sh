@@ -7,7 +7,7 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
-bash scripts/figures-venv.sh
+bash scripts/venv.sh
 bash scripts/setup.sh
 cargo build --release --bin rodflow
 rodflow=target/release/rodflow

@@ -9,7 +9,7 @@ bash scripts/setup.sh
 cargo fmt --all -- --check
 cargo clippy --release --workspace --all-targets -- -D warnings
 cargo test --release --workspace
-# The figure script (scripts/figures.py) and its tests, on the release binary.
+# The Python tests (figure script, scipy peer), on the release binary.
 cargo build --release --bin rodflow
-bash scripts/figures-venv.sh
+bash scripts/venv.sh
 .venv/bin/python -m pytest -q scripts/tests
