@@ -27,27 +27,31 @@ use std::rc::Rc;
 
 type Mat = FaerSparseMat<f64>;
 
-/// The padded block size: blocks are stored as `P × P` (zero rows and
-/// columns beyond the block's own size, identity on the padded diagonal), so
-/// that every block operation has fixed trip counts the compiler unrolls and
-/// vectorises. Blocks of more than `P` unknowns are not supported (use faer's
-/// sparse LU for such matrices).
-pub const MAX_BLOCK: usize = 8;
+/// The largest block: blocks are stored as `P` columns (zero columns beyond
+/// the block's own size, identity on the padded diagonal), so that every
+/// block operation has fixed trip counts the compiler unrolls. Blocks of more
+/// than `P` unknowns are not supported (use faer's sparse LU for such
+/// matrices). `P` is one node's unknowns, [`crate::system::FIELDS_PER_NODE`].
+pub const MAX_BLOCK: usize = 7;
 const P: usize = MAX_BLOCK;
+/// The stored length of a block column: `P` rounded up to a multiple of four
+/// (the SIMD width), so that a column is two full vector registers; the row
+/// beyond `P` is zero throughout.
+const R: usize = 8;
 
 /// A padded block, column-major: `m[c][r]` is row `r`, column `c`.
-type Block = [[f64; P]; P];
-/// A padded block of a vector.
-type Part = [f64; P];
+type Block = [[f64; R]; P];
+/// A padded block of a vector (entries beyond `P` are zero).
+type Part = [f64; R];
 
-const ZERO: Block = [[0.0; P]; P];
+const ZERO: Block = [[0.0; R]; P];
 
 /// `y += m x`.
 #[inline(always)]
 fn mul_add(m: &Block, x: &Part, y: &mut Part) {
     for c in 0..P {
         let xc = x[c];
-        for r in 0..P {
+        for r in 0..R {
             y[r] += m[c][r] * xc;
         }
     }
@@ -58,7 +62,7 @@ fn mul_add(m: &Block, x: &Part, y: &mut Part) {
 fn mul_sub(m: &Block, x: &Part, y: &mut Part) {
     for c in 0..P {
         let xc = x[c];
-        for r in 0..P {
+        for r in 0..R {
             y[r] -= m[c][r] * xc;
         }
     }
@@ -69,23 +73,41 @@ fn mul_sub(m: &Block, x: &Part, y: &mut Part) {
 fn mul_sub_transpose(m: &Block, x: &Part, y: &mut Part) {
     for c in 0..P {
         let mut s = 0.0;
-        for r in 0..P {
+        for r in 0..R {
             s += m[c][r] * x[r];
         }
         y[c] -= s;
     }
 }
 
+/// `d −= a b` (`b` dense: the columns of `a` are combined whole, vectorised).
+#[inline(always)]
+fn mul_sub_assign(a: &Block, b: &Block, d: &mut Block) {
+    for c in 0..P {
+        let mut lw = [0.0; R];
+        for j in 0..P {
+            let x = b[c][j];
+            for r in 0..R {
+                lw[r] += a[j][r] * x;
+            }
+        }
+        for r in 0..R {
+            d[c][r] -= lw[r];
+        }
+    }
+}
+
 /// `a b`, skipping the zero entries of `b` (the off-diagonal blocks of
 /// the matrix are mostly zero: a node's orientation couples to its
 /// neighbours' through one diffusion entry per component).
+#[inline(always)]
 fn mat_mul(a: &Block, b: &Block) -> Block {
     let mut out = ZERO;
     for c in 0..P {
         for j in 0..P {
             let x = b[c][j];
             if x != 0.0 {
-                for r in 0..P {
+                for r in 0..R {
                     out[c][r] += a[j][r] * x;
                 }
             }
@@ -94,51 +116,54 @@ fn mat_mul(a: &Block, b: &Block) -> Block {
     out
 }
 
-/// The inverse of `a` by Gauss–Jordan elimination with partial pivoting.
-/// A singular block gives non-finite entries, so the Newton iteration that
-/// uses it fails and the step is retried smaller.
-fn invert(mut a: Block) -> Block {
-    // Row-major working copies: rows are swapped and combined.
-    let mut m = [[0.0; P]; P];
-    let mut inv = [[0.0; P]; P];
-    for r in 0..P {
-        for c in 0..P {
-            m[r][c] = a[c][r];
-        }
-        inv[r][r] = 1.0;
-    }
+/// Invert `a` in place by Gauss–Jordan elimination with partial pivoting.
+///
+/// The elimination runs on the transpose `aᵀ` (the stored columns of `a`
+/// are its rows, so that every row operation is a whole vectorised column;
+/// pivoting rows of `aᵀ` is pivoting columns of `a`, as stable), in place:
+/// the inverse of the row-permuted `aᵀ` is built over it and the permutation
+/// undone by swapping its columns back in reverse order. The result,
+/// `(aᵀ)⁻¹` row by row, is `a⁻¹` column by column. A singular block gives
+/// non-finite entries, so the Newton iteration that uses it fails and the
+/// step is retried smaller.
+#[inline(always)]
+fn invert_in_place(a: &mut Block) {
+    let mut perm = [0usize; P];
     for j in 0..P {
         let mut p = j;
-        for i in j + 1..P {
-            if m[i][j].abs() > m[p][j].abs() {
+        let mut big = a[j][j].abs();
+        for (i, row) in a.iter().enumerate().skip(j + 1) {
+            if row[j].abs() > big {
+                big = row[j].abs();
                 p = i;
             }
         }
-        m.swap(j, p);
-        inv.swap(j, p);
-        // Columns left of j are eliminated already (not read again).
-        let d = 1.0 / m[j][j];
-        m[j][j + 1..].iter_mut().for_each(|x| *x *= d);
-        inv[j].iter_mut().for_each(|x| *x *= d);
-        let (pivot_m, pivot_inv) = (m[j], inv[j]);
-        for i in 0..P {
+        perm[j] = p;
+        a.swap(j, p);
+        let d = 1.0 / a[j][j];
+        a[j][j] = 1.0;
+        for x in a[j].iter_mut() {
+            *x *= d;
+        }
+        let pivot = a[j];
+        for (i, row) in a.iter_mut().enumerate() {
             if i != j {
-                let f = m[i][j];
-                for (x, p) in m[i][j + 1..].iter_mut().zip(&pivot_m[j + 1..]) {
-                    *x -= f * p;
-                }
-                for (x, p) in inv[i].iter_mut().zip(&pivot_inv) {
+                let f = row[j];
+                row[j] = 0.0;
+                for (x, p) in row.iter_mut().zip(&pivot) {
                     *x -= f * p;
                 }
             }
         }
     }
-    for r in 0..P {
-        for c in 0..P {
-            a[c][r] = inv[r][c];
+    for j in (0..P).rev() {
+        let p = perm[j];
+        if p != j {
+            for row in a.iter_mut() {
+                row.swap(j, p);
+            }
         }
     }
-    a
 }
 
 /// The entry `(row, column)` of the BDF matrix that carries the step factor
@@ -303,14 +328,10 @@ impl BlockTridiagonalLu {
         for k in 0..nb {
             let mut d = *self.diag(k);
             if k > 0 {
-                let lw = mat_mul(self.lower(k), &self.w[k - 1]);
-                for c in 0..P {
-                    for r in 0..P {
-                        d[c][r] -= lw[c][r];
-                    }
-                }
+                mul_sub_assign(self.lower(k), &self.w[k - 1], &mut d);
             }
-            self.dinv[k] = invert(d);
+            invert_in_place(&mut d);
+            self.dinv[k] = d;
             if k + 1 < nb {
                 self.w[k] = mat_mul(&self.dinv[k], self.upper(k));
             }
@@ -320,9 +341,13 @@ impl BlockTridiagonalLu {
     /// Copy `x` into the padded work vector.
     fn load(&self, x: &[f64], work: &mut [Part]) {
         for (k, part) in work.iter_mut().enumerate() {
+            // Element loops, not copy_from_slice: a library memcpy call per
+            // block of seven costs more than the copy.
             let (s, e) = (self.starts[k], self.starts[k + 1]);
-            part[..e - s].copy_from_slice(&x[s..e]);
-            part[e - s..].fill(0.0);
+            *part = [0.0; R];
+            for (p, &v) in part.iter_mut().zip(&x[s..e]) {
+                *p = v;
+            }
         }
     }
 
@@ -330,7 +355,9 @@ impl BlockTridiagonalLu {
     fn store(&self, work: &[Part], x: &mut [f64]) {
         for (k, part) in work.iter().enumerate() {
             let (s, e) = (self.starts[k], self.starts[k + 1]);
-            x[s..e].copy_from_slice(&part[..e - s]);
+            for (v, &p) in x[s..e].iter_mut().zip(part) {
+                *v = p;
+            }
         }
     }
 
@@ -341,13 +368,13 @@ impl BlockTridiagonalLu {
         let mut work = self.work.borrow_mut();
         let w = &mut work[..];
         self.load(x, w);
-        let mut prev: Part = [0.0; P];
+        let mut prev: Part = [0.0; R];
         for (k, part) in w.iter_mut().enumerate() {
             let mut t = *part;
             if k > 0 {
                 mul_sub(self.lower(k), &prev, &mut t);
             }
-            let mut y = [0.0; P];
+            let mut y = [0.0; R];
             mul_add(&self.dinv[k], &t, &mut y);
             *part = y;
             prev = y;
@@ -376,7 +403,7 @@ impl BlockTridiagonalLu {
             if k + 1 < nb {
                 mul_sub_transpose(self.lower(k + 1), &w[k + 1], &mut t);
             }
-            let mut y = [0.0; P];
+            let mut y = [0.0; R];
             mul_sub_transpose(&self.dinv[k], &t, &mut y);
             w[k] = y.map(|v| -v);
         }
@@ -432,7 +459,7 @@ impl LinearSolver<Mat> for BlockTridiagonalLu {
                     1 => 2 * nb + kr,
                     _ => unreachable!("the partition is block tridiagonal"),
                 };
-                self.map.push((block * P + j) * P + i);
+                self.map.push((block * P + j) * R + i);
             }
         }
         self.matrix = vec![ZERO; 3 * nb];
@@ -462,13 +489,13 @@ impl LinearSolver<Mat> for BlockTridiagonalLu {
                     );
                     let k = block_of[r];
                     let j = r - self.starts[k];
-                    (k * P + j) * P + j
+                    (k * P + j) * R + j
                 })
                 .collect();
         }
         self.dinv = vec![ZERO; nb];
         self.w = vec![ZERO; nb];
-        self.work = RefCell::new(vec![[0.0; P]; nb]);
+        self.work = RefCell::new(vec![[0.0; R]; nb]);
         self.a = Some(a);
     }
 
