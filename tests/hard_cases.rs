@@ -230,3 +230,70 @@ fn fine_grids_and_the_whole_density_range_converge() {
         assert_admissible(&format!("ρ = {rho}"), &solved);
     }
 }
+
+/// The resolution threshold of `rodflow_io::resolution::MIN_LAYER_CELLS`:
+/// ᾱ = 1e-5 (the thinnest layer of the thin-layer test) on 8 … 400 cells,
+/// with the Dirichlet bed (ν̄ = 0) and the jump condition (ν̄ = 0.05 s). For
+/// each grid: the cells below δ, the observed order on the ladder
+/// (n, 2n, 4n), and the errors of the surface velocity (relative) and of A
+/// (max over the grid's nodes) against a 6400-cell reference.
+#[test]
+fn resolution_threshold_is_where_the_order_reaches_two() {
+    use rodflow_io::resolution::{boundary_layer, MIN_LAYER_CELLS};
+    let mut needed = 0;
+    for nu_bar in [0.0, 0.05] {
+        let mut s = paper();
+        s.orientation.alpha_bar = Some(1e-5);
+        s.orientation.nu_bar_s = Some(nu_bar);
+        let solve_on = |n: usize| {
+            let mut s = s.clone();
+            s.numerics.cells = n;
+            try_solve(&s).expect("converges")
+        };
+        // max |A_c − A_f| over the coarse nodes of nested grids.
+        let diff = |c: &Solved, f: &Solved| {
+            let stride = (f.solution.orientation.len() - 1) / (c.solution.orientation.len() - 1);
+            c.solution
+                .orientation
+                .iter()
+                .enumerate()
+                .map(|(i, a)| (a.0 - f.solution.orientation[stride * i].0).amax())
+                .fold(0.0, f64::max)
+        };
+        let reference = solve_on(6400);
+        println!(
+            "ᾱ = 1e-5, ν̄ = {nu_bar}: cells | δ (m) | cells in layer | order (n,2n,4n) \
+             | surface-velocity error | max |ΔA|"
+        );
+        for n in [8, 10, 16, 20, 25, 32, 40, 50, 64, 80, 100, 200, 400] {
+            let ladder = [solve_on(n), solve_on(2 * n), solve_on(4 * n)];
+            let layer = boundary_layer(
+                ladder[0].problem.grid().nodes(),
+                &ladder[0].solution.orientation,
+            );
+            let order = (diff(&ladder[0], &ladder[1]) / diff(&ladder[1], &ladder[2])).log2();
+            let err_a = diff(&ladder[0], &reference);
+            let err_v = (ladder[0].surface_velocity() - reference.surface_velocity()).abs()
+                / reference.surface_velocity();
+            println!(
+                "{n:5} | {:.3e} | {:3} | {order:.3} | {err_v:.2e} | {err_a:.2e}",
+                layer.thickness_m, layer.cells
+            );
+            let good = order >= 1.8 && err_v <= 1e-3 && err_a <= 1e-3;
+            if !good {
+                needed = needed.max(layer.cells + 1);
+            }
+            if layer.cells >= MIN_LAYER_CELLS {
+                assert!(
+                    good,
+                    "{n} cells, {layer:?}: order {order}, errors {err_v} {err_a}"
+                );
+            }
+        }
+    }
+    println!(
+        "every grid with at least {needed} cells in the layer has order >= 1.8 and both \
+         errors <= 1e-3; MIN_LAYER_CELLS = {MIN_LAYER_CELLS}"
+    );
+    assert!(needed <= MIN_LAYER_CELLS && MIN_LAYER_CELLS <= needed + 2);
+}

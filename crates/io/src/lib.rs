@@ -9,11 +9,15 @@
 #![warn(missing_docs)]
 
 pub mod output;
+pub mod resolution;
 pub mod scenario;
 pub mod sweep;
 pub mod transient_output;
 
-pub use output::{write_steady, write_steady_group, OutputError, SteadyProfiles};
+pub use output::{
+    write_steady, write_steady_checked, write_steady_group, OutputError, SteadyProfiles,
+};
+pub use resolution::{boundary_layer, BoundaryLayer};
 pub use scenario::{Scenario, ScenarioError};
 pub use transient_output::{
     ResumeError, RunStatistics, RunStatus, SnapshotFields, StepRecord, StoredSnapshot,

@@ -179,6 +179,23 @@ pub fn write_steady(
     })
 }
 
+/// [`write_steady`], with the root attributes of the boundary layer's
+/// resolution ([`crate::resolution::write_attributes`]).
+pub fn write_steady_checked(
+    path: &Path,
+    scenario_json: &str,
+    profiles: &SteadyProfiles,
+    layer: &crate::resolution::BoundaryLayer,
+    force: bool,
+) -> Result<(), OutputError> {
+    profiles.check()?;
+    write_atomically(path, force, |file| {
+        root_attributes(file, scenario_json, "steady")?;
+        crate::resolution::write_attributes(file, layer)?;
+        profiles.write_group(file)
+    })
+}
+
 /// Write the `/steady` group of `profiles` into an open file (used by
 /// [`write_steady`], and by the transient writer after a steady ending so
 /// that the steady solver's result sits beside the time history).

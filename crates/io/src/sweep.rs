@@ -550,7 +550,8 @@ pub struct IndexRow {
     pub overrides: serde_json::Map<String, Value>,
     /// Outcome.
     pub status: CaseStatus,
-    /// The diagnosis or error; empty when `ok`.
+    /// The diagnosis or error; for `ok`, empty or the warning of an
+    /// under-resolved boundary layer.
     pub message: String,
     /// The numbers, when `ok`.
     pub results: Option<CaseResults>,

@@ -41,13 +41,16 @@ pub const TRANSIENT_GROUP: &str = "transient";
 pub const STEPS_GROUP: &str = "steps";
 
 /// Root attributes describing how a run ended, removed when it is resumed.
-const ENDING_ATTRIBUTES: [&str; 6] = [
+const ENDING_ATTRIBUTES: [&str; 9] = [
     "diagnosis",
     "error",
     "steps",
     "jacobian_evaluations",
     "factorisations",
     "wall_time_s",
+    crate::resolution::ATTRIBUTES[0],
+    crate::resolution::ATTRIBUTES[1],
+    crate::resolution::ATTRIBUTES[2],
 ];
 
 /// The root `status` attribute of a transient file.
@@ -654,6 +657,17 @@ impl TransientFile {
             number_attr(&self.file, "wall_time_s", stats.wall_time_s)
         })();
         result.map_err(|e| self.hdf5_error(e))?;
+        self.flush()
+    }
+
+    /// Write the root attributes of the final state's boundary layer
+    /// ([`crate::resolution::write_attributes`]).
+    pub fn write_resolution(
+        &mut self,
+        layer: &crate::resolution::BoundaryLayer,
+    ) -> Result<(), OutputError> {
+        let written = crate::resolution::write_attributes(&self.file, layer);
+        written.map_err(|e| self.hdf5_error(e))?;
         self.flush()
     }
 

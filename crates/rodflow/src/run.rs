@@ -13,6 +13,7 @@ use crate::{load, Failure};
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use model::Incline;
 use orientation::invariants;
+use rodflow_io::boundary_layer;
 use rodflow_io::transient_output::orientation_measures;
 use rodflow_io::{
     ResumeError, RunStatistics, RunStatus, Scenario, SnapshotFields, StepRecord, TransientFile,
@@ -147,6 +148,15 @@ fn finish(
         wall_time_s: stats.wall_time.as_secs_f64(),
     })
     .map_err(write_failure)?;
+    // The final state's boundary layer: recorded always, warned about when
+    // the run produced a profile to use (not after a diagnosis).
+    let layer = boundary_layer(problem.grid().nodes(), &fin.orientation);
+    file.write_resolution(&layer).map_err(write_failure)?;
+    if !matches!(ending, Ending::Diagnosis(_)) {
+        if let Some(warning) = layer.warning() {
+            eprintln!("rodflow: warning: {warning}");
+        }
+    }
     let t = significant(fin.time);
     let (status, how, result, note) = match ending {
         Ending::Steady => {

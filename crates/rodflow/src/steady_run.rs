@@ -5,7 +5,8 @@ use model::{Incline, LocatedDiagnosis};
 use orientation::invariants;
 use rheology::ShearDiagnosis;
 use rodflow_io::scenario::Numerics;
-use rodflow_io::{write_steady, OutputError, Scenario, SteadyProfiles};
+use rodflow_io::{boundary_layer, write_steady_checked, BoundaryLayer, OutputError};
+use rodflow_io::{Scenario, SteadyProfiles};
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 use steady::{NewtonOptions, SteadyError, SteadySolution};
@@ -28,6 +29,9 @@ pub fn run(
     }
     let solved = solve(&problem, &scenario.numerics)?;
     write(&out, &scenario, &solved, force)?;
+    if let Some(warning) = solved.layer.warning() {
+        eprintln!("rodflow: warning: {warning}");
+    }
     if !quiet {
         println!("{}", summary_line(&solved.summary, &out));
     }
@@ -42,6 +46,8 @@ pub struct Solved {
     pub profiles: SteadyProfiles,
     /// Summary numbers.
     pub summary: Summary,
+    /// The boundary layer and its resolution (root attributes of the file).
+    pub layer: BoundaryLayer,
 }
 
 /// The numbers a steady run reports (in its summary line and in a sweep index).
@@ -80,13 +86,24 @@ pub fn solve(problem: &Incline, numerics: &Numerics) -> Result<Solved, Failure> 
     let solve_ms = start.elapsed().as_secs_f64() * 1e3;
     let profiles = profiles(problem, &solution);
     let summary = summarise(problem, &profiles, solve_ms)?;
-    Ok(Solved { profiles, summary })
+    let layer = boundary_layer(&profiles.heights_m, &profiles.orientation);
+    Ok(Solved {
+        profiles,
+        summary,
+        layer,
+    })
 }
 
 /// Write a solved problem of `scenario` to `out` (see `docs/output.md`).
 pub fn write(out: &Path, scenario: &Scenario, solved: &Solved, force: bool) -> Result<(), Failure> {
-    write_steady(out, &scenario.to_json(), &solved.profiles, force)
-        .map_err(|e| Failure::Other(e.to_string()))
+    write_steady_checked(
+        out,
+        &scenario.to_json(),
+        &solved.profiles,
+        &solved.layer,
+        force,
+    )
+    .map_err(|e| Failure::Other(e.to_string()))
 }
 
 /// `-o`, else the scenario's `output.path`, else `<scenario stem>.h5` in the

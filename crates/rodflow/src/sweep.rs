@@ -177,12 +177,13 @@ fn run_case(case: &Case, solver: Solver, out_dir: &Path, force: bool) -> IndexRo
     // Whole microseconds: finer digits are noise.
     let wall_time_ms = (start.elapsed().as_secs_f64() * 1e6).round() / 1e3;
     match outcome {
-        Ok((summary, file)) => IndexRow {
+        Ok((summary, file, warning)) => IndexRow {
             index: case.index,
             name: case.name.clone(),
             overrides: case.override_map(),
             status: CaseStatus::Ok,
-            message: String::new(),
+            // An under-resolved boundary layer (reported by `report`).
+            message: warning.unwrap_or_default(),
             results: Some(results(&summary)),
             wall_time_ms,
             file: Some(file),
@@ -198,8 +199,13 @@ fn run_case(case: &Case, solver: Solver, out_dir: &Path, force: bool) -> IndexRo
 }
 
 /// The steady run of one case, through the code path of `rodflow steady`;
-/// the summary and the file name relative to `out_dir`.
-fn solve_steady(case: &Case, out_dir: &Path, force: bool) -> Result<(Summary, String), Failure> {
+/// the summary, the file name relative to `out_dir` and the warning of an
+/// under-resolved boundary layer.
+fn solve_steady(
+    case: &Case,
+    out_dir: &Path,
+    force: bool,
+) -> Result<(Summary, String, Option<String>), Failure> {
     let problem = case
         .scenario
         .incline()
@@ -207,7 +213,11 @@ fn solve_steady(case: &Case, out_dir: &Path, force: bool) -> Result<(Summary, St
     let solved = steady_run::solve(&problem, &case.scenario.numerics)?;
     let path = case_file(out_dir, case);
     steady_run::write(&path, &case.scenario, &solved, force)?;
-    Ok((solved.summary, format!("{}.h5", case.name)))
+    Ok((
+        solved.summary,
+        format!("{}.h5", case.name),
+        solved.layer.warning(),
+    ))
 }
 
 fn failed_row(case: &Case, status: CaseStatus, message: String, wall_time_ms: f64) -> IndexRow {
@@ -246,6 +256,10 @@ fn report(
     quiet: bool,
 ) -> Result<(), Failure> {
     for row in &index.cases {
+        if row.status == CaseStatus::Ok && !row.message.is_empty() {
+            eprintln!("rodflow: warning: case {}: {}", row.name, row.message);
+            continue;
+        }
         let show = match row.status {
             CaseStatus::Ok => false,
             CaseStatus::Diagnosis => !quiet,
