@@ -10,7 +10,11 @@ Supports the power law with beta = 1 (closed-form pressure closure) and no
 slip, which covers the paper's scenarios.
 
 Usage: incline_bdf.py SCENARIO.json [--cells N] [--rtol R] [--atol A]
-       [--epsilon E] [--t-end T] [--out RESULT.json]
+       [--epsilon E] [--t-end T] [--snapshot-times T1,T2,...] [--out RESULT.json]
+
+--snapshot-times adds the states at those times (from solve_ivp's dense
+output, as rodflow's snapshots come from the BDF interpolant) to the JSON
+result, under "snapshots".
 """
 
 import argparse
@@ -171,11 +175,14 @@ def main():
     ap.add_argument("--atol", type=float, default=1e-9)
     ap.add_argument("--epsilon", type=float, default=1e-6, help="regularisation of |D| (1/s)")
     ap.add_argument("--t-end", type=float, default=511.0, help="end time (s)")
+    ap.add_argument("--snapshot-times", default="", help="comma-separated times (s) < t-end of extra states in the JSON result")
     ap.add_argument("--out", help="write the end state and counters as JSON")
     args = ap.parse_args()
     with open(args.scenario) as f:
         problem = Incline(json.load(f), args.cells, args.epsilon)
     pattern = problem.sparsity()
+    snapshot_times = sorted(float(t) for t in args.snapshot_times.split(",") if t.strip())
+    assert all(0 < t < args.t_end for t in snapshot_times), "snapshot times must lie in (0, t-end)"
     start = time.perf_counter()
     sol = solve_ivp(
         problem.rhs,
@@ -185,7 +192,7 @@ def main():
         rtol=args.rtol,
         atol=args.atol,
         jac_sparsity=pattern,
-        t_eval=[args.t_end],
+        t_eval=snapshot_times + [args.t_end],
     )
     wall = time.perf_counter() - start
     v, a = problem.split(sol.y[:, -1])
@@ -203,7 +210,11 @@ def main():
         "y_m": problem.y.tolist(),
         "velocity_m_s": v.tolist(),
         "orientation": a.tolist(),
+        "snapshots": [],
     }
+    for k, t in enumerate(snapshot_times):
+        vs, as_ = problem.split(sol.y[:, k])
+        result["snapshots"].append({"time_s": float(sol.t[k]), "velocity_m_s": vs.tolist(), "orientation": as_.tolist()})
     print(
         f"scipy BDF: status {sol.status} ({sol.message}), t = {sol.t[-1]:.4g} s, wall {wall:.3f} s, "
         f"{sol.nfev} rhs evaluations, {sol.njev} Jacobians, {sol.nlu} LU, surface velocity {v[-1]:.6e} m/s"

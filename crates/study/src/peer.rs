@@ -1,0 +1,242 @@
+//! Side-by-side run of the scipy peer (`scripts/peer/incline_bdf.py`) and
+//! rodflow's transient on the same grid, tolerances, regularisation and end
+//! time, with the same snapshot times.
+//!
+//! Both integrate to the same fixed end time (rodflow's steady stop is
+//! switched off for this comparison, since the peer has none), and the wall
+//! times compared are those of the integrations alone: the peer reports the
+//! time of its `solve_ivp` call (Python start-up, imports and the sparsity
+//! pattern excluded), rodflow the median of its runs.
+
+use crate::study::{run_once, with_cells};
+use orientation::SymTensor;
+use rodflow_io::scenario::Scenario;
+use serde::{Deserialize, Serialize};
+use std::path::{Path, PathBuf};
+use std::process::Command;
+use std::time::Duration;
+use transient::{Snapshot, TransientOptions};
+
+/// What to compare.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct PeerConfig {
+    /// The Python interpreter (with numpy and scipy).
+    pub python: PathBuf,
+    /// The peer script.
+    pub script: PathBuf,
+    /// Cells.
+    pub cells: usize,
+    /// Relative tolerance of both.
+    pub rtol: f64,
+    /// Absolute tolerance of both.
+    pub atol: f64,
+    /// End time of both (s).
+    pub t_end: f64,
+    /// Snapshot times compared besides the end (s).
+    pub snapshot_times: Vec<f64>,
+    /// Runs of rodflow (the median wall time is kept).
+    pub rodflow_runs: usize,
+}
+
+impl Default for PeerConfig {
+    fn default() -> Self {
+        Self {
+            python: PathBuf::from(".venv/bin/python"),
+            script: PathBuf::from("scripts/peer/incline_bdf.py"),
+            cells: 200,
+            rtol: 1e-6,
+            atol: 1e-9,
+            t_end: 511.0,
+            snapshot_times: vec![1.0, 10.0],
+            rodflow_runs: 5,
+        }
+    }
+}
+
+/// The difference of the two answers at one time.
+#[derive(Clone, Debug, Serialize)]
+pub struct PeerDifference {
+    /// Time (s).
+    pub time_s: f64,
+    /// `max_i |v_i − v_i^peer| / |v_N|`.
+    pub velocity: f64,
+    /// `max_i max_k |A_ik − A_ik^peer|`.
+    pub orientation: f64,
+}
+
+/// The outcome of the comparison.
+#[derive(Clone, Debug, Serialize)]
+pub struct PeerComparison {
+    /// The settings.
+    pub config: PeerConfig,
+    /// Wall time of the peer's `solve_ivp` (s).
+    pub peer_wall_s: f64,
+    /// Median wall time of rodflow's run (s).
+    pub rodflow_wall_s: f64,
+    /// `peer_wall_s / rodflow_wall_s`.
+    pub ratio: f64,
+    /// The peer's right-hand sides (its finite-difference Jacobians included).
+    pub peer_rhs_evaluations: u64,
+    /// The peer's Jacobians.
+    pub peer_jacobians: u64,
+    /// The peer's LU factorisations.
+    pub peer_lu: u64,
+    /// rodflow's steps.
+    pub rodflow_steps: usize,
+    /// rodflow's factorisations.
+    pub rodflow_factorisations: usize,
+    /// Differences at the snapshot times and the end.
+    pub differences: Vec<PeerDifference>,
+}
+
+#[derive(Deserialize)]
+struct PeerState {
+    time_s: f64,
+    velocity_m_s: Vec<f64>,
+    orientation: Vec<[f64; 6]>,
+}
+
+#[derive(Deserialize)]
+struct PeerResult {
+    status: i64,
+    message: String,
+    t_end_s: f64,
+    wall_time_s: f64,
+    steps_rhs_evaluations: u64,
+    jacobian_evaluations: u64,
+    lu_decompositions: u64,
+    velocity_m_s: Vec<f64>,
+    orientation: Vec<[f64; 6]>,
+    #[serde(default)]
+    snapshots: Vec<PeerState>,
+}
+
+fn difference(time_s: f64, ours: &Snapshot, v: &[f64], a: &[[f64; 6]]) -> PeerDifference {
+    let scale = ours.velocity.last().copied().unwrap_or(1.0).abs();
+    let velocity = ours
+        .velocity
+        .iter()
+        .zip(v)
+        .map(|(x, y)| (x - y).abs())
+        .fold(0.0, f64::max)
+        / scale;
+    let orientation = ours
+        .orientation
+        .iter()
+        .zip(a)
+        .map(|(x, y): (&SymTensor, &[f64; 6])| {
+            x.0.iter()
+                .zip(y)
+                .map(|(p, q)| (p - q).abs())
+                .fold(0.0, f64::max)
+        })
+        .fold(0.0, f64::max);
+    PeerDifference {
+        time_s,
+        velocity,
+        orientation,
+    }
+}
+
+/// Run the peer and rodflow on `scenario_path`; the peer writes its result
+/// to `workdir/peer.json`.
+pub fn compare(
+    scenario_path: &Path,
+    scenario: &Scenario,
+    config: &PeerConfig,
+    workdir: &Path,
+) -> Result<PeerComparison, String> {
+    if !config.python.exists() {
+        return Err(format!(
+            "{} not found: run `bash scripts/venv.sh` first (or pass --python)",
+            config.python.display()
+        ));
+    }
+    let out = workdir.join("peer.json");
+    let times: Vec<String> = config
+        .snapshot_times
+        .iter()
+        .map(|t| t.to_string())
+        .collect();
+    let status = Command::new(&config.python)
+        .arg(&config.script)
+        .arg(scenario_path)
+        .args(["--cells", &config.cells.to_string()])
+        .args(["--rtol", &config.rtol.to_string()])
+        .args(["--atol", &config.atol.to_string()])
+        .args([
+            "--epsilon",
+            &scenario.transient.regularisation_per_s.to_string(),
+        ])
+        .args(["--t-end", &config.t_end.to_string()])
+        .args(["--snapshot-times", &times.join(",")])
+        .arg("--out")
+        .arg(&out)
+        .status()
+        .map_err(|e| format!("cannot start {}: {e}", config.python.display()))?;
+    if !status.success() {
+        return Err(format!("the peer failed ({status})"));
+    }
+    let text = std::fs::read_to_string(&out).map_err(|e| format!("{}: {e}", out.display()))?;
+    let peer: PeerResult =
+        serde_json::from_str(&text).map_err(|e| format!("{}: {e}", out.display()))?;
+    if peer.status != 0 || peer.t_end_s != config.t_end {
+        return Err(format!("the peer did not reach t_end: {}", peer.message));
+    }
+
+    let problem = with_cells(scenario, config.cells)?;
+    let options = TransientOptions {
+        rtol: config.rtol,
+        atol: config.atol,
+        regularisation: scenario.transient.regularisation_per_s,
+        t_end: config.t_end,
+        // No steady stop: integrate to t_end like the peer.
+        steady_tolerance: f64::MIN_POSITIVE,
+        snapshot_times: config.snapshot_times.clone(),
+        ..TransientOptions::default()
+    };
+    let mut walls = Vec::new();
+    let mut last = None;
+    for _ in 0..config.rodflow_runs.max(1) {
+        let (snapshots, _, stats, _) = run_once(&problem, &options, 1e9)?;
+        walls.push(stats.wall_time);
+        last = Some((snapshots, stats));
+    }
+    walls.sort();
+    let rodflow_wall: Duration = walls[walls.len() / 2];
+    let (snapshots, stats) = last.expect("ran at least once");
+    let fin = snapshots.last().ok_or("no final state")?;
+    if fin.time != config.t_end {
+        return Err(format!("rodflow stopped at t = {} s", fin.time));
+    }
+    let mut differences = Vec::new();
+    for ps in &peer.snapshots {
+        if let Some(ours) = snapshots.iter().find(|s| s.time == ps.time_s) {
+            differences.push(difference(
+                ps.time_s,
+                ours,
+                &ps.velocity_m_s,
+                &ps.orientation,
+            ));
+        }
+    }
+    differences.push(difference(
+        config.t_end,
+        fin,
+        &peer.velocity_m_s,
+        &peer.orientation,
+    ));
+    let rodflow_wall_s = rodflow_wall.as_secs_f64();
+    Ok(PeerComparison {
+        config: config.clone(),
+        peer_wall_s: peer.wall_time_s,
+        rodflow_wall_s,
+        ratio: peer.wall_time_s / rodflow_wall_s,
+        peer_rhs_evaluations: peer.steps_rhs_evaluations,
+        peer_jacobians: peer.jacobian_evaluations,
+        peer_lu: peer.lu_decompositions,
+        rodflow_steps: stats.steps,
+        rodflow_factorisations: stats.factorisations,
+        differences,
+    })
+}
