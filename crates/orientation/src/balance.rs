@@ -133,15 +133,24 @@ impl OrientationBalance {
         let unit = FlowProduction::new(&unit_simple_shear(), self.shape.lambda);
         let iso = SymTensor::isotropic().0;
         let psi = self.shape.psi;
+        // The wall conditions, looked up once rather than at every node.
+        let fixed = [self.fixed_value(0).is_some(), self.fixed_value(n).is_some()];
+        let jump = |wall: &WallCondition| match *wall {
+            WallCondition::Jump { nu, wall } => Some((nu, wall)),
+            _ => None,
+        };
+        let jumps = [jump(&self.bed), jump(&self.top)];
+        let volumes = g.volumes();
+        let widths = g.widths();
         for i in 0..=n {
-            if self.fixed_value(i).is_some() {
+            if (i == 0 && fixed[0]) || (i == n && fixed[1]) {
                 residual[i] = Sym6::zeros();
                 if let Some(j) = jac.as_deref_mut() {
                     j[i] = NodeJacobian::default();
                 }
                 continue;
             }
-            let vol = g.volumes()[i];
+            let vol = volumes[i];
             let (wl, wr) = g.node_weights(i);
             let (sl, sr) = face_pair(shear, i, n);
             let (rl, rr) = face_pair(rate, i, n);
@@ -150,8 +159,11 @@ impl OrientationBalance {
             let flow = unit.apply(&a[i]);
             let random = (a[i].0 - iso) * (-psi);
             let mut r = (flow * node_shear + random * node_rate) * vol;
+            // The Jacobian's terms only when it is asked for (a right-hand
+            // side alone would pay for several 6×6 updates per node).
+            let want = jac.is_some();
             let mut nj = NodeJacobian::default();
-            if jac.is_some() {
+            if want {
                 nj.diag = (unit.jacobian(&a[i]) * node_shear
                     - Jac6::identity() * (psi * node_rate))
                     * vol;
@@ -160,26 +172,32 @@ impl OrientationBalance {
             }
             if self.alpha > 0.0 {
                 if i < n {
-                    let c = self.alpha / g.widths()[i];
+                    let c = self.alpha / widths[i];
                     let grad = a[i + 1].0 - a[i].0;
                     r += grad * (c * rr);
-                    nj.upper = c * rr;
-                    nj.diag -= Jac6::identity() * (c * rr);
-                    nj.d_rate[1] += grad * c;
+                    if want {
+                        nj.upper = c * rr;
+                        nj.diag -= Jac6::identity() * (c * rr);
+                        nj.d_rate[1] += grad * c;
+                    }
                 }
                 if i > 0 {
-                    let c = self.alpha / g.widths()[i - 1];
+                    let c = self.alpha / widths[i - 1];
                     let grad = a[i].0 - a[i - 1].0;
                     r -= grad * (c * rl);
-                    nj.lower = c * rl;
-                    nj.diag -= Jac6::identity() * (c * rl);
-                    nj.d_rate[0] -= grad * c;
+                    if want {
+                        nj.lower = c * rl;
+                        nj.diag -= Jac6::identity() * (c * rl);
+                        nj.d_rate[0] -= grad * c;
+                    }
                 }
-                for wall in self.walls_at(i) {
-                    if let WallCondition::Jump { nu, wall } = wall {
-                        // Eq. (2.18): the flux leaving through the wall is α (A_w − A_s)/ν.
-                        let k = self.alpha / nu;
-                        r -= (a[i].0 - wall.0) * k;
+                // The bed, then the top (both at a single-cell grid).
+                let walls = [(i == 0).then_some(jumps[0]), (i == n).then_some(jumps[1])];
+                for (nu, wall) in walls.into_iter().flatten().flatten() {
+                    // Eq. (2.18): the flux leaving through the wall is α (A_w − A_s)/ν.
+                    let k = self.alpha / nu;
+                    r -= (a[i].0 - wall.0) * k;
+                    if want {
                         nj.diag -= Jac6::identity() * k;
                     }
                 }
@@ -189,13 +207,6 @@ impl OrientationBalance {
                 j[i] = nj;
             }
         }
-    }
-
-    fn walls_at(&self, i: usize) -> impl Iterator<Item = WallCondition> {
-        let n = self.grid.cells();
-        [(i == 0).then_some(self.bed), (i == n).then_some(self.top)]
-            .into_iter()
-            .flatten()
     }
 }
 
