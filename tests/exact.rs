@@ -56,10 +56,11 @@ fn bagnold_scenario_matches_the_exact_profile_with_a_measured_order() {
 
 /// Observed order from three grids N, 2N, 4N (node 2i of a grid is node i of
 /// the next coarser one: same map, ξ halved), in the max norm over the coarse
-/// nodes, for `A` and for `v` relative to the surface velocity.
-#[test]
-fn paper_case_converges_at_second_order() {
-    let mut scenario = load("paper/alpha-0.01_nu-0.05.json");
+/// nodes, for `A` and for `v` relative to the surface velocity: the
+/// three-grid miniature of the work-precision study (`rodflow-study accuracy`,
+/// docs/accuracy.md).
+fn assert_second_order(relative: &str) {
+    let mut scenario = load(relative);
     let solved: Vec<_> = [100, 200, 400]
         .into_iter()
         .map(|n| {
@@ -85,7 +86,18 @@ fn paper_case_converges_at_second_order() {
     let (a1, v1) = diff(&solved[0], &solved[1]);
     let (a2, v2) = diff(&solved[1], &solved[2]);
     let (pa, pv) = ((a1 / a2).log2(), (v1 / v2).log2());
-    println!("paper alpha-0.01_nu-0.05: differences A {a1:.3e} {a2:.3e}, v {v1:.3e} {v2:.3e}; orders A {pa:.3}, v {pv:.3}");
+    println!("{relative}: differences A {a1:.3e} {a2:.3e}, v {v1:.3e} {v2:.3e}; orders A {pa:.3}, v {pv:.3}");
     assert!((1.8..=2.2).contains(&pa), "orientation order {pa}");
     assert!((1.8..=2.2).contains(&pv), "velocity order {pv}");
+}
+
+#[test]
+fn paper_case_converges_at_second_order() {
+    assert_second_order("paper/alpha-0.01_nu-0.05.json");
+}
+
+/// The thin boundary layer (ᾱ = 0.001, about a tenth of the paper case's).
+#[test]
+fn thin_layer_case_converges_at_second_order() {
+    assert_second_order("paper/alpha-0.001_nu-0.05.json");
 }

@@ -6,5 +6,6 @@
 pub mod peer;
 pub mod quantities;
 pub mod report;
+pub mod scaling;
 pub mod study;
 pub mod svg;

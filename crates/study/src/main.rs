@@ -50,8 +50,11 @@ enum Command {
         /// Tolerance of the reference run on each grid.
         #[arg(long, default_value_t = 1e-10)]
         reference_rtol: f64,
+        /// `atol = atol_per_rtol · rtol` in the transient ladder.
+        #[arg(long, default_value_t = 1e-3)]
+        atol_per_rtol: f64,
         /// Mid-run snapshot times (s).
-        #[arg(long, value_delimiter = ',', default_value = "1,10")]
+        #[arg(long, value_delimiter = ',', default_value = "10,100")]
         snapshot_times: Vec<f64>,
         /// Wall-time budget of one transient run (s).
         #[arg(long, default_value_t = 2.0)]
@@ -72,9 +75,24 @@ enum Command {
         #[arg(long, default_value_t = 511.0)]
         peer_t_end: f64,
     },
+    /// Medians of `cargo bench -p study --bench solvers` and the exponent of
+    /// time against cells, as a Markdown table.
+    Scaling {
+        /// criterion's output directory.
+        #[arg(default_value = "target/criterion")]
+        criterion_dir: PathBuf,
+    },
 }
 
 fn main() -> ExitCode {
+    let command = Cli::parse().command;
+    if let Command::Scaling { criterion_dir } = &command {
+        print!(
+            "{}",
+            study::scaling::table(criterion_dir, &[100, 400, 1600])
+        );
+        return ExitCode::SUCCESS;
+    }
     let Command::Accuracy {
         scenario: path,
         out,
@@ -82,6 +100,7 @@ fn main() -> ExitCode {
         transient_cells,
         rtols,
         reference_rtol,
+        atol_per_rtol,
         snapshot_times,
         run_budget,
         no_peer,
@@ -89,7 +108,10 @@ fn main() -> ExitCode {
         peer_cells,
         peer_rtol,
         peer_t_end,
-    } = Cli::parse().command;
+    } = command
+    else {
+        unreachable!("scaling returned above")
+    };
     let start = Instant::now();
     let scenario = match Scenario::from_path(&path) {
         Ok(s) => s,
@@ -104,6 +126,7 @@ fn main() -> ExitCode {
         transient_cells,
         rtols,
         reference_rtol,
+        atol_per_rtol,
         snapshot_times: snapshot_times.clone(),
         run_budget_s: run_budget,
         ..StudyConfig::default()

@@ -47,7 +47,7 @@ impl Default for PeerConfig {
             rtol: 1e-6,
             atol: 1e-9,
             t_end: 511.0,
-            snapshot_times: vec![1.0, 10.0],
+            snapshot_times: vec![10.0, 100.0],
             rodflow_runs: 5,
         }
     }

@@ -166,7 +166,7 @@ impl Report {
         for at in points(&config) {
             let reference = transient_reference(&transient_runs, &config, &conv, at);
             transient_references.push((at.label(&config), reference));
-            for k in 0..COUNT {
+            for (k, name) in NAMES.iter().enumerate() {
                 let tight: Vec<&TransientRun> = transient_runs
                     .iter()
                     .filter(|r| r.rtol == config.reference_rtol)
@@ -199,7 +199,7 @@ impl Report {
                     })
                     .collect();
                 transient_orders.push(TransientOrders {
-                    quantity: NAMES[k].into(),
+                    quantity: (*name).into(),
                     at: at.label(&config),
                     grid_orders: orders(&grid_errors),
                     grid_difference_orders: difference_orders(&values),

@@ -58,7 +58,7 @@ impl Default for StudyConfig {
             rtols: vec![1e-3, 1e-4, 1e-5, 1e-6, 1e-7, 1e-8, 1e-9],
             reference_rtol: 1e-10,
             atol_per_rtol: 1e-3,
-            snapshot_times: vec![1.0, 10.0],
+            snapshot_times: vec![10.0, 100.0],
             repeat_below_s: 0.05,
             max_repeats: 5,
             run_budget_s: 2.0,
