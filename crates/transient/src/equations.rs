@@ -146,7 +146,7 @@ impl NonLinearOp for Rhs<'_, '_, '_> {
     fn call_inplace(&self, x: &FaerVec<f64>, _t: f64, y: &mut FaerVec<f64>) {
         self.eqn.stats.borrow_mut().increment_call();
         y.for_each_batch_host([x], |y, [x], _| {
-            self.eqn.sys.rhs(x, y);
+            self.eqn.sys.rhs_values(x, y);
         });
     }
 }

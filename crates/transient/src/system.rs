@@ -294,6 +294,24 @@ impl<'p> System<'p> {
 
     /// Evaluate all faces and the orientation balance at `y` into `w`.
     fn evaluate(&self, y: &[f64], w: &mut Work, derivatives: bool) -> Result<(), LocatedDiagnosis> {
+        self.evaluate_faces(y, w, derivatives)?;
+        self.problem.orientation.evaluate(
+            &w.a,
+            &w.shear,
+            &w.rate,
+            &mut w.residual,
+            derivatives.then_some(&mut w.node_jac[..]),
+        );
+        Ok(())
+    }
+
+    /// Unpack `y` and evaluate all faces into `w` (not the orientation balance).
+    fn evaluate_faces(
+        &self,
+        y: &[f64],
+        w: &mut Work,
+        derivatives: bool,
+    ) -> Result<(), LocatedDiagnosis> {
         let n = self.problem.grid().cells();
         self.layout.unpack(y, &mut w.v, &mut w.a);
         for f in 0..n {
@@ -307,19 +325,24 @@ impl<'p> System<'p> {
             w.shear[f] = face.shear;
             w.rate[f] = face.rate;
         }
-        self.problem.orientation.evaluate(
-            &w.a,
-            &w.shear,
-            &w.rate,
-            &mut w.residual,
-            derivatives.then_some(&mut w.node_jac[..]),
-        );
         Ok(())
     }
 
     /// `F(y)` into `out`. On a failure of the pressure closure the output is
     /// NaN (so the step is rejected) and the diagnosis is recorded.
     pub fn rhs(&self, y: &[f64], out: &mut [f64]) -> Option<Monitor> {
+        self.rhs_into::<true>(y, out)
+    }
+
+    /// [`System::rhs`] without the [`Monitor`] (its maxima and the scales of
+    /// the steady measure): the integrator's evaluations; `false` on a
+    /// failure of the pressure closure.
+    pub fn rhs_values(&self, y: &[f64], out: &mut [f64]) -> bool {
+        self.rhs_into::<false>(y, out).is_some()
+    }
+
+    /// `F(y)` into `out`, with the monitor if `MONITOR` (else a default one).
+    fn rhs_into<const MONITOR: bool>(&self, y: &[f64], out: &mut [f64]) -> Option<Monitor> {
         let mut w = self.work.borrow_mut();
         let w = &mut *w;
         if let Err(d) = self.evaluate(y, w, false) {
@@ -335,8 +358,10 @@ impl<'p> System<'p> {
             surface_velocity: w.v[n],
             ..Default::default()
         };
-        for f in &w.faces {
-            monitor.max_inertia = monitor.max_inertia.max(f.inertia);
+        if MONITOR {
+            for f in &w.faces {
+                monitor.max_inertia = monitor.max_inertia.max(f.inertia);
+            }
         }
         #[allow(clippy::needless_range_loop)] // i indexes nodes, faces i−1 and i, and the layout
         for i in 0..=n {
@@ -350,17 +375,21 @@ impl<'p> System<'p> {
                 };
                 let dv = (right - left) / (p.bulk_density * vols[i]) + self.g_sin;
                 out[k] = dv;
-                monitor.residual = monitor.residual.max(dv.abs() / self.g_sin);
+                if MONITOR {
+                    monitor.residual = monitor.residual.max(dv.abs() / self.g_sin);
+                }
             }
             if let Some(k) = self.layout.orientation[i] {
                 let da = w.residual[i] / vols[i];
                 out[k..k + NCOMP].copy_from_slice(da.as_slice());
-                // Relaxation rate of the node: D' (volume-weighted face rates, ≥ ε).
-                let (wl, wr) = g.node_weights(i);
-                let rl = if i > 0 { w.rate[i - 1] } else { 0.0 };
-                let rr = if i < n { w.rate[i] } else { 0.0 };
-                let node_rate = (wl * rl + wr * rr).max(self.epsilon);
-                monitor.residual = monitor.residual.max(da.amax() / node_rate);
+                if MONITOR {
+                    // Relaxation rate of the node: D' (volume-weighted face rates, ≥ ε).
+                    let (wl, wr) = g.node_weights(i);
+                    let rl = if i > 0 { w.rate[i - 1] } else { 0.0 };
+                    let rr = if i < n { w.rate[i] } else { 0.0 };
+                    let node_rate = (wl * rl + wr * rr).max(self.epsilon);
+                    monitor.residual = monitor.residual.max(da.amax() / node_rate);
+                }
             }
         }
         Some(monitor)
@@ -642,7 +671,7 @@ impl<'p> System<'p> {
     pub fn node_pressure(&self, y: &[f64]) -> Result<Vec<f64>, LocatedDiagnosis> {
         let mut w = self.work.borrow_mut();
         let w = &mut *w;
-        self.evaluate(y, w, false)?;
+        self.evaluate_faces(y, w, false)?;
         let g = self.problem.grid();
         let n = g.cells();
         let rate = g.face_to_nodes(&w.rate);
@@ -667,7 +696,7 @@ impl<'p> System<'p> {
     pub fn face_stress(&self, y: &[f64]) -> Result<Vec<f64>, LocatedDiagnosis> {
         let mut w = self.work.borrow_mut();
         let w = &mut *w;
-        self.evaluate(y, w, false)?;
+        self.evaluate_faces(y, w, false)?;
         Ok(w.faces.iter().map(|f| f.stress).collect())
     }
 }
