@@ -192,13 +192,14 @@ impl OrientationBalance {
                     }
                 }
                 // The bed, then the top (both at a single-cell grid).
-                let walls = [(i == 0).then_some(jumps[0]), (i == n).then_some(jumps[1])];
-                for (nu, wall) in walls.into_iter().flatten().flatten() {
-                    // Eq. (2.18): the flux leaving through the wall is α (A_w − A_s)/ν.
-                    let k = self.alpha / nu;
-                    r -= (a[i].0 - wall.0) * k;
-                    if want {
-                        nj.diag -= Jac6::identity() * k;
+                for (at_wall, jump) in [(i == 0, jumps[0]), (i == n, jumps[1])] {
+                    if let (true, Some((nu, wall))) = (at_wall, jump) {
+                        // Eq. (2.18): the flux leaving through the wall is α (A_w − A_s)/ν.
+                        let k = self.alpha / nu;
+                        r -= (a[i].0 - wall.0) * k;
+                        if want {
+                            nj.diag -= Jac6::identity() * k;
+                        }
                     }
                 }
             }
