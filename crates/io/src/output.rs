@@ -68,6 +68,15 @@ pub enum OutputError {
         /// The library's error.
         source: hdf5::Error,
     },
+    /// A growing (transient) file could not reserve the disk space for its
+    /// next append: a file-size limit (`ulimit -f`) or a full disk. The file
+    /// holds everything flushed before.
+    NoSpace {
+        /// The file being written.
+        path: PathBuf,
+        /// The operating system's reason.
+        source: std::io::Error,
+    },
     /// Moving the finished file into place failed.
     Io {
         /// The file being written.
@@ -85,6 +94,9 @@ impl std::fmt::Display for OutputError {
                 "output file {} exists; use --force to overwrite it",
                 p.display()
             ),
+            OutputError::NoDirectory(p) if p.exists() => {
+                write!(f, "output directory {} is not a directory", p.display())
+            }
             OutputError::NoDirectory(p) => {
                 write!(f, "output directory {} does not exist", p.display())
             }
@@ -95,6 +107,12 @@ impl std::fmt::Display for OutputError {
             OutputError::Io { path, source } => {
                 write!(f, "cannot write output file {}: {source}", path.display())
             }
+            OutputError::NoSpace { path, source } => write!(
+                f,
+                "cannot grow output file {}: {source} (a file-size limit or a full disk); \
+                 it holds the snapshots written before",
+                path.display()
+            ),
         }
     }
 }
@@ -104,6 +122,7 @@ impl std::error::Error for OutputError {
         match self {
             OutputError::Hdf5 { source, .. } => Some(source),
             OutputError::Io { source, .. } => Some(source),
+            OutputError::NoSpace { source, .. } => Some(source),
             _ => None,
         }
     }

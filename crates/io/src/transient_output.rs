@@ -437,7 +437,26 @@ const STEP_COLUMNS: [StepColumn; 7] = [
     },
 ];
 
+/// Disk space kept allocated past the end of the HDF5 data for the writes
+/// that end a run (status, statistics, the last step records, `/steady`
+/// of a small grid), on top of two snapshots' worth; see
+/// [`TransientFile`].
+pub const END_RESERVE_BYTES: u64 = 64 * 1024;
+
 /// An open transient result file, positioned to append.
+///
+/// # Faults
+///
+/// A write that fails half-way (a file-size limit, a full disk) can leave
+/// HDF5's superblock pointing past the end of the file, which no reader can
+/// open. The writer therefore keeps the file's disk space allocated ahead
+/// of its data: after every flush it extends the file with zeros to two
+/// snapshots plus [`END_RESERVE_BYTES`] past the data's end (HDF5 ignores
+/// bytes past its end of allocation), so every write lands in space that
+/// is already there. When that extension fails, the writer stops growing:
+/// [`TransientFile::append_snapshot`] returns [`OutputError::NoSpace`], the
+/// file keeps every snapshot flushed before, and the small final writes
+/// (status, statistics) still fit in the reserve.
 #[derive(Debug)]
 pub struct TransientFile {
     file: hdf5::File,
@@ -446,6 +465,8 @@ pub struct TransientFile {
     snapshots: usize,
     steps_written: usize,
     pending: Vec<StepRecord>,
+    /// Why the file cannot grow any more, once a reservation failed.
+    full: Option<String>,
 }
 
 impl TransientFile {
@@ -494,14 +515,25 @@ impl TransientFile {
         create_layout(&file, scenario_json, heights_m)
             .and_then(|()| file.flush())
             .map_err(hdf5_error)?;
-        Ok(TransientFile {
+        let mut created = TransientFile {
             file,
             path: path.to_owned(),
             nodes: heights_m.len(),
             snapshots: 0,
             steps_written: 0,
             pending: Vec::new(),
-        })
+            full: None,
+        };
+        if let Err(e) = created.reserve() {
+            // Not even room for the layout and one snapshot: leave nothing.
+            drop(created);
+            let _ = std::fs::remove_file(path);
+            return Err(match e {
+                OutputError::NoSpace { path, source } => OutputError::Io { path, source },
+                other => other,
+            });
+        }
+        Ok(created)
     }
 
     /// Reopen a file written by [`TransientFile::create`] to continue its
@@ -556,6 +588,7 @@ impl TransientFile {
             snapshots: layout.snapshots,
             steps_written: 0,
             pending: Vec::new(),
+            full: None,
         };
         let t_last = last.as_ref().map_or(f64::NEG_INFINITY, |s| s.time_s);
         transient
@@ -577,6 +610,7 @@ impl TransientFile {
 
     /// Append a snapshot (and the buffered step records) and flush the file.
     pub fn append_snapshot(&mut self, s: &SnapshotFields) -> Result<(), OutputError> {
+        self.check_room()?;
         let n = self.nodes;
         for (name, len) in [
             ("velocity", s.velocity_m_s.len()),
@@ -673,6 +707,7 @@ impl TransientFile {
 
     /// Write `/steady` (the steady solver's result) beside `/transient`.
     pub fn write_steady(&mut self, profiles: &SteadyProfiles) -> Result<(), OutputError> {
+        self.check_room()?;
         if self.file.link_exists("steady") {
             let unlinked = self.file.unlink("steady");
             unlinked.map_err(|e| self.hdf5_error(e))?;
@@ -687,8 +722,58 @@ impl TransientFile {
         self.flush()
     }
 
-    fn flush(&self) -> Result<(), OutputError> {
-        self.file.flush().map_err(|e| self.hdf5_error(e))
+    /// Flush, then keep the disk space reserved ahead of the data (see
+    /// [`TransientFile`]).
+    fn flush(&mut self) -> Result<(), OutputError> {
+        self.file.flush().map_err(|e| self.hdf5_error(e))?;
+        if self.full.is_none() {
+            self.reserve()?;
+        }
+        Ok(())
+    }
+
+    /// An error if the file can no longer grow.
+    fn check_room(&self) -> Result<(), OutputError> {
+        match &self.full {
+            Some(reason) => Err(OutputError::NoSpace {
+                path: self.path.clone(),
+                source: std::io::Error::other(reason.clone()),
+            }),
+            None => Ok(()),
+        }
+    }
+
+    /// Extend the file with zeros to two snapshots plus
+    /// [`END_RESERVE_BYTES`] past the end of HDF5's data; on failure mark
+    /// the file full.
+    fn reserve(&mut self) -> Result<(), OutputError> {
+        use std::os::unix::fs::FileExt;
+        // 16 numbers per node and snapshot (v, p, A, θ, a_3, ζ and slack for
+        // chunk-index nodes), twice.
+        let snapshot = 2 * 16 * 8 * self.nodes as u64;
+        let want = self.file.size() + snapshot + END_RESERVE_BYTES;
+        let extended = (|| {
+            let physical = std::fs::metadata(&self.path)?.len();
+            if physical >= want {
+                return Ok(());
+            }
+            let f = std::fs::OpenOptions::new().write(true).open(&self.path)?;
+            let zeros = vec![0u8; 64 * 1024];
+            let mut at = physical;
+            while at < want {
+                let len = (want - at).min(zeros.len() as u64) as usize;
+                f.write_all_at(&zeros[..len], at)?;
+                at += len as u64;
+            }
+            Ok(())
+        })();
+        extended.map_err(|source: std::io::Error| {
+            self.full = Some(source.to_string());
+            OutputError::NoSpace {
+                path: self.path.clone(),
+                source,
+            }
+        })
     }
 
     fn hdf5_error(&self, source: hdf5::Error) -> OutputError {
@@ -698,10 +783,15 @@ impl TransientFile {
         }
     }
 
-    /// Append the buffered step records (without flushing).
+    /// Append the buffered step records (without flushing). A full file
+    /// takes at most one batch more, from its end reserve.
     fn write_pending(&mut self) -> Result<(), OutputError> {
         if self.pending.is_empty() {
             return Ok(());
+        }
+        if self.full.is_some() && self.pending.len() > STEP_BATCH {
+            self.pending.clear();
+            return self.check_room();
         }
         let k = self.steps_written;
         let result = (|| {

@@ -118,6 +118,7 @@ impl Failure {
 fn main() -> ExitCode {
     // Usage errors exit with clap's code 2; --help and --version with 0.
     let cli = Cli::parse();
+    catch_file_size_limit();
     let result = match cli.command {
         Command::Steady {
             scenario,
@@ -165,6 +166,21 @@ fn main() -> ExitCode {
             eprintln!("rodflow: error: {}", failure.message());
             ExitCode::from(failure.exit_code())
         }
+    }
+}
+
+/// A write past the file-size limit (`ulimit -f`) raises SIGXFSZ, whose
+/// default action kills the process before it can say why or mark its file.
+/// With the signal caught (by a handler that does nothing) the write fails
+/// with EFBIG instead, and the failure is reported like any I/O error: a
+/// message, exit code 1, a steady file never published, a transient file
+/// keeping the snapshots flushed before the fault (crates/rodflow/tests/faults.rs).
+fn catch_file_size_limit() {
+    let caught = std::sync::Arc::new(std::sync::atomic::AtomicBool::new(false));
+    if let Err(e) = signal_hook::flag::register(signal_hook::consts::SIGXFSZ, caught) {
+        eprintln!(
+            "rodflow: warning: cannot catch SIGXFSZ ({e}); a file-size limit will kill the run"
+        );
     }
 }
 

@@ -13,6 +13,7 @@ use crate::{load, Failure};
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use model::Incline;
 use orientation::invariants;
+use rheology::ShearDiagnosis;
 use rodflow_io::boundary_layer;
 use rodflow_io::transient_output::orientation_measures;
 use rodflow_io::{
@@ -148,6 +149,17 @@ fn finish(
         wall_time_s: stats.wall_time.as_secs_f64(),
     })
     .map_err(write_failure)?;
+    // A static layer creeps at the regularisation's rates and relaxes on the
+    // time 1/ε, far past a usual t_end (tests/hard_cases_transient.rs): at
+    // t_end, a layer that the steady diagnosis finds static for the final
+    // orientation is reported as that diagnosis, not as a result.
+    let ending = &match ending {
+        Ending::TEnd => match problem.steady_face_shear(&fin.orientation) {
+            Err(d) if matches!(d.diagnosis, ShearDiagnosis::Static { .. }) => Ending::Diagnosis(d),
+            _ => Ending::TEnd,
+        },
+        other => *other,
+    };
     // The final state's boundary layer: recorded always, warned about when
     // the run produced a profile to use (not after a diagnosis).
     let layer = boundary_layer(problem.grid().nodes(), &fin.orientation);

@@ -1,0 +1,195 @@
+//! Faults while writing results: a file-size limit hit mid-run (`ulimit -f`,
+//! standing in for a full disk), an output directory that cannot be written
+//! and a static slope reported at t_end. Each ends with a clear error and a
+//! non-zero exit code; what was written before the fault stays readable,
+//! and nothing half-written appears under the final name.
+
+use hdf5::types::VarLenUnicode;
+use serde_json::{json, Value};
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+use std::sync::atomic::{AtomicUsize, Ordering};
+
+const BIN: &str = env!("CARGO_BIN_EXE_rodflow");
+
+fn temp_dir(tag: &str) -> PathBuf {
+    static COUNT: AtomicUsize = AtomicUsize::new(0);
+    let nanos = std::time::SystemTime::now()
+        .duration_since(std::time::UNIX_EPOCH)
+        .map(|d| d.as_nanos())
+        .unwrap_or(0);
+    let k = COUNT.fetch_add(1, Ordering::Relaxed);
+    let dir = std::env::temp_dir().join(format!(
+        "rodflow-faults-{tag}-{}-{nanos}-{k}",
+        std::process::id()
+    ));
+    std::fs::create_dir_all(&dir).unwrap();
+    dir
+}
+
+/// The paper scenario on `cells` cells, edited, written to `dir/name`.
+fn scenario(dir: &Path, name: &str, cells: usize, edit: impl FnOnce(&mut Value)) -> PathBuf {
+    let paper =
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenarios/paper/alpha-0.01_nu-0.05.json");
+    let mut v: Value = serde_json::from_str(&std::fs::read_to_string(paper).unwrap()).unwrap();
+    v["numerics"] = json!({ "cells": cells });
+    edit(&mut v);
+    let path = dir.join(name);
+    std::fs::write(&path, v.to_string()).unwrap();
+    path
+}
+
+fn text(bytes: &[u8]) -> String {
+    String::from_utf8_lossy(bytes).into_owned()
+}
+
+fn string_attr(loc: &hdf5::Location, name: &str) -> String {
+    let v: VarLenUnicode = loc.attr(name).unwrap().read_scalar().unwrap();
+    v.as_str().to_owned()
+}
+
+/// `rodflow ARGS` under `ulimit -f BLOCKS` (sh's 512-byte blocks).
+fn limited(blocks: u64, args: &[&str]) -> Output {
+    let mut command = format!("ulimit -f {blocks}; exec {BIN}");
+    for a in args {
+        command.push_str(&format!(" '{a}'"));
+    }
+    Command::new("sh")
+        .arg("-c")
+        .arg(command)
+        .output()
+        .expect("sh runs")
+}
+
+#[test]
+fn file_size_limit_mid_run_keeps_the_snapshots_before_it() {
+    let dir = temp_dir("ulimit");
+    let s = scenario(&dir, "s.json", 50, |_| {});
+    let out = dir.join("out.h5");
+    // 1024 blocks = 512 KiB: the layout and ~30 of the ~70 snapshots fit.
+    let o = limited(
+        1024,
+        &[
+            "run",
+            s.to_str().unwrap(),
+            "-o",
+            out.to_str().unwrap(),
+            "--quiet",
+        ],
+    );
+    let err = text(&o.stderr);
+    println!("{err}");
+    assert_eq!(o.status.code(), Some(1), "{err}");
+    assert!(
+        err.contains("rodflow: error: cannot grow output file")
+            && err.contains("File too large")
+            && err.contains("file-size limit"),
+        "{err}"
+    );
+    let f = hdf5::File::open(&out).expect("the file stays readable");
+    let time: Vec<f64> = f.dataset("transient/time").unwrap().read_raw().unwrap();
+    let v = f.dataset("transient/v").unwrap();
+    let velocity: Vec<f64> = v.read_raw().unwrap();
+    println!(
+        "{} snapshots readable, last t = {:?}",
+        time.len(),
+        time.last()
+    );
+    assert!(time.len() > 5, "{} snapshots", time.len());
+    assert_eq!(v.shape(), vec![time.len(), 51]);
+    assert!(time.windows(2).all(|w| w[1] > w[0]));
+    assert!(velocity.iter().all(|x| x.is_finite()));
+    assert_eq!(string_attr(&f, "status"), "failed");
+    assert!(string_attr(&f, "error").contains("File too large"));
+    drop(f);
+
+    // The steady solver's file is written whole or not at all: a 4000-cell
+    // result (~1 MB) under a 64 KiB limit leaves nothing behind.
+    let s = scenario(&dir, "fine.json", 4000, |_| {});
+    let out = dir.join("steady.h5");
+    let o = limited(
+        128,
+        &["steady", s.to_str().unwrap(), "-o", out.to_str().unwrap()],
+    );
+    let err = text(&o.stderr);
+    assert_eq!(o.status.code(), Some(1), "{err}");
+    assert!(
+        err.contains("rodflow: error: cannot write HDF5 file"),
+        "{err}"
+    );
+    assert!(!out.exists());
+    let left: Vec<_> = std::fs::read_dir(&dir)
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .filter(|n| n.contains(".h5") && n != "out.h5")
+        .collect();
+    assert!(left.is_empty(), "{left:?}");
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+/// Output paths that cannot be written. The tests run as root, for whom a
+/// `chmod 555` directory is still writable; instead: a path below a regular
+/// file (not a directory, for anyone) and a path in /proc (no regular files
+/// can be created there, even by root).
+#[test]
+fn unwritable_output_paths_are_refused_with_nothing_written() {
+    let dir = temp_dir("unwritable");
+    let s = scenario(&dir, "s.json", 50, |_| {});
+    let file = dir.join("a-file");
+    std::fs::write(&file, "not a directory").unwrap();
+    let below_file = file.join("out.h5");
+    let in_proc = PathBuf::from(format!("/proc/rodflow-{}.h5", std::process::id()));
+    for command in ["steady", "run"] {
+        for (out, expect) in [
+            (&below_file, "is not a directory"),
+            (&in_proc, "cannot write HDF5 file"),
+        ] {
+            let o = Command::new(BIN)
+                .args([command, s.to_str().unwrap(), "-o", out.to_str().unwrap()])
+                .output()
+                .unwrap();
+            let err = text(&o.stderr);
+            println!("{command} -o {}: {err}", out.display());
+            assert_eq!(o.status.code(), Some(1), "{err}");
+            assert!(
+                err.starts_with("rodflow: error:") && err.contains(expect),
+                "{err}"
+            );
+            assert!(!out.exists());
+        }
+    }
+    assert_eq!(std::fs::read_to_string(&file).unwrap(), "not a directory");
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+/// A static slope creeps at the regularisation's rates and would reach the
+/// driver's steady test only after ~1e7 s; at the default t_end (2000 s)
+/// `rodflow run` applies the steady diagnosis to the final orientation: exit
+/// 3, the height named, `status = diagnosis`.
+#[test]
+fn static_slope_at_t_end_is_a_diagnosis() {
+    let dir = temp_dir("static");
+    for slope in [1.0, 1.7] {
+        let s = scenario(&dir, "gentle.json", 50, |v| {
+            v["geometry"]["slope_deg"] = json!(slope);
+            v["orientation"]["nu_bar_s"] = json!(0);
+        });
+        let out = dir.join(format!("gentle-{slope}.h5"));
+        let o = Command::new(BIN)
+            .args(["run", s.to_str().unwrap(), "-o", out.to_str().unwrap()])
+            .output()
+            .unwrap();
+        let err = text(&o.stderr);
+        assert_eq!(o.status.code(), Some(3), "{slope}°: {err}");
+        assert!(
+            err.contains("no steady flow: at y = ")
+                && err.contains("y/h = ")
+                && err.contains("static"),
+            "{err}"
+        );
+        let f = hdf5::File::open(&out).unwrap();
+        assert_eq!(string_attr(&f, "status"), "diagnosis");
+        assert!(string_attr(&f, "diagnosis").contains("static"));
+    }
+    std::fs::remove_dir_all(&dir).unwrap();
+}
