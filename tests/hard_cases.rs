@@ -23,6 +23,21 @@ fn try_solve(s: &Scenario) -> Result<Solved, SteadyError> {
 }
 
 fn assert_admissible(label: &str, s: &Solved) {
+    let trace = s
+        .solution
+        .orientation
+        .iter()
+        .map(|a| (a.trace() - 1.0).abs())
+        .fold(0.0, f64::max);
+    let lowest = s
+        .invariants
+        .iter()
+        .map(|i| i.eigenvalues[0])
+        .fold(f64::INFINITY, f64::min);
+    println!(
+        "{label}: {} Newton iterations, |tr A − 1| ≤ {trace:.1e}, smallest eigenvalue {lowest:.3e}",
+        s.solution.iterations
+    );
     for (a, inv) in s.solution.orientation.iter().zip(&s.invariants) {
         assert!(
             (a.trace() - 1.0).abs() <= 1e-12,
@@ -220,9 +235,21 @@ fn other_friction_laws_and_exponents_converge() {
 
 #[test]
 fn fine_grids_and_the_whole_density_range_converge() {
-    let mut s = paper();
-    s.numerics.cells = 4000;
-    assert_admissible("4000 cells", &try_solve(&s).expect("converges"));
+    let mut times = Vec::new();
+    for cells in [1000, 4000] {
+        let mut s = paper();
+        s.numerics.cells = cells;
+        let start = std::time::Instant::now();
+        let solved = try_solve(&s).expect("converges");
+        times.push(start.elapsed().as_secs_f64());
+        assert_admissible(&format!("{cells} cells"), &solved);
+    }
+    println!(
+        "1000 → 4000 cells: {:.1} ms → {:.1} ms ({:.2}× for 4× the cells)",
+        1e3 * times[0],
+        1e3 * times[1],
+        times[1] / times[0]
+    );
     for rho in [0.1, 1.0, 10.0, 100.0, 1000.0, 2000.0] {
         let mut s = paper();
         s.rheology.bulk_density_kg_m3 = rho;

@@ -435,3 +435,63 @@ fn bagnold_scenario_matches_the_exact_profile() {
     );
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+/// The rest of the bad-input list of the hard-cases issue, through the CLI:
+/// wrong types, missing fields, out-of-range angles, and an explicit bed
+/// tensor that is not unit-trace or not positive semi-definite. The bed
+/// tensor is given by its six components (xx, yy, zz, xy, xz, yz), so it is
+/// symmetric by construction; a 3×3 nested array is not a form rodflow
+/// reads and is refused as a mistyped field.
+#[test]
+fn more_invalid_input_exits_2_naming_the_field() {
+    let dir = temp_dir("invalid-more");
+    let msg = expect_invalid(
+        &dir,
+        &edited(&dir, "/geometry/slope_deg", json!("thirty")),
+        "geometry.slope_deg",
+    );
+    assert!(msg.contains("invalid type"), "{msg}");
+    let mut v = paper_value();
+    v["grains"].as_object_mut().unwrap().remove("diameter_m");
+    let missing = scenario_file(&dir, "missing.json", &v.to_string());
+    let msg = expect_invalid(&dir, &missing, "grains");
+    assert!(msg.contains("missing field `diameter_m`"), "{msg}");
+    for slope in [-5.0, 90.0, 120.0] {
+        let msg = expect_invalid(
+            &dir,
+            &edited(&dir, "/geometry/slope_deg", json!(slope)),
+            "geometry.slope_deg",
+        );
+        assert!(msg.contains(&format!("{slope}")), "{msg}");
+    }
+    let msg = expect_invalid(
+        &dir,
+        &edited(
+            &dir,
+            "/orientation/bed",
+            json!({"xx": 0.5, "yy": 0.5, "zz": 0.5}),
+        ),
+        "orientation.bed",
+    );
+    assert!(msg.contains("trace"), "{msg}");
+    let msg = expect_invalid(
+        &dir,
+        &edited(
+            &dir,
+            "/orientation/bed",
+            json!({"xx": 0.5, "yy": 0.5, "zz": 0.0, "xy": 0.6}),
+        ),
+        "orientation.bed",
+    );
+    assert!(msg.contains("eigenvalue"), "{msg}");
+    expect_invalid(
+        &dir,
+        &edited(
+            &dir,
+            "/orientation/bed",
+            json!([[0.6, 0.1, 0.0], [0.0, 0.2, 0.0], [0.0, 0.0, 0.2]]),
+        ),
+        "orientation.bed",
+    );
+    std::fs::remove_dir_all(&dir).unwrap();
+}
