@@ -50,7 +50,7 @@ enum Command {
         /// Tolerance of the reference run on each grid.
         #[arg(long, default_value_t = 1e-10)]
         reference_rtol: f64,
-        /// `atol = atol_per_rtol · rtol` in the transient ladder.
+        /// `atol = min(scenario atol, atol_per_rtol · rtol)` in the transient ladder.
         #[arg(long, default_value_t = 1e-3)]
         atol_per_rtol: f64,
         /// Mid-run snapshot times (s).

@@ -13,7 +13,7 @@ use orientation::SymTensor;
 use rodflow_io::scenario::Scenario;
 use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
-use std::process::Command;
+use std::process::{Command, Stdio};
 use std::time::Duration;
 use transient::{Snapshot, TransientOptions};
 
@@ -172,10 +172,13 @@ pub fn compare(
         .args(["--snapshot-times", &times.join(",")])
         .arg("--out")
         .arg(&out)
-        .status()
+        .stderr(Stdio::inherit())
+        .output()
         .map_err(|e| format!("cannot start {}: {e}", config.python.display()))?;
-    if !status.success() {
-        return Err(format!("the peer failed ({status})"));
+    // The peer's summary line goes to stderr with the study's progress.
+    eprint!("{}", String::from_utf8_lossy(&status.stdout));
+    if !status.status.success() {
+        return Err(format!("the peer failed ({})", status.status));
     }
     let text = std::fs::read_to_string(&out).map_err(|e| format!("{}: {e}", out.display()))?;
     let peer: PeerResult =

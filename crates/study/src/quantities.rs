@@ -125,3 +125,48 @@ fn refined_edge(heights: &[f64], inv: &[Invariants], edge: f64) -> f64 {
 fn excess(i: &Invariants, surface: f64) -> f64 {
     (i.nematic_order - surface).abs() - BOUNDARY_LAYER_DEVIATION * surface.abs()
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn with_theta(deg: f64) -> Invariants {
+        Invariants {
+            eigenvalues: [0.2, 0.3, 0.5],
+            theta: deg.to_radians(),
+            nematic_order: 0.5,
+            ordering: 0.0,
+        }
+    }
+
+    #[test]
+    fn the_peak_of_a_parabola_is_found_between_nodes() {
+        let y = [0.0, 0.1, 0.25, 0.45, 0.7];
+        let f = |y: f64| 10.0 - 40.0 * (y - 0.21f64).powi(2);
+        let inv: Vec<Invariants> = y.iter().map(|&y| with_theta(f(y))).collect();
+        let (value, height) = refined_peak(&y, &inv, 0.25);
+        assert!((height - 0.21).abs() < 1e-12, "{height}");
+        assert!((value - 10.0).abs() < 1e-10, "{value}");
+    }
+
+    #[test]
+    fn the_edge_is_interpolated_where_the_deviation_crosses_the_threshold() {
+        let y = [0.0, 0.5, 1.0];
+        let a3 = [0.40, 0.55, 0.60];
+        let inv: Vec<Invariants> = a3
+            .iter()
+            .map(|&a| Invariants {
+                nematic_order: a,
+                ..with_theta(1.0)
+            })
+            .collect();
+        // Excess 0.2 − 0.006 at y = 0 and 0.05 − 0.006 at y = 0.5: the last
+        // node above the threshold is y = 0.5, crossing at 1.0.
+        let edge = refined_edge(&y, &inv, 0.5);
+        let (e0, e1) = (0.05 - 0.006, -0.006);
+        assert!(
+            (edge - (0.5 + 0.5 * e0 / (e0 - e1))).abs() < 1e-12,
+            "{edge}"
+        );
+    }
+}

@@ -1,6 +1,6 @@
 //! The study's results: the analysis of the ladders (orders, error sources,
 //! the recommendation), and their files: `table.csv`, `table.json`,
-//! `summary.md` and the SVG plots.
+//! `summary.md`, the SVG plots and their data (`plots.json`).
 
 use crate::peer::PeerComparison;
 use crate::quantities::{COUNT, NAMES, UNITS};
@@ -8,7 +8,7 @@ use crate::study::{
     difference_orders, loglog_slope, orders, points, steady_convergence, transient_errors,
     transient_reference, At, Errors, SteadyConvergence, SteadyRun, StudyConfig, TransientRun,
 };
-use crate::svg::{loglog, Series};
+use crate::svg::{loglog, render, Plot, Series};
 use serde::Serialize;
 use std::fmt::Write as _;
 use std::path::Path;
@@ -385,8 +385,8 @@ impl Report {
         s
     }
 
-    /// The SVG plots, as (file name, contents).
-    pub fn plots(&self) -> Vec<(String, String)> {
+    /// The plots, as (file name, plot).
+    pub fn plots(&self) -> Vec<(String, Plot)> {
         let mut plots = Vec::new();
         // Steady convergence of every quantity, with a slope-2 guide.
         let cells: Vec<f64> = self.steady_runs.iter().map(|r| r.cells as f64).collect();
@@ -604,7 +604,7 @@ impl Report {
             self.steady_time_exponent
         );
         // Transient.
-        let _ = writeln!(s, "#### Transient driver\n\nFrom rest, `atol = {:e} · rtol`, reference tolerance rtol = {:e} on every grid; runs over a {} s budget are stopped and marked. Grid error: the reference-tolerance run on the grid against the reference (end state: the steady Richardson value; snapshot: the Richardson extrapolation of the two finest reference-tolerance runs). Time error: against the reference-tolerance run on the same grid.\n", c.atol_per_rtol, c.reference_rtol, c.run_budget_s);
+        let _ = writeln!(s, "#### Transient driver\n\nFrom rest, `atol = min(scenario atol, {:e} · rtol)`, reference tolerance rtol = {:e} on every grid; runs over a {} s budget are stopped and marked. Grid error: the reference-tolerance run on the grid against the reference (end state: the steady Richardson value; snapshot: the Richardson extrapolation of the two finest reference-tolerance runs). Time error: against the reference-tolerance run on the same grid.\n", c.atol_per_rtol, c.reference_rtol, c.run_budget_s);
         for at in points(c) {
             let label = at.label(c);
             let _ = writeln!(s, "Surface velocity at {label}: total relative error, with the dominant source (g = grid, t = time stepping)\n");
@@ -748,9 +748,16 @@ impl Report {
         let json = serde_json::to_string_pretty(self).map_err(std::io::Error::other)?;
         std::fs::write(dir.join("table.json"), json)?;
         std::fs::write(dir.join("summary.md"), self.summary())?;
-        for (name, svg) in self.plots() {
-            std::fs::write(dir.join(name), svg)?;
+        let plots = self.plots();
+        for (name, plot) in &plots {
+            std::fs::write(dir.join(name), render(plot))?;
         }
+        let specs: Vec<serde_json::Value> = plots
+            .iter()
+            .map(|(name, plot)| serde_json::json!({ "file": name, "plot": plot }))
+            .collect();
+        let json = serde_json::to_string_pretty(&specs).map_err(std::io::Error::other)?;
+        std::fs::write(dir.join("plots.json"), json)?;
         Ok(())
     }
 }

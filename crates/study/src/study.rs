@@ -35,8 +35,12 @@ pub struct StudyConfig {
     pub rtols: Vec<f64>,
     /// The tight tolerance of the reference runs on each grid.
     pub reference_rtol: f64,
-    /// `atol = atol_per_rtol · rtol` (m/s for velocities, 1 for `A`), so
-    /// that the relative control decides at every tolerance.
+    /// `atol = min(atol of the scenario, atol_per_rtol · rtol)` (m/s for
+    /// velocities, 1 for `A`): the scenario's absolute tolerance, tightened
+    /// with the relative one so that the relative control decides at every
+    /// tolerance. (Loosening it instead is costly: with `atol` above about
+    /// `ε · Δy` the Newton iteration stumbles over the regularised yield
+    /// kink; measured in docs/accuracy.md.)
     pub atol_per_rtol: f64,
     /// Fixed times (s) of the mid-run snapshots.
     pub snapshot_times: Vec<f64>,
@@ -45,6 +49,9 @@ pub struct StudyConfig {
     pub repeat_below_s: f64,
     /// Cap on the repeats of a short run.
     pub max_repeats: usize,
+    /// Each steady solve is repeated until this much wall time (s) is spent
+    /// on its grid (at most 100 times), and the median kept.
+    pub steady_repeat_s: f64,
     /// Wall-time budget of one transient run (s): a run still going after
     /// it is stopped and reported as over budget (no end state).
     pub run_budget_s: f64,
@@ -61,6 +68,7 @@ impl Default for StudyConfig {
             snapshot_times: vec![10.0, 100.0],
             repeat_below_s: 0.05,
             max_repeats: 5,
+            steady_repeat_s: 0.2,
             run_budget_s: 2.0,
         }
     }
@@ -210,7 +218,7 @@ pub fn steady_ladder(scenario: &Scenario, config: &StudyConfig) -> Result<Vec<St
             let mut times = Vec::new();
             let mut solution = None;
             let mut spent = 0.0;
-            while times.is_empty() || (spent < config.repeat_below_s && times.len() < 20) {
+            while times.is_empty() || (spent < config.steady_repeat_s && times.len() < 100) {
                 let start = Instant::now();
                 let s = steady::solve(&problem, &options).map_err(|e| e.to_string())?;
                 let t = start.elapsed();
@@ -236,7 +244,7 @@ pub fn transient_options(scenario: &Scenario, config: &StudyConfig, rtol: f64) -
     let t = &scenario.transient;
     TransientOptions {
         rtol,
-        atol: config.atol_per_rtol * rtol,
+        atol: t.atol.min(config.atol_per_rtol * rtol),
         regularisation: t.regularisation_per_s,
         t_end: t.t_end_s,
         steady_tolerance: t.steady_tolerance,
@@ -500,5 +508,29 @@ pub fn transient_errors(
         grid: relative(q_tight, reference),
         time: (q - q_tight).abs() / reference.abs(),
         total: relative(q, reference),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn richardson_removes_a_second_order_error() {
+        let q = |n: f64| 3.0 + 5.0 / (n * n);
+        assert!((richardson(q(100.0), q(200.0), 2.0) - 3.0).abs() < 1e-14);
+        let o = orders(&[4.0, 1.0, 0.25]);
+        assert!(o.iter().all(|p| (p - 2.0).abs() < 1e-12));
+        let d = difference_orders(&[q(100.0), q(200.0), q(400.0)]);
+        assert!((d[0] - 2.0).abs() < 1e-9);
+    }
+
+    #[test]
+    fn loglog_slope_of_a_power_law() {
+        let pts: Vec<(f64, f64)> = (1..6)
+            .map(|k| (k as f64, 7.0 * (k as f64).powf(-1.5)))
+            .collect();
+        assert!((loglog_slope(&pts) + 1.5).abs() < 1e-12);
+        assert!(loglog_slope(&[(1.0, 0.0), (2.0, 1.0)]).is_nan());
     }
 }

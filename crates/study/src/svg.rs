@@ -1,9 +1,25 @@
-//! Log-log line plots written directly as SVG (no plotting dependency).
+//! Log-log line plots written directly as SVG (no plotting dependency). The
+//! same [`Plot`]s are written to `plots.json`, from which
+//! `scripts/plot_study.py` draws PNGs with matplotlib.
 
+use serde::Serialize;
 use std::fmt::Write;
 
+/// A log-log plot: its text and its lines.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct Plot {
+    /// Title.
+    pub title: String,
+    /// Label of the x axis.
+    pub x_label: String,
+    /// Label of the y axis.
+    pub y_label: String,
+    /// The lines.
+    pub series: Vec<Series>,
+}
+
 /// One line of a plot.
-#[derive(Clone, Debug, PartialEq)]
+#[derive(Clone, Debug, PartialEq, Serialize)]
 pub struct Series {
     /// Legend text.
     pub label: String,
@@ -47,8 +63,24 @@ const COLOURS: [&str; 10] = [
     "#bcbd22", "#17becf",
 ];
 
-/// A log-log plot of `series` with decade grid lines, as SVG text.
-pub fn loglog(title: &str, x_label: &str, y_label: &str, series: &[Series]) -> String {
+/// A log-log plot of `series`.
+pub fn loglog(title: &str, x_label: &str, y_label: &str, series: &[Series]) -> Plot {
+    Plot {
+        title: title.into(),
+        x_label: x_label.into(),
+        y_label: y_label.into(),
+        series: series.to_vec(),
+    }
+}
+
+/// The plot with decade grid lines, as SVG text.
+pub fn render(plot: &Plot) -> String {
+    let (title, x_label, y_label, series) = (
+        plot.title.as_str(),
+        plot.x_label.as_str(),
+        plot.y_label.as_str(),
+        plot.series.as_slice(),
+    );
     let (w, h) = (760.0, 480.0);
     let (left, right, top, bottom) = (80.0, 200.0, 40.0, 60.0);
     let (pw, ph) = (w - left - right, h - top - bottom);
