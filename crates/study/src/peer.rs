@@ -36,6 +36,8 @@ pub struct PeerConfig {
     pub snapshot_times: Vec<f64>,
     /// Runs of rodflow (the median wall time is kept).
     pub rodflow_runs: usize,
+    /// Runs of the peer (the median wall time is kept).
+    pub peer_runs: usize,
 }
 
 impl Default for PeerConfig {
@@ -49,6 +51,7 @@ impl Default for PeerConfig {
             t_end: 511.0,
             snapshot_times: vec![10.0, 100.0],
             rodflow_runs: 5,
+            peer_runs: 3,
         }
     }
 }
@@ -69,7 +72,7 @@ pub struct PeerDifference {
 pub struct PeerComparison {
     /// The settings.
     pub config: PeerConfig,
-    /// Wall time of the peer's `solve_ivp` (s).
+    /// Median wall time of the peer's `solve_ivp` over its runs (s).
     pub peer_wall_s: f64,
     /// Median wall time of rodflow's run (s).
     pub rodflow_wall_s: f64,
@@ -158,34 +161,16 @@ pub fn compare(
         .iter()
         .map(|t| t.to_string())
         .collect();
-    let status = Command::new(&config.python)
-        .arg(&config.script)
-        .arg(scenario_path)
-        .args(["--cells", &config.cells.to_string()])
-        .args(["--rtol", &config.rtol.to_string()])
-        .args(["--atol", &config.atol.to_string()])
-        .args([
-            "--epsilon",
-            &scenario.transient.regularisation_per_s.to_string(),
-        ])
-        .args(["--t-end", &config.t_end.to_string()])
-        .args(["--snapshot-times", &times.join(",")])
-        .arg("--out")
-        .arg(&out)
-        .stderr(Stdio::inherit())
-        .output()
-        .map_err(|e| format!("cannot start {}: {e}", config.python.display()))?;
-    // The peer's summary line goes to stderr with the study's progress.
-    eprint!("{}", String::from_utf8_lossy(&status.stdout));
-    if !status.status.success() {
-        return Err(format!("the peer failed ({})", status.status));
+    let mut peer_walls = Vec::new();
+    let mut peer = None;
+    for _ in 0..config.peer_runs.max(1) {
+        let result = run_peer(scenario_path, scenario, config, &times, &out)?;
+        peer_walls.push(result.wall_time_s);
+        peer = Some(result);
     }
-    let text = std::fs::read_to_string(&out).map_err(|e| format!("{}: {e}", out.display()))?;
-    let peer: PeerResult =
-        serde_json::from_str(&text).map_err(|e| format!("{}: {e}", out.display()))?;
-    if peer.status != 0 || peer.t_end_s != config.t_end {
-        return Err(format!("the peer did not reach t_end: {}", peer.message));
-    }
+    peer_walls.sort_by(f64::total_cmp);
+    let peer_wall_s = peer_walls[peer_walls.len() / 2];
+    let peer = peer.expect("the peer ran");
 
     let problem = with_cells(scenario, config.cells)?;
     let options = TransientOptions {
@@ -232,9 +217,9 @@ pub fn compare(
     let rodflow_wall_s = rodflow_wall.as_secs_f64();
     Ok(PeerComparison {
         config: config.clone(),
-        peer_wall_s: peer.wall_time_s,
+        peer_wall_s,
         rodflow_wall_s,
-        ratio: peer.wall_time_s / rodflow_wall_s,
+        ratio: peer_wall_s / rodflow_wall_s,
         peer_rhs_evaluations: peer.steps_rhs_evaluations,
         peer_jacobians: peer.jacobian_evaluations,
         peer_lu: peer.lu_decompositions,
@@ -242,4 +227,43 @@ pub fn compare(
         rodflow_factorisations: stats.factorisations,
         differences,
     })
+}
+
+/// One run of the peer, its result read back from `out`.
+fn run_peer(
+    scenario_path: &Path,
+    scenario: &Scenario,
+    config: &PeerConfig,
+    times: &[String],
+    out: &Path,
+) -> Result<PeerResult, String> {
+    let status = Command::new(&config.python)
+        .arg(&config.script)
+        .arg(scenario_path)
+        .args(["--cells", &config.cells.to_string()])
+        .args(["--rtol", &config.rtol.to_string()])
+        .args(["--atol", &config.atol.to_string()])
+        .args([
+            "--epsilon",
+            &scenario.transient.regularisation_per_s.to_string(),
+        ])
+        .args(["--t-end", &config.t_end.to_string()])
+        .args(["--snapshot-times", &times.join(",")])
+        .arg("--out")
+        .arg(out)
+        .stderr(Stdio::inherit())
+        .output()
+        .map_err(|e| format!("cannot start {}: {e}", config.python.display()))?;
+    // The peer's summary line goes to stderr with the study's progress.
+    eprint!("{}", String::from_utf8_lossy(&status.stdout));
+    if !status.status.success() {
+        return Err(format!("the peer failed ({})", status.status));
+    }
+    let text = std::fs::read_to_string(out).map_err(|e| format!("{}: {e}", out.display()))?;
+    let peer: PeerResult =
+        serde_json::from_str(&text).map_err(|e| format!("{}: {e}", out.display()))?;
+    if peer.status != 0 || peer.t_end_s != config.t_end {
+        return Err(format!("the peer did not reach t_end: {}", peer.message));
+    }
+    Ok(peer)
 }

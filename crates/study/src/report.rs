@@ -24,6 +24,8 @@ pub struct Machine {
     pub load_before: String,
     /// `/proc/loadavg` after the study.
     pub load_after: String,
+    /// `git describe --always --dirty` of the working tree, if in a repository.
+    pub revision: String,
 }
 
 impl Machine {
@@ -43,6 +45,13 @@ impl Machine {
             cpus: std::thread::available_parallelism().map_or(1, |n| n.get()),
             load_before: load(),
             load_after: String::new(),
+            revision: std::process::Command::new("git")
+                .args(["describe", "--always", "--dirty"])
+                .output()
+                .ok()
+                .filter(|o| o.status.success())
+                .map(|o| String::from_utf8_lossy(&o.stdout).trim().to_string())
+                .unwrap_or_else(|| "unknown".into()),
         }
     }
 }
@@ -553,13 +562,14 @@ impl Report {
         let c = &self.config;
         let _ = writeln!(
             s,
-            "### {}\n\n`{}`; {} ({} logical CPUs), load average before {} / after {}; the whole study took {:.1} s.\n",
+            "### {}\n\n`{}`; {} ({} logical CPUs), load average before {} / after {}; revision {}; the whole study took {:.1} s.\n",
             self.name.as_deref().unwrap_or("scenario"),
             self.scenario,
             self.machine.cpu,
             self.machine.cpus,
             self.machine.load_before,
             self.machine.load_after,
+            self.machine.revision,
             self.study_wall_s
         );
         // Steady.
@@ -700,7 +710,7 @@ impl Report {
         match (&self.peer, &self.peer_error) {
             (Some(p), _) => {
                 let pc = &p.config;
-                let _ = writeln!(s, "Both from rest to t = {} s (no steady stop), {} cells, rtol {:e}, atol {:e}. scipy `solve_ivp(method=\"BDF\", jac_sparsity=…)`: {:.3} s ({} right sides, {} Jacobians, {} LU); rodflow: {:.1} ms (median of {}; {} steps, {} factorisations). **Ratio {:.1}×.**\n", pc.t_end, pc.cells, pc.rtol, pc.atol, p.peer_wall_s, p.peer_rhs_evaluations, p.peer_jacobians, p.peer_lu, p.rodflow_wall_s * 1e3, pc.rodflow_runs, p.rodflow_steps, p.rodflow_factorisations, p.ratio);
+                let _ = writeln!(s, "Both from rest to t = {} s (no steady stop), {} cells, rtol {:e}, atol {:e}. scipy `solve_ivp(method=\"BDF\", jac_sparsity=…)`: {:.3} s (median of {}; {} right sides, {} Jacobians, {} LU); rodflow: {:.1} ms (median of {}; {} steps, {} factorisations). **Ratio {:.1}×.**\n", pc.t_end, pc.cells, pc.rtol, pc.atol, p.peer_wall_s, pc.peer_runs, p.peer_rhs_evaluations, p.peer_jacobians, p.peer_lu, p.rodflow_wall_s * 1e3, pc.rodflow_runs, p.rodflow_steps, p.rodflow_factorisations, p.ratio);
                 let _ = writeln!(
                     s,
                     "| t (s) | max \\|Δv\\| / v_surface | max \\|ΔA\\| |\n|---|---|---|"
