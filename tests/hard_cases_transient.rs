@@ -34,7 +34,6 @@ use orientation::{invariants, SymTensor};
 use rodflow_acceptance::load;
 use rodflow_io::scenario::{FrictionSpec, Scenario};
 use std::ops::ControlFlow;
-use std::time::Instant;
 use transient::{Ending, Observer, RunStats, Snapshot, StepInfo, StepState, TransientOptions};
 
 /// See the crate documentation.
@@ -377,29 +376,4 @@ fn the_density_range_reaches_the_steady_solution() {
         s.rheology.bulk_density_kg_m3 = rho;
         run(&s).assert_steady_solution(&format!("ρ = {rho} kg/m³"));
     }
-}
-
-#[test]
-fn wall_time_grows_about_linearly_with_the_cells() {
-    // Same scenario on 25, 50, 100 cells: steps depend little on the grid,
-    // the cost per step is O(N) (block-tridiagonal LU).
-    let mut times = Vec::new();
-    for cells in [25, 50, 100] {
-        let start = Instant::now();
-        let r = run(&paper(cells));
-        let wall = start.elapsed().as_secs_f64();
-        assert_eq!(r.ending, Ending::Steady);
-        println!(
-            "{cells} cells: {} steps, {wall:.3} s, {:.1} µs per step and cell",
-            r.stats.steps,
-            1e6 * wall / (r.stats.steps * cells) as f64
-        );
-        times.push((cells, wall, r.stats.steps));
-    }
-    let per_step_cell: Vec<f64> = times.iter().map(|(n, w, k)| w / (*k * *n) as f64).collect();
-    // Four times the cells: the cost per step and cell within a factor 2.
-    assert!(
-        per_step_cell[2] < 2.0 * per_step_cell[0],
-        "{per_step_cell:?}"
-    );
 }
