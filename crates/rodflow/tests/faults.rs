@@ -8,24 +8,11 @@ use hdf5::types::VarLenUnicode;
 use serde_json::{json, Value};
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
-use std::sync::atomic::{AtomicUsize, Ordering};
+
+mod common;
+use common::temp_dir;
 
 const BIN: &str = env!("CARGO_BIN_EXE_rodflow");
-
-fn temp_dir(tag: &str) -> PathBuf {
-    static COUNT: AtomicUsize = AtomicUsize::new(0);
-    let nanos = std::time::SystemTime::now()
-        .duration_since(std::time::UNIX_EPOCH)
-        .map(|d| d.as_nanos())
-        .unwrap_or(0);
-    let k = COUNT.fetch_add(1, Ordering::Relaxed);
-    let dir = std::env::temp_dir().join(format!(
-        "rodflow-faults-{tag}-{}-{nanos}-{k}",
-        std::process::id()
-    ));
-    std::fs::create_dir_all(&dir).unwrap();
-    dir
-}
 
 /// The paper scenario on `cells` cells, edited, written to `dir/name`.
 fn scenario(dir: &Path, name: &str, cells: usize, edit: impl FnOnce(&mut Value)) -> PathBuf {

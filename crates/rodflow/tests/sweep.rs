@@ -7,7 +7,9 @@ use serde_json::{json, Value};
 use std::collections::BTreeSet;
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
-use std::sync::atomic::{AtomicUsize, Ordering};
+
+mod common;
+use common::temp_dir;
 
 const BIN: &str = env!("CARGO_BIN_EXE_rodflow");
 
@@ -24,22 +26,6 @@ fn base_scenario() -> String {
         .join("scenarios/paper/alpha-0.01_nu-0.05.json")
         .display()
         .to_string()
-}
-
-/// A fresh, empty directory under the system temp dir.
-fn temp_dir(tag: &str) -> PathBuf {
-    static COUNT: AtomicUsize = AtomicUsize::new(0);
-    let nanos = std::time::SystemTime::now()
-        .duration_since(std::time::UNIX_EPOCH)
-        .map(|d| d.as_nanos())
-        .unwrap_or(0);
-    let k = COUNT.fetch_add(1, Ordering::Relaxed);
-    let dir = std::env::temp_dir().join(format!(
-        "rodflow-sweep-{tag}-{}-{nanos}-{k}",
-        std::process::id()
-    ));
-    std::fs::create_dir_all(&dir).unwrap();
-    dir
 }
 
 fn run(args: &[&str], cwd: &Path) -> Output {
