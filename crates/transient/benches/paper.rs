@@ -5,41 +5,18 @@
 //! `cargo bench -p transient --bench paper [-- runs] [--baseline]`
 
 use model::Incline;
-use orientation::{GrainShape, Grid, SymTensor, WallCondition};
-use rheology::{Anisotropy, Friction, PowerLaw, ShearRheology};
+use rodflow_io::scenario::Scenario;
 use std::ops::ControlFlow;
+use std::path::Path;
 use std::time::Duration;
 
+/// The shipped paper scenario `alpha-0.01_nu-0.05` on `cells` cells.
 pub fn paper(cells: usize) -> Incline {
-    let d = 1.9e-3;
-    let h = 100.0 * d;
-    let rheology = ShearRheology {
-        friction: Friction::Power(PowerLaw {
-            mu_s: 0.1,
-            mu_1: 100.0,
-            beta: 1.0,
-        }),
-        anisotropy: Anisotropy {
-            phi: 1.0,
-            eta: -0.9,
-        },
-        diameter: d,
-        solid_density: 2500.0,
-    };
-    Incline::new(
-        Grid::clustered(h, cells, 0.9).expect("valid grid"),
-        30f64.to_radians(),
-        9.81,
-        0.1,
-        0.0,
-        GrainShape {
-            lambda: 0.8,
-            psi: 0.25,
-        },
-        rheology,
-        0.01 * h * h,
-        WallCondition::jump_condition(0.05 * h, SymTensor::flat_bed()),
-    )
+    let path =
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenarios/paper/alpha-0.01_nu-0.05.json");
+    let mut scenario = Scenario::from_path(&path).expect("shipped scenario");
+    scenario.numerics.cells = cells;
+    scenario.incline().expect("valid scenario")
 }
 
 /// Median wall time and the work counters of `runs` runs with `options`.
