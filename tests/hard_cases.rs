@@ -2,24 +2,13 @@
 //! stable"): each either converges with the invariants held or stops with a
 //! diagnosis. Built from the shipped paper scenario with one field changed.
 
-use orientation::{invariants, SymTensor};
-use rodflow_acceptance::{load, Solved};
-use rodflow_io::scenario::{FrictionSpec, Scenario};
+use orientation::SymTensor;
+use rodflow_acceptance::{load, try_solve, Solved, OTHER_FRICTION_LAWS};
+use rodflow_io::scenario::Scenario;
 use steady::SteadyError;
 
 fn paper() -> Scenario {
     load("paper/alpha-0.01_nu-0.05.json")
-}
-
-fn try_solve(s: &Scenario) -> Result<Solved, SteadyError> {
-    let problem = s.incline().expect("valid scenario");
-    let solution = steady::solve(&problem, &Default::default())?;
-    let invariants = solution.orientation.iter().map(invariants).collect();
-    Ok(Solved {
-        problem,
-        solution,
-        invariants,
-    })
 }
 
 fn assert_admissible(label: &str, s: &Solved) {
@@ -208,24 +197,7 @@ fn discs_and_needles_converge_with_admissible_orientation() {
 
 #[test]
 fn other_friction_laws_and_exponents_converge() {
-    let laws = [
-        FrictionSpec::Power {
-            mu_s: 0.1,
-            mu_1: 100.0,
-            beta: 1.5,
-        },
-        FrictionSpec::Power {
-            mu_s: 0.1,
-            mu_1: 1.0,
-            beta: 0.5,
-        },
-        FrictionSpec::Jop {
-            mu_s: 0.1,
-            mu_2: 5.0,
-            i_0: 0.3,
-        },
-    ];
-    for law in laws {
+    for law in OTHER_FRICTION_LAWS {
         let mut s = load("paper-dense/alpha-0.01_nu-0.05.json");
         s.rheology.friction = law;
         let solved = try_solve(&s).unwrap_or_else(|e| panic!("{law:?}: {e}"));

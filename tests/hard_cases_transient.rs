@@ -31,10 +31,10 @@
 //!   `crates/rodflow/tests/run.rs`.
 
 use orientation::{invariants, SymTensor};
-use rodflow_acceptance::load;
-use rodflow_io::scenario::{FrictionSpec, Scenario};
+use rodflow_acceptance::{load, transient_options, OTHER_FRICTION_LAWS};
+use rodflow_io::scenario::Scenario;
 use std::ops::ControlFlow;
-use transient::{Ending, Observer, RunStats, Snapshot, StepInfo, StepState, TransientOptions};
+use transient::{Ending, Observer, RunStats, Snapshot, StepInfo, StepState};
 
 /// See the crate documentation.
 const END_STATE_TOL: f64 = 1e-5;
@@ -116,23 +116,11 @@ struct Run {
     watch: Watch,
 }
 
-fn options(s: &Scenario) -> TransientOptions {
-    let t = &s.transient;
-    TransientOptions {
-        rtol: t.rtol,
-        atol: t.atol,
-        regularisation: t.regularisation_per_s,
-        t_end: t.t_end_s,
-        steady_tolerance: t.steady_tolerance,
-        ..TransientOptions::default()
-    }
-}
-
 fn run(s: &Scenario) -> Run {
     let problem = s.incline().expect("valid scenario");
     let mut watch = Watch::default();
     let (fin, ending, stats) =
-        transient::run(&problem, None, &options(s), &mut watch).expect("the run ends");
+        transient::run(&problem, None, &transient_options(s), &mut watch).expect("the run ends");
     Run {
         scenario: s.clone(),
         fin,
@@ -342,24 +330,7 @@ fn discs_and_needles_keep_admissible_orientation() {
 
 #[test]
 fn other_friction_laws_agree_with_the_steady_solver() {
-    let laws = [
-        FrictionSpec::Power {
-            mu_s: 0.1,
-            mu_1: 100.0,
-            beta: 1.5,
-        },
-        FrictionSpec::Power {
-            mu_s: 0.1,
-            mu_1: 1.0,
-            beta: 0.5,
-        },
-        FrictionSpec::Jop {
-            mu_s: 0.1,
-            mu_2: 5.0,
-            i_0: 0.3,
-        },
-    ];
-    for law in laws {
+    for law in OTHER_FRICTION_LAWS {
         let mut s = dense(50);
         s.rheology.friction = law;
         // β = 0.5 with μ_1 = 1 is steady only at t ≈ 5.6e3 s (surface

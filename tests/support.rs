@@ -3,7 +3,7 @@
 
 use model::Incline;
 use orientation::{invariants, Invariants, SymTensor};
-use rodflow_io::scenario::Scenario;
+use rodflow_io::scenario::{FrictionSpec, Scenario};
 use std::path::PathBuf;
 
 /// ᾱ values of the paper's sweep (MODEL.md Sec. 8).
@@ -39,20 +39,63 @@ pub struct Solved {
     pub invariants: Vec<Invariants>,
 }
 
-/// Solve a scenario on its own grid.
-pub fn solve(scenario: &Scenario) -> Solved {
-    let problem = scenario.incline().expect("valid scenario");
-    let options = steady::NewtonOptions {
+/// The Newton settings of a scenario's `numerics` section.
+pub fn newton_options(scenario: &Scenario) -> steady::NewtonOptions {
+    steady::NewtonOptions {
         tolerance: scenario.numerics.newton_tolerance,
         max_iterations: scenario.numerics.max_newton_iterations,
-    };
-    let solution = steady::solve(&problem, &options).expect("steady flow exists");
+    }
+}
+
+/// The transient driver's settings from a scenario's `transient` section.
+pub fn transient_options(scenario: &Scenario) -> transient::TransientOptions {
+    let t = &scenario.transient;
+    transient::TransientOptions {
+        rtol: t.rtol,
+        atol: t.atol,
+        regularisation: t.regularisation_per_s,
+        t_end: t.t_end_s,
+        steady_tolerance: t.steady_tolerance,
+        snapshot_times: t.snapshot_times_s.clone().unwrap_or_default(),
+        ..transient::TransientOptions::default()
+    }
+}
+
+/// Friction laws other than the paper's, for the hard cases of both solvers:
+/// `β = 1.5`, `β = 0.5` (Newton pressure closure) and the saturating Jop law.
+pub const OTHER_FRICTION_LAWS: [FrictionSpec; 3] = [
+    FrictionSpec::Power {
+        mu_s: 0.1,
+        mu_1: 100.0,
+        beta: 1.5,
+    },
+    FrictionSpec::Power {
+        mu_s: 0.1,
+        mu_1: 1.0,
+        beta: 0.5,
+    },
+    FrictionSpec::Jop {
+        mu_s: 0.1,
+        mu_2: 5.0,
+        i_0: 0.3,
+    },
+];
+
+/// Solve a scenario on its own grid with its Newton settings.
+pub fn try_solve(scenario: &Scenario) -> Result<Solved, steady::SteadyError> {
+    let problem = scenario.incline().expect("valid scenario");
+    let solution = steady::solve(&problem, &newton_options(scenario))?;
     let invariants = solution.orientation.iter().map(invariants).collect();
-    Solved {
+    Ok(Solved {
         problem,
         solution,
         invariants,
-    }
+    })
+}
+
+/// Solve a scenario that has a steady flow.
+pub fn solve(scenario: &Scenario) -> Solved {
+    try_solve(scenario).expect("steady flow exists")
 }
 
 impl Solved {
