@@ -278,7 +278,7 @@ fn gentle_slopes_end_with_the_static_diagnosis() {
         let d = s
             .incline()
             .unwrap()
-            .steady_face_shear(&r.fin.orientation)
+            .steady_face_shear(&r.fin.orientation, 0.0)
             .expect_err("no steady flow for the orientation at t_end");
         println!("{label}, t_end = 2000 s: diagnosis of the final orientation: {d}");
         assert!(matches!(

@@ -1,7 +1,7 @@
 //! Helpers for the acceptance tests: load a shipped scenario, solve it, and
 //! reduce the profiles to the measures the paper's claims speak of.
 
-use model::Incline;
+use model::Layer;
 use orientation::{invariants, Invariants, SymTensor};
 use rodflow_io::scenario::{FrictionSpec, Scenario};
 use std::path::PathBuf;
@@ -32,7 +32,7 @@ pub fn load(relative: &str) -> Scenario {
 /// A solved case with its derived measures.
 pub struct Solved {
     /// The problem.
-    pub problem: Incline,
+    pub problem: Layer,
     /// The steady solution.
     pub solution: steady::SteadySolution,
     /// Invariants at the nodes.

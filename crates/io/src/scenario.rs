@@ -1,5 +1,5 @@
 //! Scenario files: the JSON schema of an incline run, its validation, and the
-//! resolution of the given numbers to the SI problem [`model::Incline`].
+//! resolution of the given numbers to the SI problem [`model::Layer`].
 //!
 //! Every number carries its unit in its name (`height_m`, `slope_deg`,
 //! `nu_bar_s`, ...); dimensionless numbers have none. Unknown fields are
@@ -7,7 +7,7 @@
 
 mod validate;
 
-use model::Incline;
+use model::Layer;
 use orientation::{shape_factor, GrainShape, Grid, SymTensor, WallCondition};
 use rheology::{Anisotropy, Friction, JopLaw, PowerLaw, ShearRheology};
 use serde::de::{self, Deserializer, MapAccess, Visitor};
@@ -402,11 +402,11 @@ impl Scenario {
     }
 
     /// The incline problem in SI units, on the grid of `numerics`.
-    pub fn incline(&self) -> Result<Incline, ScenarioError> {
+    pub fn incline(&self) -> Result<Layer, ScenarioError> {
         let d = self.derived()?;
         let grid = Grid::clustered(d.height_m, self.numerics.cells, self.numerics.clustering)
             .map_err(|e| invalid("numerics", format!("{:?}", self.numerics), e.to_string()))?;
-        Ok(Incline::new(
+        Ok(Layer::incline(
             grid,
             d.slope_rad,
             d.gravity_m_s2,

@@ -111,7 +111,10 @@ fn slope_inside_zero_to_ninety_degrees() {
         assert!(msg.contains("(0, 90)"), "{msg}");
     }
     let s = accepts("/geometry/slope_deg", json!(45));
-    assert!((s.incline().unwrap().slope - std::f64::consts::FRAC_PI_4).abs() < 1e-15);
+    let model::Geometry::Incline { slope, .. } = s.incline().unwrap().geometry else {
+        panic!("an incline scenario gives an incline");
+    };
+    assert!((slope - std::f64::consts::FRAC_PI_4).abs() < 1e-15);
 }
 
 #[test]
@@ -483,7 +486,8 @@ fn incline_resolves_si_units() {
     assert!(
         matches!(p.orientation.bed, WallCondition::Jump { nu, .. } if (nu - 0.05 * h).abs() < 1e-15)
     );
-    assert_eq!((p.gravity, p.bulk_density, p.slip), (9.81, 0.1, 0.0));
+    assert!(matches!(p.geometry, model::Geometry::Incline { gravity, .. } if gravity == 9.81));
+    assert_eq!((p.bulk_density, p.slip), (0.1, 0.0));
     assert_eq!(p.orientation.shape.lambda, 0.8);
     let s = accepts("/orientation/nu_bar_s", json!(0));
     let flat = orientation::SymTensor::flat_bed();

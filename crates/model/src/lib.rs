@@ -1,35 +1,106 @@
-//! The incline problem (Sec. 4 of the paper, MODEL.md Secs. 1–6): physical
-//! parameters in SI units, the grid, and the discrete relations that the
-//! steady solver and the transient driver share, so their end states can
-//! differ only by the solver.
+//! The layer problem: a granular layer sheared along `x`, varying in `y`,
+//! either down an incline (Sec. 4 of the paper, MODEL.md Secs. 1–6) or
+//! between two walls (plane Couette), with the effects the scene asks for.
+//! Physical parameters in SI units, the grid, and the discrete relations
+//! that the steady solver and the transient driver share, so their end
+//! states can differ only by the solver.
 //!
 //! Layout on the grid: orientation `A` and velocity `v` at nodes; shear rates,
-//! stresses and orientational fluxes at faces. At steady state the discrete
-//! momentum balance in flux form gives the face shear stress
-//! `σ_xy = ρ g sin γ (h − y_f)` exactly, so the face rate follows from the
-//! steady inversion with the face orientation `A_f = (A_i + A_{i+1})/2`.
+//! stresses and orientational fluxes at faces.
+//!
+//! # One set of loads for both geometries
+//!
+//! An incline and a Couette cell differ only in their loads. With the body
+//! force `ρ g (sin γ, −cos γ)` and a traction `(τ, −P)` on the top of the
+//! layer, the steady momentum balance in flux form gives at every face
+//!
+//! `σ_xy(y) = τ + ρ g sin γ (h − y)`, `−σ_yy(y) = P + ρ g cos γ (h − y)`:
+//!
+//! an incline has `τ = P = 0` (a free surface, Eq. 4.6), a Couette cell has
+//! `g = 0` and the wall's traction. The face rate follows from the steady
+//! inversion at the face's stress ratio with `A_f = (A_i + A_{i+1})/2`.
+//! A Couette cell driven at a wall speed `U` has `τ` as one more unknown,
+//! fixed by `v(h) = U`.
 
 use orientation::{GrainShape, Grid, OrientationBalance, SymTensor, WallCondition};
-use rheology::{ShearDiagnosis, ShearRheology, SteadyShear};
+use rheology::{Anisotropy, ShearDiagnosis, ShearRheology, SteadyShear};
 
 /// Gravitational acceleration used when a scenario does not set one (m/s²).
 pub const STANDARD_GRAVITY: f64 = 9.81;
 
-/// The incline problem, fully resolved to SI units.
+/// What shears the layer.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Geometry {
+    /// Gravity down a slope, a free surface on top (Sec. 4).
+    Incline {
+        /// Slope angle `γ` (rad), `0 < γ < π/2`.
+        slope: f64,
+        /// Gravitational acceleration `g` (m/s²).
+        gravity: f64,
+    },
+    /// Plane shear between a fixed bottom wall and a moving top wall, gravity off.
+    Couette {
+        /// Normal stress `P` imposed on the top wall (Pa), `> 0`.
+        normal_stress: f64,
+        /// How the top wall moves.
+        drive: CouetteDrive,
+    },
+}
+
+/// How the top wall of a Couette cell is driven.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum CouetteDrive {
+    /// The wall moves at this speed (m/s); the shear stress follows.
+    Speed(f64),
+    /// The wall carries this shear stress (Pa); the speed follows.
+    ShearStress(f64),
+}
+
+/// Where the velocity comes from.
+#[derive(Clone, Debug, PartialEq)]
+pub enum VelocityField {
+    /// Solved from the momentum balance with the rheology.
+    Momentum,
+    /// Prescribed at every node (m/s): the rheology and momentum are not solved.
+    Prescribed(Vec<f64>),
+}
+
+/// The effects a scene simulates, beyond the orientation balance's own
+/// switches (diffusion `α > 0`, the wall conditions).
+#[derive(Clone, Debug, PartialEq)]
+pub struct Physics {
+    /// Whether the orientation `A` is an unknown. Off: the rheology must be
+    /// isotropic (`η = 0`) and the velocity solved.
+    pub orientation: bool,
+    /// The velocity: solved or prescribed.
+    pub velocity: VelocityField,
+}
+
+impl Default for Physics {
+    /// The fully coupled model.
+    fn default() -> Self {
+        Self {
+            orientation: true,
+            velocity: VelocityField::Momentum,
+        }
+    }
+}
+
+/// The layer problem, fully resolved to SI units.
 #[derive(Clone, Debug)]
-pub struct Incline {
-    /// Slope angle `γ` (rad), `0 < γ < π/2`.
-    pub slope: f64,
-    /// Gravitational acceleration `g` (m/s²).
-    pub gravity: f64,
+pub struct Layer {
+    /// Incline or Couette.
+    pub geometry: Geometry,
     /// Bulk density `ρ` (kg/m³).
     pub bulk_density: f64,
-    /// Tangential slip coefficient `ν_t` (m/(Pa·s)): `v(0) = ν_t σ_xy(0)`, Eq. (4.5).
+    /// Tangential slip coefficient `ν_t` (m/(Pa·s)) at the bed: `v(0) = ν_t σ_xy(0)`, Eq. (4.5).
     pub slip: f64,
     /// Rheology in simple shear.
     pub rheology: ShearRheology,
     /// The orientation balance on the grid (grid, shape, `α`, wall conditions).
     pub orientation: OrientationBalance,
+    /// Which effects are simulated.
+    pub physics: Physics,
 }
 
 /// A face where no steady flowing state exists, with the diagnosis.
@@ -49,10 +120,23 @@ impl std::fmt::Display for LocatedDiagnosis {
 
 impl std::error::Error for LocatedDiagnosis {}
 
-impl Incline {
-    /// Assemble the problem. The free surface has zero orientational flux, Eq. (4.6).
+/// An inconsistent combination of effects.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct PhysicsError(pub String);
+
+impl std::fmt::Display for PhysicsError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(&self.0)
+    }
+}
+
+impl std::error::Error for PhysicsError {}
+
+impl Layer {
+    /// An incline, fully coupled. The free surface has zero orientational
+    /// flux, Eq. (4.6).
     #[allow(clippy::too_many_arguments)]
-    pub fn new(
+    pub fn incline(
         grid: Grid,
         slope: f64,
         gravity: f64,
@@ -64,8 +148,7 @@ impl Incline {
         bed: WallCondition,
     ) -> Self {
         Self {
-            slope,
-            gravity,
+            geometry: Geometry::Incline { slope, gravity },
             bulk_density,
             slip,
             rheology,
@@ -76,7 +159,95 @@ impl Incline {
                 bed,
                 top: WallCondition::ZeroFlux,
             },
+            physics: Physics::default(),
         }
+    }
+
+    /// A plane Couette cell of gap `grid.height()`, fully coupled, with the
+    /// orientation conditions `bed` and `top` at its two walls.
+    #[allow(clippy::too_many_arguments)]
+    pub fn couette(
+        grid: Grid,
+        normal_stress: f64,
+        drive: CouetteDrive,
+        bulk_density: f64,
+        slip: f64,
+        shape: GrainShape,
+        rheology: ShearRheology,
+        alpha: f64,
+        bed: WallCondition,
+        top: WallCondition,
+    ) -> Self {
+        Self {
+            geometry: Geometry::Couette {
+                normal_stress,
+                drive,
+            },
+            bulk_density,
+            slip,
+            rheology,
+            orientation: OrientationBalance {
+                grid,
+                shape,
+                alpha,
+                bed,
+                top,
+            },
+            physics: Physics::default(),
+        }
+    }
+
+    /// The same layer with other effects; refused if they do not fit
+    /// together. Switching the orientation off makes the rheology isotropic
+    /// (`η = 0`), since nothing else is defined without `A`.
+    pub fn with_physics(mut self, physics: Physics) -> Result<Self, PhysicsError> {
+        let nodes = self.grid().cells() + 1;
+        if !physics.orientation {
+            if let VelocityField::Prescribed(_) = physics.velocity {
+                return Err(PhysicsError(
+                    "orientation off with a prescribed velocity leaves nothing to solve".into(),
+                ));
+            }
+            self.rheology.anisotropy.eta = 0.0;
+        }
+        if let VelocityField::Prescribed(v) = &physics.velocity {
+            if v.len() != nodes {
+                return Err(PhysicsError(format!(
+                    "the prescribed velocity has {} values for {nodes} nodes",
+                    v.len()
+                )));
+            }
+            if let Some((i, x)) = v.iter().enumerate().find(|(_, x)| !x.is_finite()) {
+                return Err(PhysicsError(format!(
+                    "the prescribed velocity at node {i} is {x}: must be finite"
+                )));
+            }
+        }
+        self.physics = physics;
+        Ok(self)
+    }
+
+    /// The same layer with the isotropic rheology (`η = 0`): the stress no
+    /// longer depends on `A`, so the velocity decouples from the orientation.
+    pub fn isotropic(mut self) -> Self {
+        self.rheology.anisotropy = Anisotropy {
+            eta: 0.0,
+            ..self.rheology.anisotropy
+        };
+        self
+    }
+
+    /// Whether the stress depends on the orientation (anisotropic rheology
+    /// with the orientation evolving and the velocity solved).
+    pub fn feedback(&self) -> bool {
+        self.physics.orientation
+            && self.rheology.anisotropy.eta != 0.0
+            && self.physics.velocity == VelocityField::Momentum
+    }
+
+    /// Whether the velocity is solved from the momentum balance.
+    pub fn solves_momentum(&self) -> bool {
+        self.physics.velocity == VelocityField::Momentum
     }
 
     /// The grid.
@@ -84,19 +255,87 @@ impl Incline {
         &self.orientation.grid
     }
 
-    /// Layer height `h` (m).
+    /// Layer height `h` (m): the depth of an incline, the gap of a Couette cell.
     pub fn height(&self) -> f64 {
         self.grid().height()
     }
 
-    /// Overburden `ρ g cos γ (h − y)` (Pa) = `−σ_yy(y)`, Sec. 5.
-    pub fn normal_load(&self, y: f64) -> f64 {
-        self.bulk_density * self.gravity * self.slope.cos() * (self.height() - y).max(0.0)
+    /// Body force per unit mass along and across the layer, `(g sin γ, g cos γ)` (m/s²).
+    pub fn body_force(&self) -> (f64, f64) {
+        match self.geometry {
+            Geometry::Incline { slope, gravity } => (gravity * slope.sin(), gravity * slope.cos()),
+            Geometry::Couette { .. } => (0.0, 0.0),
+        }
     }
 
-    /// Steady shear stress `σ_xy(y) = ρ g sin γ (h − y)` (Pa), Sec. 5.
-    pub fn steady_shear_stress(&self, y: f64) -> f64 {
-        self.bulk_density * self.gravity * self.slope.sin() * (self.height() - y).max(0.0)
+    /// Normal stress `P` on the top of the layer (Pa): zero on a free surface.
+    pub fn top_normal_stress(&self) -> f64 {
+        match self.geometry {
+            Geometry::Incline { .. } => 0.0,
+            Geometry::Couette { normal_stress, .. } => normal_stress,
+        }
+    }
+
+    /// Shear stress `τ` on the top of the layer (Pa), if it is given: zero on
+    /// a free surface, `None` for a Couette cell driven at a speed.
+    pub fn top_shear_stress(&self) -> Option<f64> {
+        match self.geometry {
+            Geometry::Incline { .. } => Some(0.0),
+            Geometry::Couette { drive, .. } => match drive {
+                CouetteDrive::ShearStress(t) => Some(t),
+                CouetteDrive::Speed(_) => None,
+            },
+        }
+    }
+
+    /// Speed of the top wall (m/s), for a Couette cell driven at a speed.
+    pub fn top_speed(&self) -> Option<f64> {
+        match self.geometry {
+            Geometry::Couette {
+                drive: CouetteDrive::Speed(u),
+                ..
+            } => Some(u),
+            _ => None,
+        }
+    }
+
+    /// `−σ_yy(y) = P + ρ g cos γ (h − y)` (Pa), the load the pressure closure carries.
+    pub fn normal_load(&self, y: f64) -> f64 {
+        let depth = (self.height() - y).max(0.0);
+        self.top_normal_stress() + self.bulk_density * self.body_force().1 * depth
+    }
+
+    /// Steady shear stress `σ_xy(y) = τ + ρ g sin γ (h − y)` (Pa) for the top
+    /// shear stress `τ`.
+    pub fn shear_stress(&self, y: f64, top_shear_stress: f64) -> f64 {
+        let depth = (self.height() - y).max(0.0);
+        top_shear_stress + self.bulk_density * self.body_force().0 * depth
+    }
+
+    /// Steady stress ratio `σ_xy/(−σ_yy)` at `y`; on a free surface, where
+    /// both vanish, its limit `tan γ`.
+    pub fn stress_ratio(&self, y: f64, top_shear_stress: f64) -> f64 {
+        let load = self.normal_load(y);
+        if load > 0.0 {
+            self.shear_stress(y, top_shear_stress) / load
+        } else {
+            match self.geometry {
+                Geometry::Incline { slope, .. } => slope.tan(),
+                Geometry::Couette { .. } => 0.0,
+            }
+        }
+    }
+
+    /// Acceleration scale of the momentum balance (m/s²): `g sin γ` on an
+    /// incline (the layer's acceleration at rest), `P/(ρ h)` in a Couette
+    /// cell (the normal stress over the layer's mass per area).
+    pub fn acceleration_scale(&self) -> f64 {
+        match self.geometry {
+            Geometry::Incline { .. } => self.body_force().0,
+            Geometry::Couette { normal_stress, .. } => {
+                normal_stress / (self.bulk_density * self.height())
+            }
+        }
     }
 
     /// Velocity at the bed, `v(0) = ν_t σ_xy(0)` (m/s).
@@ -104,44 +343,59 @@ impl Incline {
         self.slip * bed_shear_stress
     }
 
-    /// The steady shear at every face for node orientations `a`; the first
-    /// face where no steady state exists is reported with its height.
-    pub fn steady_face_shear(&self, a: &[SymTensor]) -> Result<Vec<SteadyShear>, LocatedDiagnosis> {
-        let tan = self.slope.tan();
+    /// The steady shear at every face for node orientations `a` and top
+    /// shear stress `τ`; the first face where no steady state exists is
+    /// reported with its height.
+    pub fn steady_face_shear(
+        &self,
+        a: &[SymTensor],
+        top_shear_stress: f64,
+    ) -> Result<Vec<SteadyShear>, LocatedDiagnosis> {
         self.grid()
             .faces()
             .iter()
             .enumerate()
             .map(|(f, &y)| {
                 let af = SymTensor((a[f].0 + a[f + 1].0) * 0.5);
-                self.rheology
-                    .steady_shear(tan, self.normal_load(y), &af)
-                    .map_err(|diagnosis| LocatedDiagnosis {
-                        height: y,
-                        diagnosis,
-                    })
+                self.steady_shear_at(y, top_shear_stress, &af)
             })
             .collect()
     }
 
     /// Node pressures (Pa) of a steady state from the node orientations, by the
-    /// same inversion (`p = 0` at the free surface).
-    pub fn steady_node_pressure(&self, a: &[SymTensor]) -> Result<Vec<f64>, LocatedDiagnosis> {
-        let tan = self.slope.tan();
+    /// same inversion (`p = 0` at a free surface).
+    pub fn steady_node_pressure(
+        &self,
+        a: &[SymTensor],
+        top_shear_stress: f64,
+    ) -> Result<Vec<f64>, LocatedDiagnosis> {
         self.grid()
             .nodes()
             .iter()
             .zip(a)
             .map(|(&y, ai)| {
-                self.rheology
-                    .steady_shear(tan, self.normal_load(y), ai)
+                self.steady_shear_at(y, top_shear_stress, ai)
                     .map(|s| s.pressure)
-                    .map_err(|diagnosis| LocatedDiagnosis {
-                        height: y,
-                        diagnosis,
-                    })
             })
             .collect()
+    }
+
+    fn steady_shear_at(
+        &self,
+        y: f64,
+        top_shear_stress: f64,
+        a: &SymTensor,
+    ) -> Result<SteadyShear, LocatedDiagnosis> {
+        self.rheology
+            .steady_shear(
+                self.stress_ratio(y, top_shear_stress),
+                self.normal_load(y),
+                a,
+            )
+            .map_err(|diagnosis| LocatedDiagnosis {
+                height: y,
+                diagnosis,
+            })
     }
 
     /// Node velocities (m/s) from face shear rates `v'` (1/s), integrated from
@@ -154,5 +408,28 @@ impl Incline {
             v.push(last + s * w);
         }
         v
+    }
+
+    /// Face shear rates `v'` (1/s) of node velocities: `(v_{i+1} − v_i)/Δ_{i+1/2}`.
+    pub fn shear_from_velocity(&self, v: &[f64]) -> Vec<f64> {
+        v.windows(2)
+            .zip(self.grid().widths())
+            .map(|(p, w)| (p[1] - p[0]) / w)
+            .collect()
+    }
+
+    /// The steady velocity of the isotropic rheology (`η = 0`: the stress
+    /// does not depend on `A`) for the top shear stress `τ` (m/s at the
+    /// nodes): on an incline with the power law and `β = 1`, Bagnold's profile.
+    pub fn isotropic_velocity(&self, top_shear_stress: f64) -> Result<Vec<f64>, LocatedDiagnosis> {
+        let iso = self.clone().isotropic();
+        let a = vec![SymTensor::isotropic(); self.grid().cells() + 1];
+        let faces = iso.steady_face_shear(&a, top_shear_stress)?;
+        let shear: Vec<f64> = faces
+            .iter()
+            .map(|f| std::f64::consts::SQRT_2 * f.rate)
+            .collect();
+        let bed = self.bed_velocity(self.shear_stress(0.0, top_shear_stress));
+        Ok(self.velocity_from_shear(bed, &shear))
     }
 }

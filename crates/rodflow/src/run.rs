@@ -11,7 +11,7 @@
 use crate::steady_run::{self, diagnosis_sentence, significant};
 use crate::{load, Failure};
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
-use model::Incline;
+use model::Layer;
 use orientation::invariants;
 use rheology::ShearDiagnosis;
 use rodflow_io::boundary_layer;
@@ -133,7 +133,7 @@ pub fn run(args: Args) -> Result<ExitCode, Failure> {
 #[allow(clippy::too_many_arguments)]
 fn finish(
     file: &mut TransientFile,
-    problem: &Incline,
+    problem: &Layer,
     scenario: &Scenario,
     args: &Args,
     fin: &Snapshot,
@@ -154,10 +154,15 @@ fn finish(
     // t_end, a layer that the steady diagnosis finds static for the final
     // orientation is reported as that diagnosis, not as a result.
     let ending = &match ending {
-        Ending::TEnd => match problem.steady_face_shear(&fin.orientation) {
-            Err(d) if matches!(d.diagnosis, ShearDiagnosis::Static { .. }) => Ending::Diagnosis(d),
-            _ => Ending::TEnd,
-        },
+        Ending::TEnd => {
+            match transient::steady_diagnosis(problem, scenario.transient.regularisation_per_s, fin)
+            {
+                Some(d) if matches!(d.diagnosis, ShearDiagnosis::Static { .. }) => {
+                    Ending::Diagnosis(d)
+                }
+                _ => Ending::TEnd,
+            }
+        }
         other => *other,
     };
     // The final state's boundary layer: recorded always, warned about when

@@ -1,7 +1,7 @@
 //! `rodflow steady`: solve the steady incline problem and write `/steady`.
 
 use crate::{load, Failure};
-use model::{Incline, LocatedDiagnosis};
+use model::{Layer, LocatedDiagnosis};
 use orientation::invariants;
 use rheology::ShearDiagnosis;
 use rodflow_io::scenario::Numerics;
@@ -76,7 +76,7 @@ pub struct Summary {
 
 /// Solve the steady problem: the profiles and summary numbers, or the
 /// failure (`Failure::Diagnosis` when no steady flow exists).
-pub fn solve(problem: &Incline, numerics: &Numerics) -> Result<Solved, Failure> {
+pub fn solve(problem: &Layer, numerics: &Numerics) -> Result<Solved, Failure> {
     let options = NewtonOptions {
         tolerance: numerics.newton_tolerance,
         max_iterations: numerics.max_newton_iterations,
@@ -127,7 +127,7 @@ pub(crate) fn output_path(
 }
 
 /// The solver's failure as a user-facing message and exit code.
-fn explain(error: &SteadyError, problem: &Incline, numerics: &Numerics) -> Failure {
+fn explain(error: &SteadyError, problem: &Layer, numerics: &Numerics) -> Failure {
     match error {
         SteadyError::Diagnosis(located) => Failure::Diagnosis(diagnosis_sentence(located, problem)),
         SteadyError::NotConverged { .. } => Failure::Other(format!(
@@ -140,7 +140,7 @@ fn explain(error: &SteadyError, problem: &Incline, numerics: &Numerics) -> Failu
 }
 
 /// "no steady flow: at y = … m (y/h = …) <reason>. <hint>"
-pub fn diagnosis_sentence(located: &LocatedDiagnosis, problem: &Incline) -> String {
+pub fn diagnosis_sentence(located: &LocatedDiagnosis, problem: &Layer) -> String {
     let h = problem.height();
     let hint = match located.diagnosis {
         ShearDiagnosis::Static { .. } => {
@@ -174,7 +174,7 @@ pub(crate) fn significant(x: f64) -> String {
 }
 
 /// The solution in plain arrays for the writer.
-fn profiles(problem: &Incline, s: &SteadySolution) -> SteadyProfiles {
+fn profiles(problem: &Layer, s: &SteadySolution) -> SteadyProfiles {
     SteadyProfiles {
         heights_m: problem.grid().nodes().to_vec(),
         velocity_m_s: s.velocity.clone(),
@@ -189,7 +189,7 @@ fn profiles(problem: &Incline, s: &SteadySolution) -> SteadyProfiles {
 }
 
 /// The summary numbers of a solution.
-fn summarise(problem: &Incline, p: &SteadyProfiles, solve_ms: f64) -> Result<Summary, Failure> {
+fn summarise(problem: &Layer, p: &SteadyProfiles, solve_ms: f64) -> Result<Summary, Failure> {
     let bulk = steady::bulk_orientation(problem).map_err(|e| Failure::Other(e.to_string()))?;
     let inv = invariants(&bulk);
     let nodes: Vec<_> = p.orientation.iter().map(invariants).collect();

@@ -1,22 +1,37 @@
-//! Steady incline solver (MODEL.md Secs. 2–5).
+//! Steady solver of the layer problem (MODEL.md Secs. 2–5), for the effects
+//! the scene names ([`model::Physics`]).
 //!
 //! At steady state the velocity and pressure follow from the orientation
-//! point by point (the steady inversion of [`rheology::ShearRheology`]), so
-//! the coupled problem reduces to the orientation BVP
-//! `0 = P(A, v'(A)) + ∂/∂y(α D'(A) ∂A/∂y)` with the jump condition (2.18) at
-//! the bed and zero flux at the free surface. It is solved by Newton's method
-//! on all six tensor components with the exact block-tridiagonal Jacobian
-//! (6×6 blocks), including the dependence of the rates on `A`; then `v` is
+//! point by point (the steady inversion of [`rheology::ShearRheology`] at the
+//! face's stress ratio, see [`model::Layer`]), so the coupled problem reduces
+//! to the orientation BVP `0 = P(A, v'(A)) + ∂/∂y(α D'(A) ∂A/∂y)` with the
+//! jump condition (2.18) at the walls. It is solved by Newton's method on all
+//! six tensor components with the exact block-tridiagonal Jacobian (6×6
+//! blocks), including the dependence of the rates on `A`; then `v` is
 //! integrated from the face rates and `p` evaluated at the nodes.
+//!
+//! The simpler scenes cost less:
+//!
+//! - **isotropic rheology** (`η = 0`) or a **prescribed velocity**: the face
+//!   rates do not depend on `A`; they are computed once and Newton runs on
+//!   the orientation alone, without the chain-rule terms of the rates;
+//! - **orientation off**: no Newton at all, the velocity is the isotropic
+//!   inversion integrated over the faces.
+//!
+//! A Couette cell driven at a wall speed `U` has the wall's shear stress `τ`
+//! as one more unknown. It is found by a secant iteration on `ln τ` for
+//! `v(h) = U` (the top speed grows monotonically with `τ`), each iterate a
+//! warm-started solve at a given `τ`.
 
 mod block;
 
 use block::BlockTridiagonal;
-use model::{Incline, LocatedDiagnosis};
+use model::{Layer, LocatedDiagnosis, VelocityField};
 use orientation::{
     homogeneous_equilibrium, unit_simple_shear, Jac6, NodeJacobian, Sym6, SymTensor, NCOMP,
 };
-use std::f64::consts::SQRT_2;
+use rheology::{FrictionLaw, ShearDiagnosis};
+use std::f64::consts::{FRAC_1_SQRT_2, SQRT_2};
 
 /// Newton settings.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -39,17 +54,22 @@ impl Default for NewtonOptions {
 /// A steady solution on the problem's grid.
 #[derive(Clone, Debug, PartialEq)]
 pub struct SteadySolution {
-    /// Orientation at the nodes.
+    /// Orientation at the nodes (empty when the scene has no orientation).
     pub orientation: Vec<SymTensor>,
     /// Velocity at the nodes (m/s).
     pub velocity: Vec<f64>,
-    /// Pressure at the nodes (Pa).
+    /// Pressure at the nodes (Pa): the steady inversion's; with a prescribed
+    /// velocity, the pressure closure's at the prescribed node rate.
     pub pressure: Vec<f64>,
     /// Shear rate `v'` at the faces (1/s).
     pub shear_rate: Vec<f64>,
     /// Inertia number at the faces.
     pub inertia_number: Vec<f64>,
-    /// Newton iterations taken.
+    /// Shear stress on the top of the layer `τ` (Pa): 0 on an incline, the
+    /// wall's in a Couette cell (solved for when the wall speed is given);
+    /// `None` with a prescribed velocity (the momentum balance is not solved).
+    pub top_shear_stress: Option<f64>,
+    /// Newton iterations taken (summed over the secant iterates on `τ`).
     pub iterations: usize,
     /// Largest update of the last iteration.
     pub last_update: f64,
@@ -62,12 +82,25 @@ pub enum SteadyError {
     Diagnosis(LocatedDiagnosis),
     /// The homogeneous equilibrium of the orientation law was not found.
     NoHomogeneousEquilibrium,
+    /// A prescribed velocity does not shear a face: there the steady
+    /// orientation is undetermined (no production, no diffusion).
+    NoShear {
+        /// Height of the first such face (m).
+        height: f64,
+    },
     /// Newton did not converge.
     NotConverged {
         /// Iterations taken.
         iterations: usize,
         /// Largest update of the last iteration.
         last_update: f64,
+    },
+    /// The wall's shear stress for the given wall speed was not found.
+    WallStressNotFound {
+        /// Secant iterations taken.
+        iterations: usize,
+        /// Last top speed reached (m/s).
+        speed: f64,
     },
 }
 
@@ -81,6 +114,11 @@ impl std::fmt::Display for SteadyError {
                     "the homogeneous orientation law has no equilibrium in simple shear"
                 )
             }
+            SteadyError::NoShear { height } => write!(
+                f,
+                "the prescribed velocity does not shear the face at y = {height:.6e} m: the steady \
+                 orientation is undetermined there (run the transient to follow it in time)"
+            ),
             SteadyError::NotConverged {
                 iterations,
                 last_update,
@@ -88,39 +126,209 @@ impl std::fmt::Display for SteadyError {
                 f,
                 "Newton did not converge in {iterations} iterations (last update {last_update:.3e})"
             ),
+            SteadyError::WallStressNotFound { iterations, speed } => write!(
+                f,
+                "the wall shear stress for the wall speed was not found in {iterations} secant \
+                 iterations (last top speed {speed:.6e} m/s)"
+            ),
         }
     }
 }
 
 impl std::error::Error for SteadyError {}
 
-/// The equilibrium of the homogeneous model in the incline's shear: the
+/// The equilibrium of the homogeneous model in the layer's shear: the
 /// steady orientation at every height when `α = 0`.
-pub fn bulk_orientation(problem: &Incline) -> Result<SymTensor, SteadyError> {
+pub fn bulk_orientation(problem: &Layer) -> Result<SymTensor, SteadyError> {
     homogeneous_equilibrium(&unit_simple_shear(), &problem.orientation.shape)
         .ok_or(SteadyError::NoHomogeneousEquilibrium)
 }
 
-/// Solve the steady incline problem, starting from the homogeneous equilibrium.
-pub fn solve(problem: &Incline, options: &NewtonOptions) -> Result<SteadySolution, SteadyError> {
+/// The starting orientation: the homogeneous equilibrium, fixed nodes at their wall tensor.
+fn initial_orientation(problem: &Layer) -> Result<Vec<SymTensor>, SteadyError> {
     let bulk = bulk_orientation(problem)?;
     let n = problem.grid().cells();
-    let mut a = vec![bulk; n + 1];
-    for (i, ai) in a.iter_mut().enumerate() {
-        if let Some(fixed) = problem.orientation.fixed_value(i) {
-            *ai = fixed;
-        }
-    }
+    Ok((0..=n)
+        .map(|i| problem.orientation.fixed_value(i).unwrap_or(bulk))
+        .collect())
+}
+
+/// Solve the steady problem, starting from the homogeneous equilibrium.
+pub fn solve(problem: &Layer, options: &NewtonOptions) -> Result<SteadySolution, SteadyError> {
+    let a = if problem.physics.orientation {
+        initial_orientation(problem)?
+    } else {
+        Vec::new()
+    };
     solve_from(problem, a, options)
 }
 
-/// Solve the steady incline problem from a given initial orientation field.
+/// Solve the steady problem from a given initial orientation field (ignored
+/// when the scene has no orientation).
 pub fn solve_from(
-    problem: &Incline,
-    mut a: Vec<SymTensor>,
+    problem: &Layer,
+    a: Vec<SymTensor>,
     options: &NewtonOptions,
 ) -> Result<SteadySolution, SteadyError> {
-    let mut system = Assembly::new(problem);
+    if let VelocityField::Prescribed(v) = &problem.physics.velocity {
+        return solve_prescribed(problem, v, a, options);
+    }
+    match (problem.top_shear_stress(), problem.top_speed()) {
+        (Some(tau), _) => solve_at_stress(problem, a, tau, options),
+        (None, Some(speed)) => solve_at_speed(problem, a, speed, options),
+        (None, None) => unreachable!("a layer has either a top stress or a top speed"),
+    }
+}
+
+/// The steady state for a given top shear stress `τ`.
+fn solve_at_stress(
+    problem: &Layer,
+    a: Vec<SymTensor>,
+    tau: f64,
+    options: &NewtonOptions,
+) -> Result<SteadySolution, SteadyError> {
+    if !problem.physics.orientation {
+        return finish(problem, a, tau, 0, 0.0);
+    }
+    let rates = if problem.feedback() {
+        FaceRates::Coupled { tau }
+    } else {
+        // η = 0: the rates are the isotropic inversion's, whatever A is.
+        let iso = vec![SymTensor::isotropic(); problem.grid().cells() + 1];
+        let faces = problem
+            .steady_face_shear(&iso, tau)
+            .map_err(SteadyError::Diagnosis)?;
+        FaceRates::fixed(faces.iter().map(|f| SQRT_2 * f.rate).collect())
+    };
+    let (a, iterations, last_update) = newton(problem, a, rates, options)?;
+    finish(problem, a, tau, iterations, last_update)
+}
+
+/// The steady state with a prescribed velocity: Newton on the orientation
+/// at the prescribed face rates.
+fn solve_prescribed(
+    problem: &Layer,
+    v: &[f64],
+    a: Vec<SymTensor>,
+    options: &NewtonOptions,
+) -> Result<SteadySolution, SteadyError> {
+    let shear = problem.shear_from_velocity(v);
+    if let Some(f) = shear.iter().position(|&s| s == 0.0) {
+        return Err(SteadyError::NoShear {
+            height: problem.grid().faces()[f],
+        });
+    }
+    let rates = FaceRates::fixed(shear.clone());
+    let (a, iterations, last_update) = newton(problem, a, rates, options)?;
+    // The closure's pressure at the prescribed node rate, with D̄_xy = ±1/√2.
+    let g = problem.grid();
+    let node_shear = g.face_to_nodes(&shear);
+    let mut pressure = Vec::with_capacity(a.len());
+    let mut inertia_number = Vec::with_capacity(shear.len());
+    let rheo = &problem.rheology;
+    let closure = |y: f64, s: f64, ai: &SymTensor| {
+        let (c, _) = rheo.normal_factor(s.signum() * FRAC_1_SQRT_2, ai);
+        rheo.pressure_closure(problem.normal_load(y), s.abs() / SQRT_2, c)
+            .map_err(|diagnosis| {
+                SteadyError::Diagnosis(LocatedDiagnosis {
+                    height: y,
+                    diagnosis,
+                })
+            })
+    };
+    for ((&y, &s), ai) in g.nodes().iter().zip(&node_shear).zip(&a) {
+        pressure.push(closure(y, s, ai)?.pressure);
+    }
+    for (f, (&y, &s)) in g.faces().iter().zip(&shear).enumerate() {
+        let af = SymTensor((a[f].0 + a[f + 1].0) * 0.5);
+        let p = closure(y, s, &af)?.pressure;
+        inertia_number.push(if p > 0.0 {
+            s.abs() / SQRT_2 * rheo.diameter / (p / rheo.solid_density).sqrt()
+        } else {
+            f64::INFINITY
+        });
+    }
+    Ok(SteadySolution {
+        orientation: a,
+        velocity: v.to_vec(),
+        pressure,
+        shear_rate: shear,
+        inertia_number,
+        top_shear_stress: None,
+        iterations,
+        last_update,
+    })
+}
+
+/// Most secant iterations on the wall stress.
+const MAX_SECANT: usize = 60;
+
+/// A Couette cell at wall speed `U`: secant on `ln τ` for `v(h) = U`.
+fn solve_at_speed(
+    problem: &Layer,
+    mut a: Vec<SymTensor>,
+    speed: f64,
+    options: &NewtonOptions,
+) -> Result<SteadySolution, SteadyError> {
+    // Exact for the isotropic law without slip: uniform rate U/h, D̄_xy = 1/√2, p = P.
+    let rheo = &problem.rheology;
+    let p_top = problem.top_normal_stress();
+    let rate = speed / (SQRT_2 * problem.height());
+    let inertia = rate * rheo.diameter / (p_top / rheo.solid_density).sqrt();
+    let phi = rheo.anisotropy.phi;
+    let mut tau = p_top * rheo.friction.friction(inertia) * phi * FRAC_1_SQRT_2;
+    let mut iterations = 0;
+    let mut previous: Option<(f64, f64)> = None;
+    let mut last_speed = f64::NAN;
+    for _ in 0..MAX_SECANT {
+        let trial = solve_at_stress(problem, a.clone(), tau, options);
+        let log_tau = tau.ln();
+        let next = match trial {
+            Ok(sol) => {
+                iterations += sol.iterations;
+                let top = *sol.velocity.last().expect("nodes");
+                last_speed = top;
+                let miss = (top / speed).ln();
+                if miss.abs() < 1e-11 {
+                    return Ok(SteadySolution { iterations, ..sol });
+                }
+                if problem.physics.orientation {
+                    a.clone_from(&sol.orientation);
+                }
+                let next = match previous {
+                    Some((lt, m)) if m != miss => log_tau - miss * (log_tau - lt) / (miss - m),
+                    // First step: the speed grows about like τ^(1/slope) with a steep law;
+                    // a small step gives the secant its slope.
+                    _ => log_tau - miss.signum() * 1e-3,
+                };
+                previous = Some((log_tau, miss));
+                next
+            }
+            // Below yield somewhere: more stress; runaway: less.
+            Err(SteadyError::Diagnosis(LocatedDiagnosis {
+                diagnosis: ShearDiagnosis::Static { .. },
+                ..
+            })) => log_tau + 0.1,
+            Err(SteadyError::Diagnosis(_)) => log_tau - 0.1,
+            Err(e) => return Err(e),
+        };
+        tau = next.exp();
+    }
+    Err(SteadyError::WallStressNotFound {
+        iterations: MAX_SECANT,
+        speed: last_speed,
+    })
+}
+
+/// Newton on the orientation at face rates `rates`; returns the orientation,
+/// the iterations and the last update.
+fn newton(
+    problem: &Layer,
+    mut a: Vec<SymTensor>,
+    rates: FaceRates,
+    options: &NewtonOptions,
+) -> Result<(Vec<SymTensor>, usize, f64), SteadyError> {
+    let mut system = Assembly::new(problem, rates);
     let mut residual_norm = system
         .assemble(problem, &a)
         .map_err(SteadyError::Diagnosis)?;
@@ -168,7 +376,7 @@ pub fn solve_from(
         }
         last_update = full * t;
         if last_update < options.tolerance {
-            return finish(problem, a, iteration, last_update);
+            return Ok((a, iteration, last_update));
         }
     }
     Err(SteadyError::NotConverged {
@@ -177,20 +385,30 @@ pub fn solve_from(
     })
 }
 
+/// The solution's fields from the converged orientation (the isotropic
+/// orientation stands in when the scene has none: `η = 0` then).
 fn finish(
-    problem: &Incline,
+    problem: &Layer,
     a: Vec<SymTensor>,
+    tau: f64,
     iterations: usize,
     last_update: f64,
 ) -> Result<SteadySolution, SteadyError> {
+    let iso;
+    let a_used = if a.is_empty() {
+        iso = vec![SymTensor::isotropic(); problem.grid().cells() + 1];
+        &iso
+    } else {
+        &a
+    };
     let faces = problem
-        .steady_face_shear(&a)
+        .steady_face_shear(a_used, tau)
         .map_err(SteadyError::Diagnosis)?;
     let shear_rate: Vec<f64> = faces.iter().map(|f| SQRT_2 * f.rate).collect();
-    let bed_stress = problem.steady_shear_stress(0.0);
+    let bed_stress = problem.shear_stress(0.0, tau);
     let velocity = problem.velocity_from_shear(problem.bed_velocity(bed_stress), &shear_rate);
     let pressure = problem
-        .steady_node_pressure(&a)
+        .steady_node_pressure(a_used, tau)
         .map_err(SteadyError::Diagnosis)?;
     Ok(SteadySolution {
         inertia_number: faces.iter().map(|f| f.inertia_number).collect(),
@@ -198,9 +416,33 @@ fn finish(
         velocity,
         pressure,
         shear_rate,
+        top_shear_stress: Some(tau),
         iterations,
         last_update,
     })
+}
+
+/// Where the face rates of the orientation balance come from.
+enum FaceRates {
+    /// The steady inversion at the face orientation, for top shear stress `tau`.
+    Coupled {
+        /// Top shear stress (Pa).
+        tau: f64,
+    },
+    /// Given face shear rates `v'` (1/s) and rates `D' = |v'|/√2`.
+    Fixed {
+        /// `v'` (1/s).
+        shear: Vec<f64>,
+        /// `D'` (1/s).
+        rate: Vec<f64>,
+    },
+}
+
+impl FaceRates {
+    fn fixed(shear: Vec<f64>) -> Self {
+        let rate = shear.iter().map(|s| s.abs() / SQRT_2).collect();
+        FaceRates::Fixed { shear, rate }
+    }
 }
 
 /// Residual and Jacobian storage, reused across iterations.
@@ -212,16 +454,23 @@ struct Assembly {
     rate_gradient: Vec<Sym6>,
     fixed: Vec<Option<SymTensor>>,
     matrix: BlockTridiagonal,
+    /// The top shear stress when the rates follow `A`; `None` when they are fixed.
+    coupled: Option<f64>,
 }
 
 impl Assembly {
-    fn new(problem: &Incline) -> Self {
+    fn new(problem: &Layer, rates: FaceRates) -> Self {
         let n = problem.grid().cells();
+        let (shear, rate, coupled) = match rates {
+            FaceRates::Coupled { tau } => (vec![0.0; n], vec![0.0; n], Some(tau)),
+            FaceRates::Fixed { shear, rate } => (shear, rate, None),
+        };
         Self {
             residual: vec![Sym6::zeros(); n + 1],
             node_jac: vec![NodeJacobian::default(); n + 1],
-            shear: vec![0.0; n],
-            rate: vec![0.0; n],
+            shear,
+            rate,
+            coupled,
             rate_gradient: vec![Sym6::zeros(); n],
             fixed: (0..=n)
                 .map(|i| problem.orientation.fixed_value(i))
@@ -231,12 +480,14 @@ impl Assembly {
     }
 
     /// Residual and Jacobian at `a`; returns the residual's max norm.
-    fn assemble(&mut self, problem: &Incline, a: &[SymTensor]) -> Result<f64, LocatedDiagnosis> {
-        let faces = problem.steady_face_shear(a)?;
-        for (f, s) in faces.iter().enumerate() {
-            self.rate[f] = s.rate;
-            self.shear[f] = SQRT_2 * s.rate;
-            self.rate_gradient[f] = s.rate_gradient;
+    fn assemble(&mut self, problem: &Layer, a: &[SymTensor]) -> Result<f64, LocatedDiagnosis> {
+        if let Some(tau) = self.coupled {
+            let faces = problem.steady_face_shear(a, tau)?;
+            for (f, s) in faces.iter().enumerate() {
+                self.rate[f] = s.rate;
+                self.shear[f] = SQRT_2 * s.rate;
+                self.rate_gradient[f] = s.rate_gradient;
+            }
         }
         problem.orientation.evaluate(
             a,
@@ -257,6 +508,10 @@ impl Assembly {
             let mut diag = nj.diag;
             let mut lower = Jac6::identity() * nj.lower;
             let mut upper = Jac6::identity() * nj.upper;
+            if self.coupled.is_none() {
+                self.matrix.set_row(i, lower, diag, upper);
+                continue;
+            }
             // The face rates depend on A_f = (A_i + A_{i+1})/2: chain rule,
             // with v' = √2 D' at steady state.
             if i > 0 {
@@ -278,7 +533,7 @@ impl Assembly {
 
     /// Residual norm in units of a rate of change of `A` (1/s) per node, so
     /// that fine and coarse cells weigh alike.
-    fn residual_norm(&self, problem: &Incline) -> f64 {
+    fn residual_norm(&self, problem: &Layer) -> f64 {
         let vols = problem.grid().volumes();
         self.residual
             .iter()

@@ -7,7 +7,7 @@
 //! exponents of time against cells.
 
 use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion};
-use model::Incline;
+use model::Layer;
 use rodflow_io::scenario::Scenario;
 use std::hint::black_box;
 use std::ops::ControlFlow;
@@ -19,7 +19,7 @@ use transient::{Snapshot, StepInfo, TransientOptions};
 /// The grids of every benchmark.
 const CELLS: [usize; 3] = [100, 400, 1600];
 
-fn paper(cells: usize) -> (Scenario, Incline) {
+fn paper(cells: usize) -> (Scenario, Layer) {
     let path =
         Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenarios/paper/alpha-0.01_nu-0.05.json");
     let mut scenario = Scenario::from_path(&path).expect("the paper scenario");
@@ -48,7 +48,7 @@ fn options(scenario: &Scenario) -> TransientOptions {
 }
 
 /// The steady state of the problem, packed as the transient's state vector.
-fn steady_state(scenario: &Scenario, problem: &Incline, sys: &System) -> Vec<f64> {
+fn steady_state(scenario: &Scenario, problem: &Layer, sys: &System) -> Vec<f64> {
     let s = steady::solve(problem, &newton(scenario)).expect("steady flow");
     sys.layout().pack(&s.velocity, &s.orientation)
 }

@@ -17,7 +17,7 @@
 //! and the *total error* is `|q(N, r) − q_ref|`.
 
 use crate::quantities::{Quantities, COUNT, NAMES};
-use model::Incline;
+use model::Layer;
 use rodflow_io::scenario::Scenario;
 use serde::Serialize;
 use std::ops::ControlFlow;
@@ -192,7 +192,7 @@ pub fn loglog_slope(points: &[(f64, f64)]) -> f64 {
 }
 
 /// The scenario with its grid set to `cells`.
-pub fn with_cells(scenario: &Scenario, cells: usize) -> Result<Incline, String> {
+pub fn with_cells(scenario: &Scenario, cells: usize) -> Result<Layer, String> {
     let mut s = scenario.clone();
     s.numerics.cells = cells;
     s.incline().map_err(|e| e.to_string())
@@ -284,7 +284,7 @@ impl Observer for Collector {
 /// snapshots delivered (the final state last), the ending, the counters and
 /// whether the budget stopped the run.
 pub fn run_once(
-    problem: &Incline,
+    problem: &Layer,
     options: &TransientOptions,
     budget_s: f64,
 ) -> Result<(Vec<Snapshot>, Ending, transient::RunStats, bool), String> {

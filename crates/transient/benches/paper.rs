@@ -4,14 +4,14 @@
 //!
 //! `cargo bench -p transient --bench paper [-- runs] [--baseline]`
 
-use model::Incline;
+use model::Layer;
 use rodflow_io::scenario::Scenario;
 use std::ops::ControlFlow;
 use std::path::Path;
 use std::time::Duration;
 
 /// The shipped paper scenario `alpha-0.01_nu-0.05` on `cells` cells.
-pub fn paper(cells: usize) -> Incline {
+pub fn paper(cells: usize) -> Layer {
     let path =
         Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenarios/paper/alpha-0.01_nu-0.05.json");
     let mut scenario = Scenario::from_path(&path).expect("shipped scenario");
@@ -21,7 +21,7 @@ pub fn paper(cells: usize) -> Incline {
 
 /// Median wall time and the work counters of `runs` runs with `options`.
 fn measure(
-    problem: &Incline,
+    problem: &Layer,
     options: &transient::TransientOptions,
     runs: usize,
 ) -> (Duration, f64, transient::RunStats, Vec<Duration>) {

@@ -46,14 +46,15 @@
 //! BDF's derivative estimate; once that is below ten times the tolerance, and
 //! every [`MONITOR_EVERY`] steps, from the right-hand side `F(y)` evaluated
 //! at the new state, which alone decides the steady end):
-//! `r = max( max_i |dv_i/dt| / (g sin γ), max_i max_k |dA_i,k/dt| / D'_i )`
+//! `r = max( max_i |dv_i/dt| / a, max_i max_k |dA_i,k/dt| / D'_i )`
 //! with `D'_i ≥ ε` the node rate. `1/D'` is the local relaxation time of the
 //! orientation (its production, randomisation and diffusion are all
 //! proportional to `D'`), so the second term is the change of `A` per unit of
-//! local strain; `g sin γ` is the acceleration of the layer at rest, the
-//! natural scale of `dv/dt`. The run ends with [`Ending::Steady`] when
+//! local strain; `a` = [`model::Layer::acceleration_scale`] is `g sin γ` on
+//! an incline (the acceleration of the layer at rest, the natural scale of
+//! `dv/dt`) and `P/(ρ h)` in a Couette cell. The run ends with [`Ending::Steady`] when
 //! `r < steady_tolerance`. At a steady end the orientation is checked with the
-//! steady solver's diagnosis ([`model::Incline::steady_face_shear`]): a layer
+//! steady solver's diagnosis ([`model::Layer::steady_face_shear`]): a layer
 //! that only creeps at the regularisation's rates (the slope does not beat the
 //! static friction) ends with [`Ending::Diagnosis`].
 //!
@@ -78,7 +79,7 @@ use diffsol::{
     Op, Vector, VectorCommon,
 };
 use equations::Equations;
-use model::{Incline, LocatedDiagnosis};
+use model::{Layer, LocatedDiagnosis};
 use orientation::SymTensor;
 use std::ops::ControlFlow;
 use std::time::{Duration, Instant};
@@ -281,12 +282,14 @@ impl std::fmt::Display for TransientError {
 impl std::error::Error for TransientError {}
 
 /// The rest state of MODEL.md Sec. 6: `v = 0`, `A = I/3` (fixed nodes at
-/// their wall tensor), at time 0; pressures are not filled in.
-pub fn rest_state(problem: &Incline) -> Snapshot {
+/// their wall tensor), at time 0; pressures are not filled in. A velocity
+/// that is not an unknown (a prescribed profile, a moving top wall) has its
+/// given value from the start.
+pub fn rest_state(problem: &Layer) -> Snapshot {
     let n = problem.grid().cells();
     Snapshot {
         time: 0.0,
-        velocity: vec![0.0; n + 1],
+        velocity: system::Layout::new(problem).fixed_velocity,
         pressure: vec![0.0; n + 1],
         orientation: (0..=n)
             .map(|i| {
@@ -378,7 +381,7 @@ pub struct StepState<'a> {
 /// stops the run ([`Ending::Interrupted`]). The final state is returned with
 /// the ending and the work counters.
 pub fn run(
-    problem: &Incline,
+    problem: &Layer,
     initial: Option<Snapshot>,
     options: &TransientOptions,
     observer: &mut dyn Observer,
@@ -467,7 +470,7 @@ fn slice_of(v: &diffsol::FaerVec<f64>) -> &[f64] {
 
 /// What the step loop needs besides the solver.
 struct Driver<'r, 's, 'p> {
-    problem: &'p Incline,
+    problem: &'p Layer,
     options: &'r TransientOptions,
     sys: &'s System<'p>,
     wall: Instant,
@@ -489,14 +492,6 @@ impl Driver<'_, '_, '_> {
             pressure,
             orientation,
         }
-    }
-
-    fn orientation_of(&self, y: &[f64]) -> Vec<SymTensor> {
-        let n = self.problem.grid().cells();
-        let mut v = vec![0.0; n + 1];
-        let mut a = vec![SymTensor::isotropic(); n + 1];
-        self.sys.layout().unpack(y, &mut v, &mut a);
-        a
     }
 
     /// The step loop: see [`run`].
@@ -556,9 +551,7 @@ impl Driver<'_, '_, '_> {
                     // orientation (a static layer creeps in the regularised
                     // band |v'| ~ ε, whose kink the Newton iteration may not
                     // get through).
-                    let diagnosis = sys
-                        .failure()
-                        .or_else(|| problem.steady_face_shear(&self.orientation_of(&y)).err());
+                    let diagnosis = sys.failure().or_else(|| sys.steady_diagnosis(&y));
                     match diagnosis {
                         Some(d) => break (Ending::Diagnosis(d), t),
                         None => return Err(solver_error(t, e)),
@@ -586,8 +579,7 @@ impl Driver<'_, '_, '_> {
                 } else {
                     Monitor {
                         residual: estimate,
-                        surface_velocity: y
-                            [sys.layout().velocity[n].expect("the surface velocity is free")],
+                        surface_velocity: sys.layout().velocity_of(n, &y),
                         max_inertia: 0.0,
                     }
                 };
@@ -629,13 +621,13 @@ impl Driver<'_, '_, '_> {
                 }
             }
             if monitor.residual < options.steady_tolerance {
-                break match problem.steady_face_shear(&self.orientation_of(&y)) {
-                    Ok(_) => (Ending::Steady, t),
-                    Err(d) => (Ending::Diagnosis(d), t),
+                break match sys.steady_diagnosis(&y) {
+                    None => (Ending::Steady, t),
+                    Some(d) => (Ending::Diagnosis(d), t),
                 };
             }
             if monitor.max_inertia > options.runaway_inertia {
-                if let Err(d) = problem.steady_face_shear(&self.orientation_of(&y)) {
+                if let Some(d) = sys.steady_diagnosis(&y) {
                     break (Ending::Diagnosis(d), t);
                 }
             }
@@ -681,11 +673,23 @@ where
     }
 }
 
+/// The steady solver's diagnosis for a snapshot's orientation: `Some` if no
+/// steady flowing state exists for it (see [`system::System::steady_diagnosis`]).
+pub fn steady_diagnosis(
+    problem: &Layer,
+    regularisation: f64,
+    snapshot: &Snapshot,
+) -> Option<LocatedDiagnosis> {
+    let sys = System::new(problem, regularisation);
+    let y = sys.layout().pack(&snapshot.velocity, &snapshot.orientation);
+    sys.steady_diagnosis(&y)
+}
+
 /// The structural Jacobian pattern diffsol detects for `problem` (by pushing
 /// NaN through the Jacobian-vector product at the rest state), as (row,
 /// column) pairs sorted by column then row; compare with
 /// [`system::System::pattern`].
-pub fn detected_pattern(problem: &Incline, regularisation: f64) -> Vec<(usize, usize)> {
+pub fn detected_pattern(problem: &Layer, regularisation: f64) -> Vec<(usize, usize)> {
     let sys = System::new(problem, regularisation);
     let y0 = sys.layout().pack(
         &rest_state(problem).velocity,

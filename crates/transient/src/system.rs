@@ -6,8 +6,23 @@
 //!
 //! Per node `i`, in this order: the velocity `v_i` (m/s), then the six
 //! orientation components `A_i` (`[xx, yy, zz, xy, xz, yz]`). Left out (they
-//! are not unknowns): `v_0` under no slip (`ν_t = 0`, then `v_0 = 0`), and the
-//! orientation of a node with a fixed (Dirichlet, `ν = 0`) wall condition.
+//! are not unknowns): `v_0` under no slip (`ν_t = 0`, then `v_0 = 0`), the
+//! top wall's `v_N` in a Couette cell driven at a speed, and the orientation
+//! of a node with a fixed (Dirichlet, `ν = 0`) wall condition.
+//!
+//! # Only the effects the scene names ([`model::Physics`])
+//!
+//! - **Prescribed velocity**: no velocity unknowns; the face rates are
+//!   computed once, and no rheology is evaluated at all (the stresses are
+//!   not needed).
+//! - **Orientation off**: no orientation unknowns, no orientation balance;
+//!   the (isotropic) rheology sees `A = I/3`, which it does not depend on.
+//! - **Isotropic rheology** (`η = 0`): the stress does not depend on `A`, so
+//!   the velocity rows have no orientation columns in the Jacobian.
+//! - **No diffusion** (`α = 0`): no coupling of `A` between nodes.
+//!
+//! Each part that is off is left out of the loops as a whole, not skipped
+//! node by node.
 //!
 //! # Face quantities (MODEL.md Sec. 6)
 //!
@@ -17,14 +32,16 @@
 //! orientation `A_f = (A_f + A_{f+1})/2`, the pressure from the closure
 //! `p [1 − μ(I) c] = ρ g cos γ (h − y_f)` with `c = φ η D̄_xy (2/3) A_xy` and
 //! `I = |D|_ε d / sqrt(p/ρ_s)` (the *regularised* rate is used in `I`; this
-//! changes the end state at `O(ε²)` only), and the stress
+//! changes the end state at `O(ε²)` only; in a Couette cell the load is
+//! `P + ρ g cos γ (h − y)` with `g = 0`, see [`model::Layer::normal_load`]), and the stress
 //! `σ_xy,f = p μ S(A_f)`, `S = φ D̄_xy [1 + η (A_xx + A_yy)]` (Eq. 3.2).
 //!
 //! # Balances
 //!
 //! Momentum in flux form at a velocity node `i ≥ 1` (MODEL.md Sec. 5):
 //! `ρ vol_i dv_i/dt = σ_{i+1/2} − σ_{i−1/2} + ρ g sin γ vol_i`, with
-//! `σ_{N+1/2} = 0` at the free surface. With slip (`ν_t > 0`) node 0 is an
+//! `σ_{N+1/2} = τ` on top (0 at a free surface; the top wall's shear stress
+//! in a Couette cell driven by a stress, where `g = 0`). With slip (`ν_t > 0`) node 0 is an
 //! unknown too, with the bed traction of the slip law in place of the missing
 //! left face: `ρ vol_0 dv_0/dt = σ_{1/2} − v_0/ν_t + ρ g sin γ vol_0`. Summing
 //! the balances at steady state gives `σ_f = ρ g sin γ (h − y_f)` at every face
@@ -34,7 +51,7 @@
 //! [`orientation::OrientationBalance`]: `dA_i/dt = R_i / vol_i`, with the face
 //! shear `v'_f` and the face rate `D'_f = |D|_ε,f`.
 
-use model::{Incline, LocatedDiagnosis};
+use model::{Layer, LocatedDiagnosis, VelocityField};
 use orientation::{NodeJacobian, Sym6, SymTensor, NCOMP};
 use rheology::{FrictionLaw, ShearDiagnosis};
 use std::cell::RefCell;
@@ -47,6 +64,8 @@ pub const FIELDS_PER_NODE: usize = 1 + NCOMP;
 pub struct Layout {
     /// Index of `v_i` in the state, `None` if `v_i` is prescribed.
     pub velocity: Vec<Option<usize>>,
+    /// The velocity of each node that is not an unknown (m/s; 0 elsewhere).
+    pub fixed_velocity: Vec<f64>,
     /// Index of the first of the six components of `A_i`, `None` if fixed.
     pub orientation: Vec<Option<usize>>,
     /// The fixed orientation of each node, where there is one.
@@ -57,20 +76,40 @@ pub struct Layout {
 
 impl Layout {
     /// The layout of a problem: see the module documentation.
-    pub fn new(problem: &Incline) -> Self {
+    pub fn new(problem: &Layer) -> Self {
         let n = problem.grid().cells();
         let mut velocity = Vec::with_capacity(n + 1);
+        let mut fixed_velocity = vec![0.0; n + 1];
         let mut orientation = Vec::with_capacity(n + 1);
         let mut fixed = Vec::with_capacity(n + 1);
         let mut len = 0;
+        let prescribed = match &problem.physics.velocity {
+            VelocityField::Prescribed(v) => Some(v),
+            VelocityField::Momentum => None,
+        };
         for i in 0..=n {
-            if i > 0 || problem.slip > 0.0 {
-                velocity.push(Some(len));
-                len += 1;
-            } else {
-                velocity.push(None);
+            let top_wall = if i == n { problem.top_speed() } else { None };
+            match (prescribed, top_wall) {
+                (Some(v), _) => {
+                    velocity.push(None);
+                    fixed_velocity[i] = v[i];
+                }
+                (None, Some(u)) => {
+                    velocity.push(None);
+                    fixed_velocity[i] = u;
+                }
+                (None, None) if i > 0 || problem.slip > 0.0 => {
+                    velocity.push(Some(len));
+                    len += 1;
+                }
+                (None, None) => velocity.push(None),
             }
-            let f = problem.orientation.fixed_value(i);
+            // Without orientation, the isotropic A stands in (η = 0: unused).
+            let f = if problem.physics.orientation {
+                problem.orientation.fixed_value(i)
+            } else {
+                Some(SymTensor::isotropic())
+            };
             fixed.push(f);
             if f.is_none() {
                 orientation.push(Some(len));
@@ -81,16 +120,22 @@ impl Layout {
         }
         Self {
             velocity,
+            fixed_velocity,
             orientation,
             fixed,
             len,
         }
     }
 
+    /// The velocity of node `i` (m/s) in state `y`.
+    pub fn velocity_of(&self, i: usize, y: &[f64]) -> f64 {
+        self.velocity[i].map_or(self.fixed_velocity[i], |k| y[k])
+    }
+
     /// Node fields from a state vector (prescribed values filled in).
     pub fn unpack(&self, y: &[f64], v: &mut [f64], a: &mut [SymTensor]) {
         for i in 0..self.velocity.len() {
-            v[i] = self.velocity[i].map_or(0.0, |k| y[k]);
+            v[i] = self.velocity_of(i, y);
             a[i] = match self.orientation[i] {
                 Some(k) => SymTensor(Sym6::from_column_slice(&y[k..k + NCOMP])),
                 None => self.fixed[i].expect("a node is either free or fixed"),
@@ -158,7 +203,8 @@ struct JacCache {
 /// What one evaluation of the right-hand side also reports.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct Monitor {
-    /// Steady measure: `max(|dv/dt|/(g sin γ), |dA/dt|/D'_node)` (dimensionless).
+    /// Steady measure: `max(|dv/dt|/a, |dA/dt|/D'_node)` (dimensionless), with
+    /// `a` the acceleration scale [`model::Layer::acceleration_scale`].
     pub residual: f64,
     /// Velocity of the top node (m/s).
     pub surface_velocity: f64,
@@ -168,12 +214,24 @@ pub struct Monitor {
 
 /// The discretised transient problem.
 pub struct System<'p> {
-    problem: &'p Incline,
+    problem: &'p Layer,
     epsilon: f64,
     layout: Layout,
     face_load: Vec<f64>,
     node_load: Vec<f64>,
+    /// Body force along the layer, `g sin γ` (m/s²).
     g_sin: f64,
+    /// Shear stress on the top face (Pa), where `v_N` is an unknown.
+    top_stress: f64,
+    /// Acceleration scale of the steady measure (m/s²).
+    accel: f64,
+    /// Whether the velocity is solved (else the faces are fixed, set once).
+    momentum: bool,
+    /// Whether the orientation is solved.
+    evolve: bool,
+    /// Whether the stress depends on `A` (the Jacobian's velocity rows have
+    /// orientation columns).
+    feedback: bool,
     work: RefCell<Work>,
     cache: RefCell<JacCache>,
     failure: RefCell<Option<LocatedDiagnosis>>,
@@ -181,7 +239,7 @@ pub struct System<'p> {
 
 impl<'p> System<'p> {
     /// The system of `problem` with the regularisation `ε` (1/s, `> 0`).
-    pub fn new(problem: &'p Incline, epsilon: f64) -> Self {
+    pub fn new(problem: &'p Layer, epsilon: f64) -> Self {
         let g = problem.grid();
         let n = g.cells();
         let work = Work {
@@ -194,7 +252,7 @@ impl<'p> System<'p> {
             node_jac: vec![NodeJacobian::default(); n + 1],
         };
         let layout = Layout::new(problem);
-        Self {
+        let mut sys = Self {
             problem,
             epsilon,
             cache: RefCell::new(JacCache {
@@ -206,10 +264,55 @@ impl<'p> System<'p> {
             layout,
             face_load: g.faces().iter().map(|&y| problem.normal_load(y)).collect(),
             node_load: g.nodes().iter().map(|&y| problem.normal_load(y)).collect(),
-            g_sin: problem.gravity * problem.slope.sin(),
+            g_sin: problem.body_force().0,
+            top_stress: problem.top_shear_stress().unwrap_or(0.0),
+            accel: problem.acceleration_scale(),
+            momentum: problem.solves_momentum(),
+            evolve: problem.physics.orientation,
+            feedback: problem.feedback(),
             work: RefCell::new(work),
             failure: RefCell::new(None),
+        };
+        if !sys.momentum {
+            sys.set_prescribed_faces();
         }
+        sys
+    }
+
+    /// With a prescribed velocity the face kinematics are constant: set them
+    /// once (no stress: the rheology is not solved).
+    fn set_prescribed_faces(&mut self) {
+        let n = self.problem.grid().cells();
+        let v = self.layout.fixed_velocity.clone();
+        let faces: Vec<Face> = (0..n).map(|f| self.kinematics(f, &v)).collect();
+        let w = self.work.get_mut();
+        w.v.copy_from_slice(&v);
+        for (f, face) in faces.iter().enumerate() {
+            w.faces[f] = *face;
+            w.shear[f] = face.shear;
+            w.rate[f] = face.rate;
+        }
+        self.cache.get_mut().faces = faces;
+    }
+
+    /// The face's shear `v'`, regularised rate `|D|_ε` and direction `D̄_xy`.
+    fn kinematics(&self, f: usize, v: &[f64]) -> Face {
+        let width = self.problem.grid().widths()[f];
+        let s = (v[f + 1] - v[f]) / width;
+        let r = (0.5 * s * s + self.epsilon * self.epsilon).sqrt();
+        Face {
+            shear: s,
+            rate: r,
+            dbar: 0.5 * s / r,
+            ..Face::default()
+        }
+    }
+
+    /// The number of structural non-zeros of the Jacobian.
+    pub fn jacobian_nonzeros(&self) -> usize {
+        let mut k = 0;
+        self.visit_jacobian(None, |_, _, _| k += 1);
+        k
     }
 
     /// The state layout.
@@ -248,11 +351,13 @@ impl<'p> System<'p> {
     ) -> Result<Face, ShearDiagnosis> {
         let p = self.problem;
         let rheo = &p.rheology;
-        let width = p.grid().widths()[f];
         let eps2 = self.epsilon * self.epsilon;
-        let s = (v[f + 1] - v[f]) / width;
-        let r = (0.5 * s * s + eps2).sqrt();
-        let dbar = 0.5 * s / r;
+        let Face {
+            shear: s,
+            rate: r,
+            dbar,
+            ..
+        } = self.kinematics(f, v);
         let af = SymTensor((a[f].0 + a[f + 1].0) * 0.5);
         // S and c are linear in D̄_xy: evaluate at unit direction, scale after.
         let (s_unit, ds_unit) = rheo.shear_factor(1.0, &af);
@@ -295,6 +400,9 @@ impl<'p> System<'p> {
     /// Evaluate all faces and the orientation balance at `y` into `w`.
     fn evaluate(&self, y: &[f64], w: &mut Work, derivatives: bool) -> Result<(), LocatedDiagnosis> {
         self.evaluate_faces(y, w, derivatives)?;
+        if !self.evolve {
+            return Ok(());
+        }
         self.problem.orientation.evaluate(
             &w.a,
             &w.shear,
@@ -314,6 +422,10 @@ impl<'p> System<'p> {
     ) -> Result<(), LocatedDiagnosis> {
         let n = self.problem.grid().cells();
         self.layout.unpack(y, &mut w.v, &mut w.a);
+        if !self.momentum {
+            // Fixed faces, set at construction.
+            return Ok(());
+        }
         for f in 0..n {
             let face =
                 self.face(f, &w.v, &w.a, derivatives)
@@ -363,32 +475,45 @@ impl<'p> System<'p> {
                 monitor.max_inertia = monitor.max_inertia.max(f.inertia);
             }
         }
-        #[allow(clippy::needless_range_loop)] // i indexes nodes, faces i−1 and i, and the layout
-        for i in 0..=n {
-            if let Some(k) = self.layout.velocity[i] {
-                let right = if i < n { w.faces[i].stress } else { 0.0 };
-                let left = if i > 0 {
-                    w.faces[i - 1].stress
-                } else {
-                    // Slip law v_0 = ν_t σ_bed: the bed traction (only reached for ν_t > 0).
-                    w.v[0] / p.slip
-                };
-                let dv = (right - left) / (p.bulk_density * vols[i]) + self.g_sin;
-                out[k] = dv;
-                if MONITOR {
-                    monitor.residual = monitor.residual.max(dv.abs() / self.g_sin);
+        if self.momentum {
+            #[allow(clippy::needless_range_loop)]
+            // i indexes nodes, faces i−1 and i, and the layout
+            for i in 0..=n {
+                if let Some(k) = self.layout.velocity[i] {
+                    let right = if i < n {
+                        w.faces[i].stress
+                    } else {
+                        self.top_stress
+                    };
+                    let left = if i > 0 {
+                        w.faces[i - 1].stress
+                    } else {
+                        // Slip law v_0 = ν_t σ_bed: the bed traction (only reached for ν_t > 0).
+                        w.v[0] / p.slip
+                    };
+                    let dv = (right - left) / (p.bulk_density * vols[i]) + self.g_sin;
+                    out[k] = dv;
+                    if MONITOR {
+                        monitor.residual = monitor.residual.max(dv.abs() / self.accel);
+                    }
                 }
             }
-            if let Some(k) = self.layout.orientation[i] {
-                let da = w.residual[i] / vols[i];
-                out[k..k + NCOMP].copy_from_slice(da.as_slice());
-                if MONITOR {
-                    // Relaxation rate of the node: D' (volume-weighted face rates, ≥ ε).
-                    let (wl, wr) = g.node_weights(i);
-                    let rl = if i > 0 { w.rate[i - 1] } else { 0.0 };
-                    let rr = if i < n { w.rate[i] } else { 0.0 };
-                    let node_rate = (wl * rl + wr * rr).max(self.epsilon);
-                    monitor.residual = monitor.residual.max(da.amax() / node_rate);
+        }
+        if self.evolve {
+            #[allow(clippy::needless_range_loop)]
+            // i indexes nodes, faces i−1 and i, and the layout
+            for i in 0..=n {
+                if let Some(k) = self.layout.orientation[i] {
+                    let da = w.residual[i] / vols[i];
+                    out[k..k + NCOMP].copy_from_slice(da.as_slice());
+                    if MONITOR {
+                        // Relaxation rate of the node: D' (volume-weighted face rates, ≥ ε).
+                        let (wl, wr) = g.node_weights(i);
+                        let rl = if i > 0 { w.rate[i - 1] } else { 0.0 };
+                        let rr = if i < n { w.rate[i] } else { 0.0 };
+                        let node_rate = (wl * rl + wr * rr).max(self.epsilon);
+                        monitor.residual = monitor.residual.max(da.amax() / node_rate);
+                    }
                 }
             }
         }
@@ -403,7 +528,7 @@ impl<'p> System<'p> {
         let n = g.cells();
         let lay = &self.layout;
         let eps2 = self.epsilon * self.epsilon;
-        let v = |i: usize| lay.velocity[i].map_or(0.0, |k| y[k]);
+        let v = |i: usize| lay.velocity_of(i, y);
         let rate = |f: usize| {
             let s = (v(f + 1) - v(f)) / g.widths()[f];
             (0.5 * s * s + eps2).sqrt()
@@ -411,7 +536,7 @@ impl<'p> System<'p> {
         let mut r: f64 = 0.0;
         for i in 0..=n {
             if let Some(k) = lay.velocity[i] {
-                r = r.max(dydt[k].abs() / self.g_sin);
+                r = r.max(dydt[k].abs() / self.accel);
             }
             if let Some(k) = lay.orientation[i] {
                 let (wl, wr) = g.node_weights(i);
@@ -484,8 +609,10 @@ impl<'p> System<'p> {
             let face = &cache.faces[f];
             let ds = (dv_next - dv_prev) / widths[f];
             d_shear[f] = ds;
-            d_stress[f] =
-                face.dstress_dshear * ds + face.dstress_da.dot(&((da_prev + da_next) * 0.5));
+            d_stress[f] = face.dstress_dshear * ds;
+            if self.feedback {
+                d_stress[f] += face.dstress_da.dot(&((da_prev + da_next) * 0.5));
+            }
             dv_prev = dv_next;
             da_prev = da_next;
         }
@@ -493,6 +620,7 @@ impl<'p> System<'p> {
         #[allow(clippy::needless_range_loop)] // i indexes nodes, faces i−1 and i, and the layout
         for i in 0..=n {
             if let Some(k) = lay.velocity[i] {
+                // The top stress τ is given: no perturbation.
                 let right = if i < n { d_stress[i] } else { 0.0 };
                 let left = if i > 0 {
                     d_stress[i - 1]
@@ -638,7 +766,7 @@ impl<'p> System<'p> {
                         })
                     };
                     for i in near.clone() {
-                        if let Some(row) = lay.velocity[i] {
+                        if let Some(row) = lay.velocity[i].filter(|_| self.feedback) {
                             emit(row, col, cache.map_or(0.0, |_| vel_row(i, &dsig, 0.0)));
                         }
                         if let Some(row) = lay.orientation[i] {
@@ -690,6 +818,29 @@ impl<'p> System<'p> {
                     })
             })
             .collect()
+    }
+
+    /// The steady solver's diagnosis for the orientation of `y`: `Some` if no
+    /// steady flowing state exists for it (see [`model::Layer::steady_face_shear`]).
+    /// The top shear stress is the given one, or, for a Couette cell driven
+    /// at a speed, the mean face stress of `y` (uniform at steady state).
+    /// `None` with a prescribed velocity, where the rheology is not solved.
+    pub fn steady_diagnosis(&self, y: &[f64]) -> Option<LocatedDiagnosis> {
+        if !self.momentum {
+            return None;
+        }
+        let tau = match self.problem.top_shear_stress() {
+            Some(t) => t,
+            None => match self.face_stress(y) {
+                Ok(s) => s.iter().sum::<f64>() / s.len() as f64,
+                Err(d) => return Some(d),
+            },
+        };
+        let n = self.problem.grid().cells();
+        let mut v = vec![0.0; n + 1];
+        let mut a = vec![SymTensor::isotropic(); n + 1];
+        self.layout.unpack(y, &mut v, &mut a);
+        self.problem.steady_face_shear(&a, tau).err()
     }
 
     /// Face shear stresses (Pa) at `y`.

@@ -4,7 +4,7 @@
 //!
 //! Run with `cargo test --release -p transient`.
 
-use model::Incline;
+use model::Layer;
 use orientation::{GrainShape, Grid, SymTensor, WallCondition};
 use rheology::{Anisotropy, Friction, PowerLaw, ShearRheology};
 use std::ops::ControlFlow;
@@ -14,7 +14,7 @@ use transient::{run, Ending, Snapshot, StepInfo, TransientOptions};
 const D: f64 = 1.9e-3;
 
 /// The paper's case (MODEL.md Sec. 8), built as in `crates/steady/examples/paper.rs`.
-fn incline(abar: f64, nubar: f64, cells: usize, rho: f64, eta: f64, slip: f64) -> Incline {
+fn incline(abar: f64, nubar: f64, cells: usize, rho: f64, eta: f64, slip: f64) -> Layer {
     let h = 100.0 * D;
     let rheology = ShearRheology {
         friction: Friction::Power(PowerLaw {
@@ -26,7 +26,7 @@ fn incline(abar: f64, nubar: f64, cells: usize, rho: f64, eta: f64, slip: f64) -
         diameter: D,
         solid_density: 2500.0,
     };
-    Incline::new(
+    Layer::incline(
         Grid::clustered(h, cells, 0.9).expect("valid grid"),
         30f64.to_radians(),
         9.81,
@@ -42,7 +42,7 @@ fn incline(abar: f64, nubar: f64, cells: usize, rho: f64, eta: f64, slip: f64) -
     )
 }
 
-fn paper(abar: f64, nubar: f64, cells: usize) -> Incline {
+fn paper(abar: f64, nubar: f64, cells: usize) -> Layer {
     incline(abar, nubar, cells, 0.1, -0.9, 0.0)
 }
 
@@ -56,7 +56,7 @@ fn options(rtol: f64, eps: f64) -> TransientOptions {
 }
 
 /// Run to steady state, collecting every snapshot.
-fn run_to_steady(p: &Incline, o: &TransientOptions) -> (Snapshot, Vec<Snapshot>) {
+fn run_to_steady(p: &Layer, o: &TransientOptions) -> (Snapshot, Vec<Snapshot>) {
     let mut history = Vec::new();
     let (fin, ending, stats) = run(p, None, o, &mut |s: &Snapshot, _: &StepInfo| {
         history.push(s.clone());
@@ -69,7 +69,7 @@ fn run_to_steady(p: &Incline, o: &TransientOptions) -> (Snapshot, Vec<Snapshot>)
 
 /// Largest differences to the steady solution: velocity relative to its
 /// maximum, orientation absolute, pressure relative to its maximum.
-fn distance(p: &Incline, fin: &Snapshot) -> (f64, f64, f64) {
+fn distance(p: &Layer, fin: &Snapshot) -> (f64, f64, f64) {
     let st = steady::solve(p, &Default::default()).expect("steady solve");
     let vmax = st.velocity.iter().cloned().fold(0.0, f64::max);
     let pmax = st.pressure.iter().cloned().fold(0.0, f64::max);
@@ -101,7 +101,7 @@ fn distance(p: &Incline, fin: &Snapshot) -> (f64, f64, f64) {
 /// differ also by the node closure (a node rate averaged from the faces
 /// against the steady inversion at the node), an `O(Δ)` difference at the
 /// end nodes, hence the looser bound.
-fn check_against_steady(p: &Incline, rtol: f64, v_tol: f64, a_tol: f64, p_tol: f64) {
+fn check_against_steady(p: &Layer, rtol: f64, v_tol: f64, a_tol: f64, p_tol: f64) {
     let o = options(rtol, 1e-6);
     let (fin, _) = run_to_steady(p, &o);
     let (dv, da, dp) = distance(p, &fin);
@@ -147,7 +147,7 @@ fn isotropic_bagnold_case_reaches_the_steady_solution() {
 fn slip_case_reaches_the_steady_solution() {
     // ν_t chosen so that the bed velocity is a fair share of the surface velocity.
     let p = incline(0.01, 0.05, 100, 0.1, -0.9, 0.0);
-    let nu_t = 0.01 / p.steady_shear_stress(0.0);
+    let nu_t = 0.01 / p.shear_stress(0.0, 0.0);
     check_against_steady(
         &incline(0.01, 0.05, 100, 0.1, -0.9, nu_t),
         1e-6,
@@ -242,7 +242,7 @@ impl Lcg {
 /// A random admissible state: increasing velocities with some faces sheared
 /// at about ε (the regularised region), and tensors `A = (1 − w) I/3 + w n⊗n`
 /// with random unit `n` (all six components non-zero).
-fn random_state(p: &Incline, sys: &System, eps: f64, rng: &mut Lcg) -> Vec<f64> {
+fn random_state(p: &Layer, sys: &System, eps: f64, rng: &mut Lcg) -> Vec<f64> {
     let g = p.grid();
     let n = g.cells();
     let mut v = vec![0.0; n + 1];
@@ -388,7 +388,9 @@ fn resume_from_snapshot_reaches_the_same_state() {
 fn static_layer_ends_with_the_diagnosis() {
     let mut p = paper(0.01, 0.05, 30);
     // μ demanded ≈ tan γ / S, S ≈ 0.3 for these tensors: tan γ = 0.02 is static.
-    p.slope = 0.02f64.atan();
+    if let model::Geometry::Incline { slope, .. } = &mut p.geometry {
+        *slope = 0.02f64.atan();
+    }
     let mut o = options(1e-6, 1e-6);
     o.t_end = 1e6;
     let (_, ending, _) = run(&p, None, &o, &mut |_: &Snapshot, _: &StepInfo| {
