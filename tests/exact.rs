@@ -21,8 +21,8 @@ fn bagnold_scenario_matches_the_exact_profile_with_a_measured_order() {
         (0.0, 1.0, 1.0)
     );
     let (h, g) = (derived.height_m, derived.slope_rad);
-    let load = derived.bulk_density_kg_m3 * derived.gravity_m_s2 * g.cos();
-    let i0 = (2f64.sqrt() * g.tan() - law.mu_s) / law.mu_1;
+    let load = derived.bulk_density_kg_m3 * derived.gravity_m_s2 * g.unwrap().cos();
+    let i0 = (2f64.sqrt() * g.unwrap().tan() - law.mu_s) / law.mu_1;
     let k = (load / derived.rheology.solid_density).sqrt();
     let exact = |y: f64| {
         2.0 / 3.0 * 2f64.sqrt() * i0 * k / derived.rheology.diameter

@@ -75,8 +75,8 @@ fn observed_order(base: &Scenario, cells: [usize; 3]) -> f64 {
 fn thin_boundary_layers_converge_at_second_order_once_resolved() {
     for (alpha_bar, cells) in [(1e-4, [400, 800, 1600]), (1e-5, [800, 1600, 3200])] {
         let mut s = paper();
-        s.orientation.alpha_bar = Some(alpha_bar);
-        s.orientation.nu_bar_s = Some(0.0);
+        s.orientation.as_mut().unwrap().alpha_bar = Some(alpha_bar);
+        s.orientation.as_mut().unwrap().nu_bar_s = Some(0.0);
         s.numerics.cells = cells[0];
         assert_admissible("thin", &try_solve(&s).expect("converges"));
         let p = observed_order(&s, cells);
@@ -93,7 +93,7 @@ fn nearly_zero_flux_wall_puts_the_bed_near_the_bulk() {
     // ν̄ = 10 s with the dense variant (the printed density's bed shear rate,
     // below 0.1 1/s, keeps ν̄ D'(0) small even at ν̄ = 10).
     let mut s = load("paper-dense/alpha-0.01_nu-0.05.json");
-    s.orientation.nu_bar_s = Some(10.0);
+    s.orientation.as_mut().unwrap().nu_bar_s = Some(10.0);
     let solved = try_solve(&s).expect("converges");
     assert_admissible("ν̄ = 10", &solved);
     let (bed, bulk) = (
@@ -111,9 +111,9 @@ fn gentle_slopes_are_diagnosed_static_with_the_height() {
     // Isotropic rheology window: the bulk orientation flows above 1.04° (rodflow check);
     // with ν̄ = 0 the bed takes the flat tensor, which demands μ = tan γ/(0.55/√2).
     let mut s = paper();
-    s.orientation.nu_bar_s = Some(0.0);
+    s.orientation.as_mut().unwrap().nu_bar_s = Some(0.0);
     for (slope, bed_only) in [(1.0, false), (1.7, true)] {
-        s.geometry.slope_deg = slope;
+        s.geometry.slope_deg = Some(slope);
         match try_solve(&s) {
             Err(SteadyError::Diagnosis(d)) => {
                 assert!(
@@ -144,7 +144,7 @@ fn gentle_slopes_are_diagnosed_static_with_the_height() {
 #[test]
 fn steep_slopes_are_diagnosed_as_runaway() {
     let mut s = paper();
-    s.geometry.slope_deg = 80.0;
+    s.geometry.slope_deg = Some(80.0);
     match try_solve(&s) {
         Err(SteadyError::Diagnosis(d)) => {
             assert!(
@@ -161,11 +161,11 @@ fn spheres_stay_isotropic_in_the_bulk_with_theta_undefined_there() {
     let mut s = paper();
     s.grains.lambda = None;
     s.grains.psi = None;
-    s.grains.length_m = Some(s.grains.diameter_m); // r_g = 0: λ = 0, ψ = 0.85
+    s.grains.length_m = s.grains.diameter_m; // r_g = 0: λ = 0, ψ = 0.85
                                                    // A thin layer (ᾱ = 0.001), so that there is a bulk the flat bed does not
                                                    // reach: the bed's anisotropy decays like exp(−y/ℓ), ℓ = sqrt(α/ψ) ≈ 0.034 h,
                                                    // to ~1e-11 above ȳ = 0.8.
-    s.orientation.alpha_bar = Some(0.001);
+    s.orientation.as_mut().unwrap().alpha_bar = Some(0.001);
     let solved = try_solve(&s).expect("converges");
     assert_admissible("spheres", &solved);
     for (y, (a, inv)) in solved
@@ -189,7 +189,7 @@ fn discs_and_needles_converge_with_admissible_orientation() {
         let mut s = load("paper-dense/alpha-0.01_nu-0.05.json");
         s.grains.lambda = None;
         s.grains.psi = None;
-        s.grains.length_m = Some(length_over_diameter * s.grains.diameter_m);
+        s.grains.length_m = Some(length_over_diameter * s.grains.diameter_m.unwrap());
         let solved = try_solve(&s).unwrap_or_else(|e| panic!("l/d = {length_over_diameter}: {e}"));
         assert_admissible(&format!("l/d = {length_over_diameter}"), &solved);
     }
@@ -199,7 +199,7 @@ fn discs_and_needles_converge_with_admissible_orientation() {
 fn other_friction_laws_and_exponents_converge() {
     for law in OTHER_FRICTION_LAWS {
         let mut s = load("paper-dense/alpha-0.01_nu-0.05.json");
-        s.rheology.friction = law;
+        s.rheology.as_mut().unwrap().friction = law;
         let solved = try_solve(&s).unwrap_or_else(|e| panic!("{law:?}: {e}"));
         assert_admissible(&format!("{law:?}"), &solved);
     }
@@ -224,7 +224,7 @@ fn fine_grids_and_the_whole_density_range_converge() {
     );
     for rho in [0.1, 1.0, 10.0, 100.0, 1000.0, 2000.0] {
         let mut s = paper();
-        s.rheology.bulk_density_kg_m3 = rho;
+        s.rheology.as_mut().unwrap().bulk_density_kg_m3 = rho;
         let solved = try_solve(&s).unwrap_or_else(|e| panic!("ρ = {rho}: {e}"));
         assert_admissible(&format!("ρ = {rho}"), &solved);
     }
@@ -242,8 +242,8 @@ fn resolution_threshold_is_where_the_order_reaches_two() {
     let mut needed = 0;
     for nu_bar in [0.0, 0.05] {
         let mut s = paper();
-        s.orientation.alpha_bar = Some(1e-5);
-        s.orientation.nu_bar_s = Some(nu_bar);
+        s.orientation.as_mut().unwrap().alpha_bar = Some(1e-5);
+        s.orientation.as_mut().unwrap().nu_bar_s = Some(nu_bar);
         let solve_on = |n: usize| {
             let mut s = s.clone();
             s.numerics.cells = n;

@@ -218,7 +218,7 @@ fn dirichlet_flat_bed_keeps_the_smallest_eigenvalue_at_zero() {
     // ν̄ = 0: the bed node is held at the flat tensor, whose eigenvalue
     // across the bed is 0 (MODEL.md); every other node must stay ≥ 0.
     let mut s = paper(50);
-    s.orientation.nu_bar_s = Some(0.0);
+    s.orientation.as_mut().unwrap().nu_bar_s = Some(0.0);
     let r = run(&s);
     r.assert_steady_solution("Dirichlet flat bed (ν̄ = 0)");
     assert!(r.watch.lowest_eigenvalue >= -1e-12);
@@ -227,7 +227,7 @@ fn dirichlet_flat_bed_keeps_the_smallest_eigenvalue_at_zero() {
 #[test]
 fn thin_layer_reaches_the_steady_solution_on_a_resolving_grid() {
     let mut s = paper(100);
-    s.orientation.alpha_bar = Some(1e-4);
+    s.orientation.as_mut().unwrap().alpha_bar = Some(1e-4);
     let r = run(&s);
     r.assert_steady_solution("ᾱ = 1e-4, 100 cells");
     let layer = rodflow_io::boundary_layer(
@@ -241,7 +241,7 @@ fn thin_layer_reaches_the_steady_solution_on_a_resolving_grid() {
 #[test]
 fn nearly_zero_flux_wall_puts_the_bed_near_the_bulk() {
     let mut s = dense(50);
-    s.orientation.nu_bar_s = Some(10.0);
+    s.orientation.as_mut().unwrap().nu_bar_s = Some(10.0);
     let r = run(&s);
     r.assert_steady_solution("ν̄ = 10 (dense)");
     let (bed, bulk) = (
@@ -267,8 +267,8 @@ fn gentle_slopes_end_with_the_static_diagnosis() {
         (1.7, "1.7° (bed layer static)"),
     ] {
         let mut s = paper(50);
-        s.orientation.nu_bar_s = Some(0.0);
-        s.geometry.slope_deg = slope;
+        s.orientation.as_mut().unwrap().nu_bar_s = Some(0.0);
+        s.geometry.slope_deg = Some(slope);
         s.transient.t_end_s = 1e9;
         run(&s).assert_diagnosis(label, false);
         // At the default t_end the final orientation already has the diagnosis.
@@ -291,7 +291,7 @@ fn gentle_slopes_end_with_the_static_diagnosis() {
 #[test]
 fn steep_slope_ends_on_the_runaway() {
     let mut s = paper(50);
-    s.geometry.slope_deg = 80.0;
+    s.geometry.slope_deg = Some(80.0);
     run(&s).assert_diagnosis("80° (runaway)", true);
 }
 
@@ -300,8 +300,8 @@ fn spheres_stay_isotropic_in_the_bulk() {
     let mut s = paper(100);
     s.grains.lambda = None;
     s.grains.psi = None;
-    s.grains.length_m = Some(s.grains.diameter_m);
-    s.orientation.alpha_bar = Some(0.001);
+    s.grains.length_m = s.grains.diameter_m;
+    s.orientation.as_mut().unwrap().alpha_bar = Some(0.001);
     let r = run(&s);
     r.assert_steady_solution("spheres (r_g = 0)");
     let h = s.derived().unwrap().height_m;
@@ -323,7 +323,7 @@ fn discs_and_needles_keep_admissible_orientation() {
         let mut s = dense(50);
         s.grains.lambda = None;
         s.grains.psi = None;
-        s.grains.length_m = Some(length_over_diameter * s.grains.diameter_m);
+        s.grains.length_m = Some(length_over_diameter * s.grains.diameter_m.unwrap());
         run(&s).assert_steady_solution(&format!("l/d = {length_over_diameter}"));
     }
 }
@@ -332,7 +332,7 @@ fn discs_and_needles_keep_admissible_orientation() {
 fn other_friction_laws_agree_with_the_steady_solver() {
     for law in OTHER_FRICTION_LAWS {
         let mut s = dense(50);
-        s.rheology.friction = law;
+        s.rheology.as_mut().unwrap().friction = law;
         // β = 0.5 with μ_1 = 1 is steady only at t ≈ 5.6e3 s (surface
         // velocity 1.1e3 m/s): past the default t_end of 2000 s.
         s.transient.t_end_s = 1e5;
@@ -344,7 +344,7 @@ fn other_friction_laws_agree_with_the_steady_solver() {
 fn the_density_range_reaches_the_steady_solution() {
     for rho in [0.1, 2000.0] {
         let mut s = paper(50);
-        s.rheology.bulk_density_kg_m3 = rho;
+        s.rheology.as_mut().unwrap().bulk_density_kg_m3 = rho;
         run(&s).assert_steady_solution(&format!("ρ = {rho} kg/m³"));
     }
 }

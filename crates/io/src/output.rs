@@ -30,9 +30,15 @@ pub fn theta_nan_note() -> String {
 }
 
 /// A steady solution, in plain arrays, as written to `/steady`.
+///
+/// A field a scene does not have is an empty array and its datasets are not
+/// written: no orientation when `physics.orientation` is off; only the
+/// orientation (at a single point, `y = [0]`) for a homogeneous scene.
 #[derive(Clone, Debug, PartialEq)]
 pub struct SteadyProfiles {
-    /// Node heights `y` above the bed (m), from 0 to `h`.
+    /// `incline`, `couette` or `homogeneous` (the `/steady` attribute `geometry`).
+    pub geometry: String,
+    /// Node heights `y` above the bed (m), from 0 to `h`; `[0]` for a homogeneous scene.
     pub heights_m: Vec<f64>,
     /// Velocity `v` at the nodes (m/s).
     pub velocity_m_s: Vec<f64>,
@@ -46,6 +52,9 @@ pub struct SteadyProfiles {
     pub shear_rate_per_s: Vec<f64>,
     /// Inertia number `I` at the faces.
     pub inertia_number: Vec<f64>,
+    /// Shear stress on the top of the layer (Pa), where the momentum balance
+    /// was solved (the `/steady` attribute `top_shear_stress_pa`).
+    pub top_shear_stress_pa: Option<f64>,
     /// Newton iterations taken.
     pub iterations: usize,
     /// Largest Newton update of the last iteration.
@@ -240,6 +249,13 @@ pub(crate) fn root_attributes(
 }
 
 const HEIGHTS: &str = "y";
+/// The `long_name` of `y` (and the `coordinates` attribute of the group) of a
+/// homogeneous scene.
+pub const SINGLE_POINT: &str =
+    "a single material point: a homogeneous scene has no space (y = 0 by convention)";
+/// The `long_name` of the velocity datasets.
+pub const VELOCITY_LONG_NAME: &str =
+    "velocity along x (down-slope on an incline, along the walls in a Couette cell)";
 const FACE_HEIGHTS: &str = "y_face";
 
 impl SteadyProfiles {
@@ -256,12 +272,16 @@ impl SteadyProfiles {
             ("shear_rate_per_s", self.shear_rate_per_s.len()),
             ("inertia_number", self.inertia_number.len()),
         ];
-        if n < 2 {
-            return Err(OutputError::Shape(format!("{n} heights, need at least 2")));
+        let single_point = n == 1 && self.orientation.len() == 1;
+        if n < 2 && !single_point {
+            return Err(OutputError::Shape(format!(
+                "{n} heights, need at least 2 (or a single point with an orientation)"
+            )));
         }
+        // An absent field is an empty array.
         let expect = |arrays: &[(&str, usize)], len: usize| {
             arrays.iter().try_for_each(|&(name, l)| {
-                if l == len {
+                if l == len || l == 0 {
                     Ok(())
                 } else {
                     Err(OutputError::Shape(format!(
@@ -280,7 +300,15 @@ impl SteadyProfiles {
         let group = &file.create_group("steady")?;
         let n = self.heights_m.len();
         let h = self.heights_m[n - 1];
-        number_attr(group, "height_m", h)?;
+        string_attr(group, "geometry", &self.geometry)?;
+        if n > 1 {
+            number_attr(group, "height_m", h)?;
+        } else {
+            string_attr(group, "coordinates", SINGLE_POINT)?;
+        }
+        if let Some(tau) = self.top_shear_stress_pa {
+            number_attr(group, "top_shear_stress_pa", tau)?;
+        }
         number_attr(group, "newton_iterations", self.iterations as u64)?;
         number_attr(group, "newton_last_update", self.last_update)?;
         let node = |name, units, long_name| Quantity {
@@ -296,33 +324,83 @@ impl SteadyProfiles {
             coordinates: FACE_HEIGHTS,
         };
         let y_bar: Vec<f64> = self.heights_m.iter().map(|y| y / h).collect();
+
+        let one = [n];
+        if n == 1 {
+            dataset_with_units(
+                group,
+                &node("y", "m", SINGLE_POINT),
+                &self.heights_m,
+                &one,
+            )?;
+        } else {
+            dataset_with_units(
+                group,
+                &node("y", "m", "height above the bed"),
+                &self.heights_m,
+                &one,
+            )?;
+            dataset_with_units(
+                group,
+                &node("y_bar", "1", "height over layer height, y/h"),
+                &y_bar,
+                &one,
+            )?;
+        }
+        if !self.velocity_m_s.is_empty() {
+            dataset_with_units(
+                group,
+                &node("v", "m/s", VELOCITY_LONG_NAME),
+                &self.velocity_m_s,
+                &one,
+            )?;
+        }
+        if !self.pressure_pa.is_empty() {
+            dataset_with_units(group, &node("p", "Pa", "pressure"), &self.pressure_pa, &one)?;
+        }
+        if !self.orientation.is_empty() {
+            self.write_orientation(group, n)?;
+        }
+        if self.shear_rate_per_s.is_empty() {
+            return Ok(());
+        }
+        let faces = [n - 1];
+        dataset_with_units(
+            group,
+            &face("y_face", "m", "height above the bed of the cell faces"),
+            &self.face_heights_m,
+            &faces,
+        )?;
+        dataset_with_units(
+            group,
+            &face("shear_rate", "1/s", "shear rate dv/dy at the faces"),
+            &self.shear_rate_per_s,
+            &faces,
+        )?;
+        dataset_with_units(
+            group,
+            &face("inertia_number", "1", "inertia number I at the faces"),
+            &self.inertia_number,
+            &faces,
+        )?;
+        Ok(())
+    }
+
+    /// The orientation datasets of `/steady`.
+    fn write_orientation(&self, group: &hdf5::Group, n: usize) -> hdf5::Result<()> {
+        let node = |name, units, long_name| Quantity {
+            name,
+            units,
+            long_name,
+            coordinates: HEIGHTS,
+        };
         let inv: Vec<_> = self.orientation.iter().map(invariants).collect();
         let matrices = row_major_matrices(&self.orientation);
         let theta: Vec<f64> = inv.iter().map(|i| i.theta.to_degrees()).collect();
         let nematic: Vec<f64> = inv.iter().map(|i| i.nematic_order).collect();
         let ordering: Vec<f64> = inv.iter().map(|i| i.ordering).collect();
         let eigen: Vec<f64> = inv.iter().flat_map(|i| i.eigenvalues).collect();
-
         let one = [n];
-        dataset_with_units(
-            group,
-            &node("y", "m", "height above the bed"),
-            &self.heights_m,
-            &one,
-        )?;
-        dataset_with_units(
-            group,
-            &node("y_bar", "1", "height over layer height, y/h"),
-            &y_bar,
-            &one,
-        )?;
-        dataset_with_units(
-            group,
-            &node("v", "m/s", "down-slope velocity"),
-            &self.velocity_m_s,
-            &one,
-        )?;
-        dataset_with_units(group, &node("p", "Pa", "pressure"), &self.pressure_pa, &one)?;
         dataset_with_units(
             group,
             &node("A", "1", "orientation tensor"),
@@ -361,25 +439,6 @@ impl SteadyProfiles {
             &node("eigenvalues", "1", "eigenvalues of A, ascending"),
             &eigen,
             &[n, 3],
-        )?;
-        let faces = [n - 1];
-        dataset_with_units(
-            group,
-            &face("y_face", "m", "height above the bed of the cell faces"),
-            &self.face_heights_m,
-            &faces,
-        )?;
-        dataset_with_units(
-            group,
-            &face("shear_rate", "1/s", "shear rate dv/dy at the faces"),
-            &self.shear_rate_per_s,
-            &faces,
-        )?;
-        dataset_with_units(
-            group,
-            &face("inertia_number", "1", "inertia number I at the faces"),
-            &self.inertia_number,
-            &faces,
         )?;
         Ok(())
     }

@@ -306,7 +306,7 @@ const NODE_SERIES: [NodeSeries; 6] = [
         quantity: Quantity {
             name: "v",
             units: "m/s",
-            long_name: "down-slope velocity",
+            long_name: crate::output::VELOCITY_LONG_NAME,
             coordinates: TIME_Y,
         },
         tail: &[],

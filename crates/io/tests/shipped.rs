@@ -30,10 +30,20 @@ fn check_paper_case(abar: f64, nubar: f64, s: &Scenario, density: f64) {
     let h = 100.0 * 0.0019;
     assert!((d.height_m - h).abs() < 1e-15);
     assert!((d.alpha_m2 - abar * h * h).abs() < 1e-15 * h * h);
-    assert!((d.nu_m_s - nubar * h).abs() < 1e-15);
-    assert!((d.slope_rad.to_degrees() - 30.0).abs() < 1e-12);
+    let flat = orientation::SymTensor::flat_bed();
+    match d.bed {
+        orientation::WallCondition::Jump { nu, wall } => {
+            assert!((nu - nubar * h).abs() < 1e-15);
+            assert_eq!(wall, flat);
+        }
+        orientation::WallCondition::Fixed(wall) => {
+            assert_eq!(nubar, 0.0);
+            assert_eq!(wall, flat);
+        }
+        other => panic!("bed condition {other:?}"),
+    }
+    assert!((d.slope_rad.unwrap().to_degrees() - 30.0).abs() < 1e-12);
     assert_eq!((d.shape.lambda, d.shape.psi), (0.8, 0.25));
-    assert_eq!(d.bed, orientation::SymTensor::flat_bed());
     assert_eq!(d.bulk_density_kg_m3, density);
     assert_eq!(
         (d.rheology.anisotropy.phi, d.rheology.anisotropy.eta),
@@ -86,7 +96,7 @@ fn bagnold_scenario_is_isotropic_power_law() {
     };
     assert_eq!(law.beta, 1.0);
     // A flow exists: μ = √2 tan γ exceeds μ_s.
-    assert!(std::f64::consts::SQRT_2 * d.slope_rad.tan() > law.mu_s);
+    assert!(std::f64::consts::SQRT_2 * d.slope_rad.unwrap().tan() > law.mu_s);
     s.incline().unwrap();
 }
 

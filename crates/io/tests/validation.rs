@@ -127,12 +127,12 @@ fn non_finite_numbers_rejected() {
     parse_error(&text, "orientation.alpha_bar");
     // A program that sets a field to NaN or inf is caught by validation.
     let mut s = parse(&base()).unwrap();
-    s.geometry.slope_deg = f64::NAN;
+    s.geometry.slope_deg = Some(f64::NAN);
     let e = s.incline().unwrap_err();
     assert_eq!(e.field(), Some("geometry.slope_deg"));
     assert!(e.to_string().contains("finite"), "{e}");
     let mut s = parse(&base()).unwrap();
-    s.rheology.eta = f64::INFINITY;
+    s.rheology.as_mut().unwrap().eta = f64::INFINITY;
     assert_eq!(s.validate().unwrap_err().field(), Some("rheology.eta"));
 }
 

@@ -4,8 +4,8 @@
 use crate::{load, Failure};
 use orientation::{invariants, SymTensor};
 use rheology::{ShearDiagnosis, ShearRheology};
-use rodflow_io::scenario::Derived;
-use rodflow_io::Scenario;
+use orientation::WallCondition;
+use rodflow_io::scenario::{Derived, Effects, HomogeneousScene, Scene};
 use std::path::Path;
 
 /// What the steady inversion gives at a slope, for a fixed orientation.
@@ -69,14 +69,31 @@ fn edge(flows: &impl Fn(f64) -> bool, mut outside: f64, mut inside: f64) -> f64 
 pub fn run(path: &Path) -> Result<(), Failure> {
     let scenario = load(path)?;
     let input = |e: rodflow_io::ScenarioError| Failure::Input(format!("{}: {e}", path.display()));
-    let d = scenario.derived().map_err(input)?;
-    let problem = scenario.incline().map_err(input)?;
-    let bulk = steady::bulk_orientation(&problem).map_err(|e| Failure::Other(e.to_string()))?;
+    let scene = scenario.scene().map_err(input)?;
     println!("scenario {} is valid", path.display());
     if let Some(name) = &scenario.name {
         println!("  name: {name}");
     }
-    print_derived(&d, &scenario);
+    let problem = match scene {
+        Scene::Homogeneous(h) => {
+            print_homogeneous(&h);
+            return Ok(());
+        }
+        Scene::Layer(l) => l,
+    };
+    let d = scenario.derived().map_err(input)?;
+    print_derived(&d);
+    let sys = transient::system::System::new(&problem, scenario.transient.regularisation_per_s);
+    println!(
+        "  physics: {}; transient unknowns: {}, Jacobian non-zeros: {}",
+        describe_effects(&d.effects),
+        sys.len(),
+        sys.jacobian_nonzeros()
+    );
+    if !d.effects.orientation {
+        return Ok(());
+    }
+    let bulk = steady::bulk_orientation(&problem).map_err(|e| Failure::Other(e.to_string()))?;
     let inv = invariants(&bulk);
     println!(
         "  bulk orientation (homogeneous equilibrium): theta = {:.4} deg, a_3 = {:.6}, zeta = {:.6}",
@@ -84,16 +101,70 @@ pub fn run(path: &Path) -> Result<(), Failure> {
         inv.nematic_order,
         inv.ordering
     );
-    print_window(&d, scenario.geometry.slope_deg, &bulk);
+    if let Some(slope) = d.slope_rad {
+        print_window(&d, slope.to_degrees(), &bulk);
+    }
     Ok(())
 }
 
-fn print_derived(d: &Derived, scenario: &Scenario) {
+/// The effects in words.
+fn describe_effects(e: &Effects) -> String {
+    let mut parts = vec![if e.orientation {
+        "orientation evolves".to_owned()
+    } else {
+        "no orientation".to_owned()
+    }];
+    if e.orientation {
+        parts.push(match e.wall_condition {
+            Some(w) => format!("diffusion with {w:?} walls"),
+            None => "no diffusion".to_owned(),
+        });
+    }
+    parts.push(match e.stress {
+        Some(s) => format!("{s:?} stress, velocity from momentum"),
+        None => "prescribed velocity".to_owned(),
+    });
+    parts.join(", ").to_lowercase()
+}
+
+fn print_homogeneous(h: &HomogeneousScene) {
+    println!("  homogeneous scene (no space): the orientation law alone");
+    let l = &h.velocity_gradient;
+    for i in 0..3 {
+        println!(
+            "  L[{i}] = [{:e}, {:e}, {:e}] 1/s",
+            l[(i, 0)],
+            l[(i, 1)],
+            l[(i, 2)]
+        );
+    }
+    if let Some(r_g) = h.shape_factor {
+        println!("  r_g = {r_g:.6} (shape factor (l - d)/(l + d))");
+    }
+    println!("  lambda = {:.6}, psi = {:.6}", h.shape.lambda, h.shape.psi);
+    match orientation::homogeneous_equilibrium(l, &h.shape) {
+        Some(a) => {
+            let inv = invariants(&a);
+            println!(
+                "  equilibrium: a_3 = {:.6}, zeta = {:.6}, theta = {:.4} deg",
+                inv.nematic_order,
+                inv.ordering,
+                inv.theta.to_degrees()
+            );
+        }
+        None => println!("  no equilibrium found (e.g. a rotation-dominated flow with psi = 0)"),
+    }
+}
+
+fn print_derived(d: &Derived) {
+    let geometry = match d.slope_rad {
+        Some(slope) => format!("incline, slope = {} deg", slope.to_degrees()),
+        None => "couette".to_owned(),
+    };
     println!(
-        "  h = {:.6e} m ({:.6} grain diameters), slope = {} deg, g = {} m/s^2",
+        "  {geometry}: h = {:.6e} m ({:.6} grain diameters), g = {} m/s^2",
         d.height_m,
-        d.height_m / scenario.grains.diameter_m,
-        scenario.geometry.slope_deg,
+        d.height_m / d.diameter_m,
         d.gravity_m_s2
     );
     if let Some(r_g) = d.shape_factor {
@@ -101,21 +172,36 @@ fn print_derived(d: &Derived, scenario: &Scenario) {
     }
     println!("  lambda = {:.6}, psi = {:.6}", d.shape.lambda, d.shape.psi);
     println!(
-        "  alpha = {:.6e} m^2 (alpha/h^2 = {:.6}), nu = {:.6e} m s (nu/h = {:.6} s)",
+        "  alpha = {:.6e} m^2 (alpha/h^2 = {:.6})",
         d.alpha_m2,
         d.alpha_m2 / (d.height_m * d.height_m),
-        d.nu_m_s,
-        d.nu_m_s / d.height_m
     );
-    let c = &d.bed.0;
-    println!(
-        "  bed tensor A_s: xx = {}, yy = {}, zz = {}, xy = {}, xz = {}, yz = {}",
-        c[0], c[1], c[2], c[3], c[4], c[5]
-    );
+    for (name, wall) in [("bed", &d.bed), ("top", &d.top)] {
+        println!("  {name}: {}", describe_wall(wall, d.height_m));
+    }
+}
+
+fn describe_wall(wall: &WallCondition, h: f64) -> String {
+    let tensor = |a: &SymTensor| {
+        let c = &a.0;
+        format!(
+            "xx = {}, yy = {}, zz = {}, xy = {}, xz = {}, yz = {}",
+            c[0], c[1], c[2], c[3], c[4], c[5]
+        )
+    };
+    match wall {
+        WallCondition::Fixed(a) => format!("A = A_s (Dirichlet), A_s: {}", tensor(a)),
+        WallCondition::Jump { nu, wall } => format!(
+            "jump condition, nu = {nu:.6e} m s (nu/h = {:.6} s), A_s: {}",
+            nu / h,
+            tensor(wall)
+        ),
+        WallCondition::ZeroFlux => "zero orientational flux".to_owned(),
+    }
 }
 
 fn print_window(d: &Derived, slope_deg: f64, bulk: &SymTensor) {
-    let here = regime(&d.rheology, d.slope_rad, bulk);
+    let here = regime(&d.rheology, slope_deg.to_radians(), bulk);
     let verdict = match here {
         Regime::Flowing => "flows",
         Regime::Static => "static (too gentle)",

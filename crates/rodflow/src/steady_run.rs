@@ -1,10 +1,10 @@
 //! `rodflow steady`: solve the steady incline problem and write `/steady`.
 
 use crate::{load, Failure};
-use model::{Layer, LocatedDiagnosis};
+use model::{Geometry, Layer, LocatedDiagnosis};
 use orientation::invariants;
 use rheology::ShearDiagnosis;
-use rodflow_io::scenario::Numerics;
+use rodflow_io::scenario::{HomogeneousScene, Numerics, Scene};
 use rodflow_io::{boundary_layer, write_steady_checked, BoundaryLayer, OutputError};
 use rodflow_io::{Scenario, SteadyProfiles};
 use std::path::{Path, PathBuf};
@@ -19,15 +19,18 @@ pub fn run(
     quiet: bool,
 ) -> Result<(), Failure> {
     let scenario = load(scenario_path)?;
-    let problem = scenario
-        .incline()
+    let scene = scenario
+        .scene()
         .map_err(|e| Failure::Input(format!("{}: {e}", scenario_path.display())))?;
     let out = output_path(scenario_path, output, &scenario);
     if !force && out.exists() {
         // Fail before the solve, not after it.
         return Err(Failure::Other(OutputError::Exists(out).to_string()));
     }
-    let solved = solve(&problem, &scenario.numerics)?;
+    let solved = match &scene {
+        Scene::Layer(problem) => solve(problem, &scenario.numerics)?,
+        Scene::Homogeneous(h) => solve_homogeneous(h)?,
+    };
     write(&out, &scenario, &solved, force)?;
     if let Some(warning) = solved.layer.warning() {
         eprintln!("rodflow: warning: {warning}");
@@ -94,6 +97,51 @@ pub fn solve(problem: &Layer, numerics: &Numerics) -> Result<Solved, Failure> {
     })
 }
 
+/// The equilibrium of a homogeneous scene, `P(A, L) = 0` with `tr A = 1`.
+pub fn solve_homogeneous(scene: &HomogeneousScene) -> Result<Solved, Failure> {
+    let start = Instant::now();
+    let a = orientation::homogeneous_equilibrium(&scene.velocity_gradient, &scene.shape)
+        .ok_or_else(|| {
+            Failure::Diagnosis(
+                "no steady orientation: the homogeneous law has no equilibrium in this velocity \
+                 gradient (e.g. a rotation-dominated flow with psi = 0 tumbles for ever); \
+                 `rodflow run` follows it in time"
+                    .to_owned(),
+            )
+        })?;
+    let solve_ms = start.elapsed().as_secs_f64() * 1e3;
+    let inv = invariants(&a);
+    let profiles = SteadyProfiles {
+        geometry: "homogeneous".to_owned(),
+        heights_m: vec![0.0],
+        velocity_m_s: Vec::new(),
+        pressure_pa: Vec::new(),
+        orientation: vec![a],
+        face_heights_m: Vec::new(),
+        shear_rate_per_s: Vec::new(),
+        inertia_number: Vec::new(),
+        top_shear_stress_pa: None,
+        iterations: 0,
+        last_update: 0.0,
+    };
+    let layer = boundary_layer(&profiles.heights_m, &profiles.orientation);
+    Ok(Solved {
+        profiles,
+        summary: Summary {
+            surface_velocity_m_s: f64::NAN,
+            bulk_theta_deg: inv.theta.to_degrees(),
+            bulk_a3: inv.nematic_order,
+            bulk_zeta: inv.ordering,
+            boundary_layer_thickness_m: f64::NAN,
+            theta_max_deg: inv.theta.to_degrees(),
+            theta_max_height_m: f64::NAN,
+            newton_iterations: 0,
+            solve_ms,
+        },
+        layer,
+    })
+}
+
 /// Write a solved problem of `scenario` to `out` (see `docs/output.md`).
 pub fn write(out: &Path, scenario: &Scenario, solved: &Solved, force: bool) -> Result<(), Failure> {
     write_steady_checked(
@@ -130,6 +178,7 @@ pub(crate) fn output_path(
 fn explain(error: &SteadyError, problem: &Layer, numerics: &Numerics) -> Failure {
     match error {
         SteadyError::Diagnosis(located) => Failure::Diagnosis(diagnosis_sentence(located, problem)),
+        SteadyError::NoShear { .. } => Failure::Diagnosis(format!("no steady orientation: {error}")),
         SteadyError::NotConverged { .. } => Failure::Other(format!(
             "steady solve failed: {error}; raising numerics.max_newton_iterations \
              (now {}) or numerics.cells (now {}) may help",
@@ -142,14 +191,21 @@ fn explain(error: &SteadyError, problem: &Layer, numerics: &Numerics) -> Failure
 /// "no steady flow: at y = … m (y/h = …) <reason>. <hint>"
 pub fn diagnosis_sentence(located: &LocatedDiagnosis, problem: &Layer) -> String {
     let h = problem.height();
-    let hint = match located.diagnosis {
-        ShearDiagnosis::Static { .. } => {
+    let couette = matches!(problem.geometry, Geometry::Couette { .. });
+    let hint = match (located.diagnosis, couette) {
+        (ShearDiagnosis::Static { .. }, false) => {
             "The slope is too gentle for this material to flow; \
              `rodflow check` prints the range of slopes that flow."
         }
-        ShearDiagnosis::Runaway { .. } => {
+        (ShearDiagnosis::Runaway { .. }, false) => {
             "The slope is too steep for a steady flow; \
              `rodflow check` prints the range of slopes that flow."
+        }
+        (ShearDiagnosis::Static { .. }, true) => {
+            "The wall's shear stress is too small for the normal stress: the cell does not shear."
+        }
+        (ShearDiagnosis::Runaway { .. }, true) => {
+            "The wall's shear stress is too large for the normal stress: no steady shear carries it."
         }
     };
     format!(
@@ -176,6 +232,12 @@ pub(crate) fn significant(x: f64) -> String {
 /// The solution in plain arrays for the writer.
 fn profiles(problem: &Layer, s: &SteadySolution) -> SteadyProfiles {
     SteadyProfiles {
+        geometry: match problem.geometry {
+            Geometry::Incline { .. } => "incline",
+            Geometry::Couette { .. } => "couette",
+        }
+        .to_owned(),
+        top_shear_stress_pa: s.top_shear_stress,
         heights_m: problem.grid().nodes().to_vec(),
         velocity_m_s: s.velocity.clone(),
         pressure_pa: s.pressure.clone(),
@@ -190,8 +252,17 @@ fn profiles(problem: &Layer, s: &SteadySolution) -> SteadyProfiles {
 
 /// The summary numbers of a solution.
 fn summarise(problem: &Layer, p: &SteadyProfiles, solve_ms: f64) -> Result<Summary, Failure> {
-    let bulk = steady::bulk_orientation(problem).map_err(|e| Failure::Other(e.to_string()))?;
-    let inv = invariants(&bulk);
+    let inv = if problem.physics.orientation {
+        let bulk = steady::bulk_orientation(problem).map_err(|e| Failure::Other(e.to_string()))?;
+        invariants(&bulk)
+    } else {
+        orientation::Invariants {
+            theta: f64::NAN,
+            nematic_order: f64::NAN,
+            ordering: f64::NAN,
+            eigenvalues: [f64::NAN; 3],
+        }
+    };
     let nodes: Vec<_> = p.orientation.iter().map(invariants).collect();
     let a3: Vec<f64> = nodes.iter().map(|i| i.nematic_order).collect();
     let (theta_max_deg, theta_max_height_m) = nodes

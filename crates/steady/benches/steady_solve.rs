@@ -16,7 +16,7 @@ fn bench(c: &mut Criterion) {
     let variant = |cells: usize, alpha_bar: f64| {
         let mut s = base.clone();
         s.numerics.cells = cells;
-        s.orientation.alpha_bar = Some(alpha_bar);
+        s.orientation.as_mut().unwrap().alpha_bar = Some(alpha_bar);
         s.incline().expect("valid")
     };
     let mut group = c.benchmark_group("steady_solve");

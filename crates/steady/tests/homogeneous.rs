@@ -28,10 +28,10 @@ fn without_diffusion_every_height_takes_the_homogeneous_equilibrium() {
     let path =
         Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenarios/paper/alpha-0.01_nu-0.05.json");
     let mut scenario = Scenario::from_path(&path).expect("shipped scenario");
-    scenario.orientation.alpha_bar = Some(0.0);
+    scenario.orientation.as_mut().unwrap().alpha_bar = Some(0.0);
     scenario.numerics.cells = 100;
     for nu_bar in [0.0, 0.05] {
-        scenario.orientation.nu_bar_s = Some(nu_bar);
+        scenario.orientation.as_mut().unwrap().nu_bar_s = Some(nu_bar);
         let problem = scenario.incline().unwrap();
         let reference = equilibrium_by_time_integration(&problem.orientation.shape);
         let s = steady::solve(&problem, &Default::default()).expect("flows");
