@@ -1,19 +1,22 @@
 //! The orientation tensor `A` of axisymmetric grains and its evolution law,
 //! Eqs. (2.1)–(2.18) of the paper: the production term for any velocity
 //! gradient, the grain shape functions, a non-uniform 1D grid with the
-//! orientational diffusion in flux form and the jump condition at walls, and
-//! the invariants (`θ`, nematic order, ordering) for output.
+//! orientational diffusion in flux form and the jump condition at walls, the
+//! invariants (`θ`, nematic order, ordering) for output, and the
+//! homogeneous scene without space ([`flows`]: Eq. (2.2) for a constant `L`).
 //!
 //! This crate evolves tensor components, never eigenvectors; eigen-data is
 //! computed only for output ([`invariants`]), NaN where it is undefined.
 
 pub mod balance;
+pub mod flows;
 pub mod grid;
 pub mod invariants;
 pub mod production;
 pub mod tensor;
 
 pub use balance::{NodeJacobian, OrientationBalance, WallCondition};
+pub use flows::{HomogeneousFlow, NamedFlow};
 pub use grid::{Grid, GridError};
 pub use invariants::{invariants, ordering, Invariants};
 pub use production::{

@@ -67,9 +67,17 @@
 //! [`Ending::Diagnosis`] if that finds no steady state. A failure of the
 //! pressure closure itself (no positive pressure carries the overburden) that
 //! makes the integrator give up ends the same way, with that diagnosis.
+//!
+//! # The homogeneous scene
+//!
+//! [`homogeneous::run_homogeneous`] integrates the orientation law alone, no
+//! space, Eq. (2.2) `dA/dt = P(A, L)` for a constant velocity gradient
+//! ([`orientation::HomogeneousFlow`]), with the same options, observer,
+//! snapshots, endings and counters.
 
 pub mod block;
 mod equations;
+pub mod homogeneous;
 pub mod system;
 
 use block::BlockTridiagonalLu;
@@ -171,6 +179,20 @@ pub fn default_snapshot_times(t_end: f64) -> Vec<f64> {
         k += 1;
     }
     times.push(t_end);
+    times
+}
+
+/// The snapshot times of a run that starts at `t0`:
+/// [`TransientOptions::snapshot_times`] (or [`default_snapshot_times`]) within
+/// `(t0, t_end]`, ascending.
+fn snapshot_schedule(options: &TransientOptions, t0: f64) -> Vec<f64> {
+    let mut times = if options.snapshot_times.is_empty() {
+        default_snapshot_times(options.t_end)
+    } else {
+        options.snapshot_times.clone()
+    };
+    times.retain(|&t| t > t0 && t <= options.t_end);
+    times.sort_by(f64::total_cmp);
     times
 }
 
@@ -518,13 +540,7 @@ impl Driver<'_, '_, '_> {
             .set_stop_time(options.t_end)
             .map_err(|e| solver_error(t0, e))?;
 
-        let mut times = if options.snapshot_times.is_empty() {
-            default_snapshot_times(options.t_end)
-        } else {
-            options.snapshot_times.clone()
-        };
-        times.retain(|&t| t > t0 && t <= options.t_end);
-        times.sort_by(f64::total_cmp);
+        let times = snapshot_schedule(options, t0);
         let mut next_snapshot = 0;
 
         let mut scratch = vec![0.0; nstates];

@@ -1,0 +1,327 @@
+//! The homogeneous scene (no space): the orientation law alone, Eq. (2.2)
+//! (Eq. (2.6) without diffusion), `dA/dt = P(A, L)` for a constant velocity
+//! gradient `L` ([`orientation::HomogeneousFlow`]), the model of Nadler,
+//! Guillard & Einav (2018). See `docs/homogeneous.md`.
+//!
+//! The six components of `A` are integrated with diffsol's BDF like the
+//! incline ([`crate::run`]), here with a dense [`diffsol::FaerMat`] and
+//! [`diffsol::FaerLU`] and the analytic Jacobian
+//! [`orientation::HomogeneousFlow::jacobian`] written directly into the
+//! matrix (module-private `OdeEquations`).
+
+use crate::{
+    check_options, slice_of, snapshot_schedule, solver_error, stats_of, Ending, Observer, RunStats,
+    Snapshot, StepInfo, StepState, TransientError, TransientOptions, JACOBIAN_EVERY,
+};
+use diffsol::{
+    op::OpStatistics, ConstantOp, FaerContext, FaerLU, FaerMat, FaerVec, Matrix, NonLinearOp,
+    NonLinearOpJacobian, OdeBuilder, OdeEquations, OdeEquationsRef, OdeSolverMethod,
+    OdeSolverStopReason, Op, ParameterisedOp, UnitCallable, Vector,
+};
+use orientation::{invariants, HomogeneousFlow, Sym6, SymTensor, NCOMP};
+use std::cell::RefCell;
+use std::time::Instant;
+
+/// How far an initial tensor may be from admissible (`tr A = 1`, smallest
+/// eigenvalue `≥ 0`, Sec. 2.2) before [`run_homogeneous`] refuses it.
+pub const ADMISSIBILITY_TOL: f64 = 1e-9;
+
+/// Integrate Eq. (2.2), `dA/dt = P(A, L)`, for the constant gradient of
+/// `flow` from `initial = (t0, A0)` (default `(0, I/3)`) until the steady
+/// state, `t_end` or an interrupt by the observer.
+///
+/// - Steady ([`Ending::Steady`]): after every step the exact right-hand side
+///   is evaluated at the new state, and the run ends when
+///   [`HomogeneousFlow::scaled_production`], `max_k |dA_k/dt| /`
+///   [`HomogeneousFlow::relaxation_rate`] (the change of `A` per unit
+///   strain), is below [`TransientOptions::steady_tolerance`]. A flow that
+///   does not relax ([`HomogeneousFlow::relaxes`] false: a pure rotation, or
+///   spheres without randomisation) only turns `A` rigidly; it is never
+///   steady, even from a state that does not move (`I/3`), and runs to
+///   `t_end` ([`Ending::TEnd`]).
+/// - Snapshots: at [`TransientOptions::snapshot_times`] (default
+///   [`crate::default_snapshot_times`]) within `(t0, t_end]`, by the BDF
+///   interpolant, and the final state exactly once, last (the contract of
+///   [`Observer`]); a Break stops the run ([`Ending::Interrupted`]). A
+///   [`Snapshot`] here has empty `velocity` and `pressure` and an
+///   `orientation` of length 1; [`StepInfo::surface_velocity`] is NaN.
+///   An observer that [`Observer::wants_steps`] gets every step too.
+/// - Options are checked as [`crate::run`] checks them (all of `rtol`,
+///   `atol`, `regularisation`, `t_end`, `steady_tolerance`, `runaway_inertia`
+///   finite and `> 0`; `t_end` after `t0`). `regularisation`,
+///   `runaway_inertia` and `linear_solver` are unused: there is no velocity
+///   field to regularise or to run away, and the 6×6 system is factorised by
+///   a dense LU. `max_steps` caps diffsol's steps.
+/// - Bad input is an error, never a panic: a flow that fails
+///   [`HomogeneousFlow::check`] gives [`TransientError::BadOption`], a
+///   non-finite `t0` or an initial tensor that is not finite or not
+///   admissible (within [`ADMISSIBILITY_TOL`]) [`TransientError::BadInitialState`].
+///
+/// [`RunStats`]: `steps`, Newton counters, `rhs_evaluations` (diffsol's),
+/// `monitor_evaluations` (the steady check, one per step),
+/// `jacobian_evaluations` (direct assemblies), `jacobian_products` (none),
+/// `factorisations` (LU setups), `unknowns = 6`, the wall time.
+pub fn run_homogeneous(
+    flow: &HomogeneousFlow,
+    initial: Option<(f64, SymTensor)>,
+    options: &TransientOptions,
+    observer: &mut dyn Observer,
+) -> Result<(Snapshot, Ending, RunStats), TransientError> {
+    let wall = Instant::now();
+    check_options(options)?;
+    flow.check()
+        .map_err(|m| TransientError::BadOption(format!("homogeneous flow: {m}")))?;
+    let (t0, a0) = initial.unwrap_or((0.0, SymTensor::isotropic()));
+    check_initial(t0, &a0)?;
+    if options.t_end <= t0 {
+        return Err(TransientError::BadOption(format!(
+            "t_end = {} s is not after the start {t0} s",
+            options.t_end
+        )));
+    }
+
+    let mut ode = OdeBuilder::<FaerMat<f64>>::new()
+        .t0(t0)
+        .rtol(options.rtol)
+        .atol([options.atol])
+        .build_from_eqn(Equations::new(flow, a0.0))
+        .map_err(|e| solver_error(t0, e))?;
+    ode.ode_options.max_number_timesteps = options.max_steps;
+    ode.ode_options.update_jacobian_after_steps = JACOBIAN_EVERY;
+    ode.ode_options.update_rhs_jacobian_after_steps = JACOBIAN_EVERY;
+    let mut solver = ode.bdf::<FaerLU<f64>>().map_err(|e| solver_error(t0, e))?;
+    solver
+        .set_stop_time(options.t_end)
+        .map_err(|e| solver_error(t0, e))?;
+
+    let times = snapshot_schedule(options, t0);
+    let mut next_snapshot = 0;
+    let mut delivered: Option<f64> = None;
+    let mut monitor_evaluations = 0;
+    let wants_steps = observer.wants_steps();
+    let relaxes = flow.relaxes();
+
+    let (ending, info, a) = loop {
+        let reason = solver
+            .step()
+            .map_err(|e| solver_error(solver.state().t, e))?;
+        let state = solver.state();
+        let (t, h) = (state.t, state.h);
+        let a = tensor_of(slice_of(state.y));
+        monitor_evaluations += 1;
+        let info = StepInfo {
+            time: t,
+            step_size: h,
+            residual: flow.scaled_production(&a),
+            surface_velocity: f64::NAN,
+            steps: solver.get_statistics().number_of_steps,
+        };
+        let mut interrupted = false;
+        while next_snapshot < times.len() && times[next_snapshot] <= t {
+            let ts = times[next_snapshot];
+            next_snapshot += 1;
+            let at = if ts == t {
+                a
+            } else {
+                let ys = solver.interpolate(ts).map_err(|e| solver_error(t, e))?;
+                tensor_of(slice_of(&ys))
+            };
+            delivered = Some(ts);
+            if observer.snapshot(&snapshot_of(ts, at), &info).is_break() {
+                interrupted = true;
+                break;
+            }
+        }
+        if interrupted {
+            break (Ending::Interrupted, info, a);
+        }
+        if wants_steps {
+            let step = StepState {
+                time: t,
+                velocity: &[],
+                orientation: std::slice::from_ref(&a),
+            };
+            if observer.step(&step, &info).is_break() {
+                break (Ending::Interrupted, info, a);
+            }
+        }
+        if relaxes && info.residual < options.steady_tolerance {
+            break (Ending::Steady, info, a);
+        }
+        if reason == OdeSolverStopReason::TstopReached {
+            break (Ending::TEnd, info, a);
+        }
+    };
+    let stats = stats_of(&solver, &ode, monitor_evaluations, NCOMP, wall);
+    let fin = snapshot_of(info.time, a);
+    if delivered != Some(info.time) {
+        // The run is over: a Break here changes nothing.
+        let _ = observer.snapshot(&fin, &info);
+    }
+    Ok((fin, ending, stats))
+}
+
+/// `t0` finite; `A0` finite and admissible: `|tr A − 1|` and the negative
+/// part of the smallest eigenvalue within [`ADMISSIBILITY_TOL`].
+fn check_initial(t0: f64, a: &SymTensor) -> Result<(), TransientError> {
+    let bad = |m: String| Err(TransientError::BadInitialState(m));
+    if !t0.is_finite() {
+        return bad(format!("the start time {t0} s is not finite"));
+    }
+    if a.0.iter().any(|c| !c.is_finite()) {
+        return bad(format!("the initial tensor {:?} is not finite", a.0));
+    }
+    if (a.trace() - 1.0).abs() > ADMISSIBILITY_TOL {
+        return bad(format!("the initial tensor has trace {} ≠ 1", a.trace()));
+    }
+    let smallest = invariants(a).eigenvalues[0];
+    if smallest < -ADMISSIBILITY_TOL {
+        return bad(format!(
+            "the initial tensor has a negative eigenvalue {smallest}"
+        ));
+    }
+    Ok(())
+}
+
+fn tensor_of(y: &[f64]) -> SymTensor {
+    SymTensor(Sym6::from_column_slice(y))
+}
+
+fn snapshot_of(time: f64, a: SymTensor) -> Snapshot {
+    Snapshot {
+        time,
+        velocity: Vec::new(),
+        pressure: Vec::new(),
+        orientation: vec![a],
+    }
+}
+
+/// The matrix type of the integrator: dense, 6×6.
+type Mat = FaerMat<f64>;
+
+/// The equations `dA/dt = P(A, L)`, `A(t0) = A0` as diffsol [`OdeEquations`].
+struct Equations<'f> {
+    flow: &'f HomogeneousFlow,
+    a0: Sym6,
+    ctx: FaerContext,
+    stats: RefCell<OpStatistics>,
+}
+
+impl<'f> Equations<'f> {
+    fn new(flow: &'f HomogeneousFlow, a0: Sym6) -> Self {
+        Self {
+            flow,
+            a0,
+            ctx: FaerContext::default(),
+            stats: RefCell::new(OpStatistics::default()),
+        }
+    }
+}
+
+/// The right-hand side `P(A, L)` with its Jacobian.
+struct Rhs<'a, 'f> {
+    eqn: &'a Equations<'f>,
+}
+
+/// The initial state.
+struct Init<'a, 'f> {
+    eqn: &'a Equations<'f>,
+}
+
+macro_rules! impl_op {
+    ($name:ty, $eqn:ident => $get:expr) => {
+        impl Op for $name {
+            type T = f64;
+            type V = FaerVec<f64>;
+            type M = Mat;
+            type C = FaerContext;
+            fn nstates(&self) -> usize {
+                NCOMP
+            }
+            fn nout(&self) -> usize {
+                NCOMP
+            }
+            fn nparams(&self) -> usize {
+                0
+            }
+            fn context(&self) -> &FaerContext {
+                let $eqn = self;
+                &$get.ctx
+            }
+            fn statistics(&self) -> OpStatistics {
+                let $eqn = self;
+                $get.stats.borrow().clone()
+            }
+        }
+    };
+}
+impl_op!(Equations<'_>, s => s);
+impl_op!(Rhs<'_, '_>, s => s.eqn);
+impl_op!(Init<'_, '_>, s => s.eqn);
+
+impl NonLinearOp for Rhs<'_, '_> {
+    fn call_inplace(&self, x: &FaerVec<f64>, _t: f64, y: &mut FaerVec<f64>) {
+        self.eqn.stats.borrow_mut().increment_call();
+        y.for_each_batch_host([x], |y, [x], _| {
+            y.copy_from_slice(self.eqn.flow.rhs(&tensor_of(x)).as_slice());
+        });
+    }
+}
+
+impl NonLinearOpJacobian for Rhs<'_, '_> {
+    fn jac_mul_inplace(&self, x: &FaerVec<f64>, _t: f64, v: &FaerVec<f64>, y: &mut FaerVec<f64>) {
+        self.eqn.stats.borrow_mut().increment_jac_mul();
+        y.for_each_batch_host([x, v], |y, [x, v], _| {
+            let jv = self.eqn.flow.jacobian(&tensor_of(x)) * Sym6::from_column_slice(v);
+            y.copy_from_slice(jv.as_slice());
+        });
+    }
+
+    /// The analytic `∂P/∂A` written into the dense matrix (one batch lane:
+    /// the driver's context has one).
+    fn jacobian_inplace(&self, x: &FaerVec<f64>, _t: f64, y: &mut Mat) {
+        self.eqn.stats.borrow_mut().increment_matrix();
+        let jac = self.eqn.flow.jacobian(&tensor_of(slice_of(x)));
+        let m = y.inner_mut();
+        for j in 0..NCOMP {
+            for i in 0..NCOMP {
+                m[(i, j)] = jac[(i, j)];
+            }
+        }
+    }
+}
+
+impl ConstantOp for Init<'_, '_> {
+    fn call_inplace(&self, _t: f64, y: &mut FaerVec<f64>) {
+        y.for_each_batch_host([], |y, [], _| y.copy_from_slice(self.eqn.a0.as_slice()));
+    }
+}
+
+type Unit<'a> = ParameterisedOp<'a, UnitCallable<Mat>>;
+
+impl<'a, 'f> OdeEquationsRef<'a> for Equations<'f> {
+    type Mass = Unit<'a>;
+    type Rhs = Rhs<'a, 'f>;
+    type Root = Unit<'a>;
+    type Init = Init<'a, 'f>;
+    type Out = Unit<'a>;
+    type Reset = Unit<'a>;
+}
+
+impl OdeEquations for Equations<'_> {
+    fn rhs(&self) -> <Self as OdeEquationsRef<'_>>::Rhs {
+        Rhs { eqn: self }
+    }
+    fn mass(&self) -> Option<<Self as OdeEquationsRef<'_>>::Mass> {
+        None
+    }
+    fn init(&self) -> <Self as OdeEquationsRef<'_>>::Init {
+        Init { eqn: self }
+    }
+    fn set_params(&mut self, _p: &FaerVec<f64>) {
+        // The equations have no parameters.
+    }
+    fn get_params(&self, _p: &mut FaerVec<f64>) {
+        // The equations have no parameters.
+    }
+}
