@@ -162,9 +162,9 @@ fn spheres_stay_isotropic_in_the_bulk_with_theta_undefined_there() {
     s.grains.lambda = None;
     s.grains.psi = None;
     s.grains.length_m = s.grains.diameter_m; // r_g = 0: λ = 0, ψ = 0.85
-                                                   // A thin layer (ᾱ = 0.001), so that there is a bulk the flat bed does not
-                                                   // reach: the bed's anisotropy decays like exp(−y/ℓ), ℓ = sqrt(α/ψ) ≈ 0.034 h,
-                                                   // to ~1e-11 above ȳ = 0.8.
+                                             // A thin layer (ᾱ = 0.001), so that there is a bulk the flat bed does not
+                                             // reach: the bed's anisotropy decays like exp(−y/ℓ), ℓ = sqrt(α/ψ) ≈ 0.034 h,
+                                             // to ~1e-11 above ȳ = 0.8.
     s.orientation.as_mut().unwrap().alpha_bar = Some(0.001);
     let solved = try_solve(&s).expect("converges");
     assert_admissible("spheres", &solved);

@@ -20,6 +20,6 @@ pub use output::{
 pub use resolution::{boundary_layer, BoundaryLayer};
 pub use scenario::{Scenario, ScenarioError};
 pub use transient_output::{
-    ResumeError, RunStatistics, RunStatus, SnapshotFields, StepRecord, StoredSnapshot,
+    Fields, ResumeError, RunStatistics, RunStatus, SnapshotFields, StepRecord, StoredSnapshot,
     TransientFile,
 };

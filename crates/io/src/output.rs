@@ -327,12 +327,7 @@ impl SteadyProfiles {
 
         let one = [n];
         if n == 1 {
-            dataset_with_units(
-                group,
-                &node("y", "m", SINGLE_POINT),
-                &self.heights_m,
-                &one,
-            )?;
+            dataset_with_units(group, &node("y", "m", SINGLE_POINT), &self.heights_m, &one)?;
         } else {
             dataset_with_units(
                 group,

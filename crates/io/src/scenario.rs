@@ -589,7 +589,11 @@ pub enum Scene {
 fn absent<T: std::fmt::Debug>(field: &str, value: &Option<T>, reason: &str) -> Check<()> {
     match value {
         None => Ok(()),
-        Some(v) => Err(invalid(field, format!("{v:?}"), format!("not used: {reason}"))),
+        Some(v) => Err(invalid(
+            field,
+            format!("{v:?}"),
+            format!("not used: {reason}"),
+        )),
     }
 }
 
@@ -648,7 +652,11 @@ impl Scenario {
             absent("physics.wall_condition", &ph.wall_condition, why)?;
             absent("physics.stress", &ph.stress, why)?;
             if prescribed {
-                return Err(invalid("physics.velocity", format!("{:?}", ph.velocity), why));
+                return Err(invalid(
+                    "physics.velocity",
+                    format!("{:?}", ph.velocity),
+                    why,
+                ));
             }
             return Ok(Effects {
                 orientation: true,
@@ -743,7 +751,11 @@ impl Scenario {
         let slope_rad = match kind {
             GeometryKind::Incline => {
                 let slope = self.geometry.slope_deg.ok_or_else(|| {
-                    invalid("geometry.slope_deg", "missing", "an incline needs its slope, in (0, 90)")
+                    invalid(
+                        "geometry.slope_deg",
+                        "missing",
+                        "an incline needs its slope, in (0, 90)",
+                    )
                 })?;
                 Some(in_open("geometry.slope_deg", slope, 0.0, 90.0)?.to_radians())
             }
@@ -887,15 +899,17 @@ impl Scenario {
                 )?;
                 let drive = match exactly_one(
                     ("geometry.top_wall_speed_m_s", g.top_wall_speed_m_s),
-                    ("geometry.top_wall_shear_stress_pa", g.top_wall_shear_stress_pa),
+                    (
+                        "geometry.top_wall_shear_stress_pa",
+                        g.top_wall_shear_stress_pa,
+                    ),
                 )? {
                     Either::First(u) => {
                         CouetteDrive::Speed(positive("geometry.top_wall_speed_m_s", u)?)
                     }
-                    Either::Second(t) => CouetteDrive::ShearStress(positive(
-                        "geometry.top_wall_shear_stress_pa",
-                        t,
-                    )?),
+                    Either::Second(t) => {
+                        CouetteDrive::ShearStress(positive("geometry.top_wall_shear_stress_pa", t)?)
+                    }
                 };
                 Layer::couette(
                     grid,
@@ -989,7 +1003,11 @@ impl Scenario {
         absent("rheology", &self.rheology, why)?;
         absent("orientation", &self.orientation, why)?;
         if self.velocity != VelocitySpec::default() {
-            return Err(invalid("velocity", format!("{:?}", self.velocity), format!("not used: {why}")));
+            return Err(invalid(
+                "velocity",
+                format!("{:?}", self.velocity),
+                format!("not used: {why}"),
+            ));
         }
         let (shape_factor, shape) = match self.grains.diameter_m {
             Some(d) => self.grains.shape(positive("grains.diameter_m", d)?)?,
@@ -1137,7 +1155,11 @@ fn table_velocity(y: &[f64], v: &[f64], nodes: &[f64], h: f64) -> Check<Vec<f64>
             return Err(invalid(
                 &format!("{fy}[{k}]"),
                 yk,
-                format!("must be > {fy}[{}] = {} (strictly increasing)", k - 1, y[k - 1]),
+                format!(
+                    "must be > {fy}[{}] = {} (strictly increasing)",
+                    k - 1,
+                    y[k - 1]
+                ),
             ));
         }
     }
@@ -1179,14 +1201,30 @@ impl Geometry {
         }
         if kind != GeometryKind::Couette {
             absent("geometry.normal_stress_pa", &self.normal_stress_pa, &why)?;
-            absent("geometry.top_wall_speed_m_s", &self.top_wall_speed_m_s, &why)?;
-            absent("geometry.top_wall_shear_stress_pa", &self.top_wall_shear_stress_pa, &why)?;
+            absent(
+                "geometry.top_wall_speed_m_s",
+                &self.top_wall_speed_m_s,
+                &why,
+            )?;
+            absent(
+                "geometry.top_wall_shear_stress_pa",
+                &self.top_wall_shear_stress_pa,
+                &why,
+            )?;
         }
         if kind != GeometryKind::Homogeneous {
             absent("geometry.flow", &self.flow, &why)?;
             absent("geometry.rate_per_s", &self.rate_per_s, &why)?;
-            absent("geometry.velocity_gradient_per_s", &self.velocity_gradient_per_s, &why)?;
-            absent("geometry.initial_orientation", &self.initial_orientation, &why)?;
+            absent(
+                "geometry.velocity_gradient_per_s",
+                &self.velocity_gradient_per_s,
+                &why,
+            )?;
+            absent(
+                "geometry.initial_orientation",
+                &self.initial_orientation,
+                &why,
+            )?;
         } else {
             absent("geometry.height_m", &self.height_m, &why)?;
             absent("geometry.height_diameters", &self.height_diameters, &why)?;
@@ -1212,7 +1250,7 @@ impl Grains {
             (None, Some(lambda), Some(psi)) => Ok((
                 None,
                 GrainShape {
-                    lambda: in_open("grains.lambda", lambda, -1.0, 1.0)?,
+                    lambda: in_closed("grains.lambda", lambda, -1.0, 1.0)?,
                     psi: non_negative("grains.psi", psi)?,
                 },
             )),

@@ -289,6 +289,49 @@ struct NodeSeries {
     quantity: Quantity<'static>,
     tail: &'static [usize],
     row: fn(&SnapshotFields, &[Invariants]) -> Vec<f64>,
+    /// Which field the series shows: absent fields have no series.
+    field: Field,
+}
+
+/// The node fields of a scene.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum Field {
+    Velocity,
+    Orientation,
+}
+
+/// Which node fields a run has: a scene with the orientation off has no
+/// orientation series (`A`, `theta`, `nematic_order`, `ordering`), a
+/// homogeneous scene (a single point) no velocity and pressure.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Fields {
+    /// `v` and `p` are recorded.
+    pub velocity: bool,
+    /// `A` and its invariants are recorded.
+    pub orientation: bool,
+}
+
+impl Default for Fields {
+    fn default() -> Self {
+        Self {
+            velocity: true,
+            orientation: true,
+        }
+    }
+}
+
+impl Fields {
+    fn has(self, field: Field) -> bool {
+        match field {
+            Field::Velocity => self.velocity,
+            Field::Orientation => self.orientation,
+        }
+    }
+
+    /// The node series this run records.
+    fn series(self) -> impl Iterator<Item = &'static NodeSeries> {
+        NODE_SERIES.iter().filter(move |s| self.has(s.field))
+    }
 }
 
 const TIME: Quantity<'static> = Quantity {
@@ -311,6 +354,7 @@ const NODE_SERIES: [NodeSeries; 6] = [
         },
         tail: &[],
         row: |s, _| s.velocity_m_s.to_vec(),
+        field: Field::Velocity,
     },
     NodeSeries {
         quantity: Quantity {
@@ -321,6 +365,7 @@ const NODE_SERIES: [NodeSeries; 6] = [
         },
         tail: &[],
         row: |s, _| s.pressure_pa.to_vec(),
+        field: Field::Velocity,
     },
     NodeSeries {
         quantity: Quantity {
@@ -331,6 +376,7 @@ const NODE_SERIES: [NodeSeries; 6] = [
         },
         tail: &[3, 3],
         row: |s, _| crate::output::row_major_matrices(s.orientation),
+        field: Field::Orientation,
     },
     NodeSeries {
         quantity: Quantity {
@@ -341,6 +387,7 @@ const NODE_SERIES: [NodeSeries; 6] = [
         },
         tail: &[],
         row: |_, inv| inv.iter().map(|i| i.theta.to_degrees()).collect(),
+        field: Field::Orientation,
     },
     NodeSeries {
         quantity: Quantity {
@@ -351,6 +398,7 @@ const NODE_SERIES: [NodeSeries; 6] = [
         },
         tail: &[],
         row: |_, inv| inv.iter().map(|i| i.nematic_order).collect(),
+        field: Field::Orientation,
     },
     NodeSeries {
         quantity: Quantity {
@@ -361,6 +409,7 @@ const NODE_SERIES: [NodeSeries; 6] = [
         },
         tail: &[],
         row: |_, inv| inv.iter().map(|i| i.ordering).collect(),
+        field: Field::Orientation,
     },
 ];
 
@@ -460,6 +509,7 @@ pub const END_RESERVE_BYTES: u64 = 64 * 1024;
 #[derive(Debug)]
 pub struct TransientFile {
     file: hdf5::File,
+    fields: Fields,
     path: PathBuf,
     nodes: usize,
     snapshots: usize,
@@ -479,9 +529,22 @@ impl TransientFile {
         heights_m: &[f64],
         force: bool,
     ) -> Result<TransientFile, OutputError> {
-        if heights_m.len() < 2 {
+        Self::create_with(path, scenario_json, heights_m, Fields::default(), force)
+    }
+
+    /// [`TransientFile::create`] for a run with the node fields `fields`; a
+    /// single point (`heights_m = [0]`) for a homogeneous scene, without velocity.
+    pub fn create_with(
+        path: &Path,
+        scenario_json: &str,
+        heights_m: &[f64],
+        fields: Fields,
+        force: bool,
+    ) -> Result<TransientFile, OutputError> {
+        let single_point = heights_m.len() == 1 && !fields.velocity && fields.orientation;
+        if heights_m.len() < 2 && !single_point {
             return Err(OutputError::Shape(format!(
-                "{} heights, need at least 2",
+                "{} heights, need at least 2 (or one point with only the orientation)",
                 heights_m.len()
             )));
         }
@@ -512,11 +575,12 @@ impl TransientFile {
                 hdf5_error(e)
             }
         })?;
-        create_layout(&file, scenario_json, heights_m)
+        create_layout(&file, scenario_json, heights_m, fields)
             .and_then(|()| file.flush())
             .map_err(hdf5_error)?;
         let mut created = TransientFile {
             file,
+            fields,
             path: path.to_owned(),
             nodes: heights_m.len(),
             snapshots: 0,
@@ -548,6 +612,17 @@ impl TransientFile {
         scenario_json: &str,
         heights_m: &[f64],
     ) -> Result<(TransientFile, Option<StoredSnapshot>), ResumeError> {
+        Self::resume_with(path, scenario_json, heights_m, Fields::default())
+    }
+
+    /// [`TransientFile::resume`] for a run with the node fields `fields`
+    /// (absent fields come back as empty arrays).
+    pub fn resume_with(
+        path: &Path,
+        scenario_json: &str,
+        heights_m: &[f64],
+        fields: Fields,
+    ) -> Result<(TransientFile, Option<StoredSnapshot>), ResumeError> {
         if !path.exists() {
             return Err(ResumeError::Missing(path.to_owned()));
         }
@@ -578,11 +653,14 @@ impl TransientFile {
                 status,
             });
         }
-        let layout = Layout::read(&group, heights_m).map_err(not_transient)?;
-        let last = layout.last_snapshot(&group).map_err(not_transient)?;
+        let layout = Layout::read(&group, heights_m, fields).map_err(not_transient)?;
+        let last = layout
+            .last_snapshot(&group, fields)
+            .map_err(not_transient)?;
 
         let mut transient = TransientFile {
             file,
+            fields,
             path: path.to_owned(),
             nodes: heights_m.len(),
             snapshots: layout.snapshots,
@@ -612,12 +690,13 @@ impl TransientFile {
     pub fn append_snapshot(&mut self, s: &SnapshotFields) -> Result<(), OutputError> {
         self.check_room()?;
         let n = self.nodes;
-        for (name, len) in [
-            ("velocity", s.velocity_m_s.len()),
-            ("pressure", s.pressure_pa.len()),
-            ("orientation", s.orientation.len()),
+        let f = self.fields;
+        for (name, len, present) in [
+            ("velocity", s.velocity_m_s.len(), f.velocity),
+            ("pressure", s.pressure_pa.len(), f.velocity),
+            ("orientation", s.orientation.len(), f.orientation),
         ] {
-            if len != n {
+            if len != if present { n } else { 0 } {
                 return Err(OutputError::Shape(format!(
                     "snapshot {name} has {len} entries, expected {n}"
                 )));
@@ -627,7 +706,7 @@ impl TransientFile {
         let k = self.snapshots;
         let result = (|| {
             let group = self.file.group(TRANSIENT_GROUP)?;
-            for series in &NODE_SERIES {
+            for series in f.series() {
                 let ds = group.dataset(series.quantity.name)?;
                 let tail: Vec<usize> = std::iter::once(n)
                     .chain(series.tail.iter().copied())
@@ -819,7 +898,7 @@ impl TransientFile {
     ) -> Result<(), OutputError> {
         let result = (|| {
             for name in
-                std::iter::once(TIME.name).chain(NODE_SERIES.iter().map(|s| s.quantity.name))
+                std::iter::once(TIME.name).chain(self.fields.series().map(|s| s.quantity.name))
             {
                 let ds = group.dataset(name)?;
                 let mut shape = ds.shape();
@@ -866,33 +945,48 @@ impl Drop for TransientFile {
 }
 
 /// The root attributes and the empty `/transient` group.
-fn create_layout(file: &hdf5::File, scenario_json: &str, heights_m: &[f64]) -> hdf5::Result<()> {
+fn create_layout(
+    file: &hdf5::File,
+    scenario_json: &str,
+    heights_m: &[f64],
+    fields: Fields,
+) -> hdf5::Result<()> {
     root_attributes(file, scenario_json, RunStatus::Running.name())?;
     let n = heights_m.len();
     let h = heights_m[n - 1];
     let group = file.create_group(TRANSIENT_GROUP)?;
-    number_attr(&group, "height_m", h)?;
     let node = |name, units, long_name| Quantity {
         name,
         units,
         long_name,
         coordinates: "y",
     };
-    dataset_with_units(
-        &group,
-        &node("y", "m", "height above the bed"),
-        heights_m,
-        &[n],
-    )?;
-    let y_bar: Vec<f64> = heights_m.iter().map(|y| y / h).collect();
-    dataset_with_units(
-        &group,
-        &node("y_bar", "1", "height over layer height, y/h"),
-        &y_bar,
-        &[n],
-    )?;
+    if n == 1 {
+        string_attr(&group, "coordinates", crate::output::SINGLE_POINT)?;
+        dataset_with_units(
+            &group,
+            &node("y", "m", crate::output::SINGLE_POINT),
+            heights_m,
+            &[n],
+        )?;
+    } else {
+        number_attr(&group, "height_m", h)?;
+        dataset_with_units(
+            &group,
+            &node("y", "m", "height above the bed"),
+            heights_m,
+            &[n],
+        )?;
+        let y_bar: Vec<f64> = heights_m.iter().map(|y| y / h).collect();
+        dataset_with_units(
+            &group,
+            &node("y_bar", "1", "height over layer height, y/h"),
+            &y_bar,
+            &[n],
+        )?;
+    }
     extendable(&group, &TIME, &[], 1)?;
-    for series in &NODE_SERIES {
+    for series in fields.series() {
         let tail: Vec<usize> = std::iter::once(n)
             .chain(series.tail.iter().copied())
             .collect();
@@ -967,7 +1061,7 @@ struct Layout {
 }
 
 impl Layout {
-    fn read(group: &Group, heights_m: &[f64]) -> Result<Layout, String> {
+    fn read(group: &Group, heights_m: &[f64], fields: Fields) -> Result<Layout, String> {
         let n = heights_m.len();
         let dataset = |g: &Group, name: &str| {
             g.dataset(name)
@@ -989,7 +1083,7 @@ impl Layout {
         }
         let mut snapshots = usize::MAX;
         let series = std::iter::once((TIME.name, &[][..]))
-            .chain(NODE_SERIES.iter().map(|s| (s.quantity.name, s.tail)));
+            .chain(fields.series().map(|s| (s.quantity.name, s.tail)));
         for (name, tail) in series {
             let shape = dataset(group, name)?.shape();
             let expected: Vec<usize> = if name == TIME.name {
@@ -1022,7 +1116,11 @@ impl Layout {
     }
 
     /// The last complete snapshot, checked for finite values.
-    fn last_snapshot(&self, group: &Group) -> Result<Option<StoredSnapshot>, String> {
+    fn last_snapshot(
+        &self,
+        group: &Group,
+        fields: Fields,
+    ) -> Result<Option<StoredSnapshot>, String> {
         let Some(k) = self.snapshots.checked_sub(1) else {
             return Ok(None);
         };
@@ -1033,9 +1131,10 @@ impl Layout {
                 .map_err(|e| format!("cannot read snapshot {k} of {}/{name}: {e}", group.name()))
         };
         let time_s = row(TIME.name)?[0];
-        let velocity_m_s = row("v")?;
-        let pressure_pa = row("p")?;
-        let matrices = row("A")?;
+        let optional = |present: bool, name: &str| if present { row(name) } else { Ok(Vec::new()) };
+        let velocity_m_s = optional(fields.velocity, "v")?;
+        let pressure_pa = optional(fields.velocity, "p")?;
+        let matrices = optional(fields.orientation, "A")?;
         let orientation: Vec<SymTensor> = matrices
             .chunks_exact(9)
             .map(|m| SymTensor::from_matrix(&nalgebra::Matrix3::from_row_slice(m)))

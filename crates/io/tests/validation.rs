@@ -191,7 +191,7 @@ fn grain_lengths_positive_discs_allowed() {
 
 #[test]
 fn shape_coefficients_in_range_and_one_form() {
-    for bad in [1.0, -1.0, 1.5] {
+    for bad in [1.000001, -1.000001, 1.5] {
         rejects("/grains/lambda", json!(bad), "grains.lambda");
     }
     rejects("/grains/psi", json!(-0.1), "grains.psi");
@@ -444,8 +444,9 @@ fn malformed_unknown_missing_and_mistyped() {
         &edited("/rheology/friction/law", Some(json!("linear"))).to_string(),
         "rheology.friction.law",
     );
-    let msg = parse_error(&edited("/geometry/slope_deg", None).to_string(), "geometry");
-    assert!(msg.contains("missing field `slope_deg`"), "{msg}");
+    // An incline without its slope: named as missing, with the range.
+    let msg = invalid(&edited("/geometry/slope_deg", None), "geometry.slope_deg");
+    assert!(msg.contains("missing") && msg.contains("(0, 90)"), "{msg}");
     parse_error(
         &edited("/geometry/slope_deg", Some(json!("30"))).to_string(),
         "geometry.slope_deg",
@@ -497,4 +498,90 @@ fn incline_resolves_si_units() {
     );
     let s = parse(&edited("/gravity_m_s2", None)).unwrap();
     assert_eq!(s.gravity_m_s2, model::STANDARD_GRAVITY);
+}
+
+/// The physics section refuses combinations that do not fit together, with
+/// the field and the reason.
+#[test]
+fn inconsistent_physics_is_refused_with_the_reason() {
+    let with = |path: &str, value: serde_json::Value| edited(path, Some(value));
+    // A wall condition without diffusion.
+    let mut v = with(
+        "/physics",
+        json!({"diffusion": false, "wall_condition": "jump"}),
+    );
+    let e = parse(&v).unwrap_err();
+    assert_eq!(e.field(), Some("physics.wall_condition"));
+    assert!(
+        e.to_string().contains("needs orientational diffusion"),
+        "{e}"
+    );
+    // Feedback on the stress without the orientation.
+    v = with(
+        "/physics",
+        json!({"orientation": false, "stress": "anisotropic"}),
+    );
+    v.as_object_mut().unwrap().remove("orientation");
+    let e = parse(&v).unwrap_err();
+    assert_eq!(e.field(), Some("physics.stress"));
+    // Nothing left to solve.
+    v = with(
+        "/physics",
+        json!({"orientation": false, "velocity": {"from": "bagnold"}}),
+    );
+    v.as_object_mut().unwrap().remove("orientation");
+    assert_eq!(parse(&v).unwrap_err().field(), Some("physics.velocity"));
+    // The orientation section with the orientation off.
+    v = with("/physics", json!({"orientation": false}));
+    let e = parse(&v).unwrap_err();
+    assert_eq!(e.field(), Some("orientation"));
+    // Diffusion off: alpha is not used, so it must not be given.
+    v = with("/physics", json!({"diffusion": false}));
+    assert_eq!(
+        parse(&v).unwrap_err().field(),
+        Some("orientation.alpha_bar")
+    );
+    // A Dirichlet wall takes no nu.
+    v = with("/physics", json!({"wall_condition": "dirichlet"}));
+    assert_eq!(parse(&v).unwrap_err().field(), Some("orientation.nu_bar_s"));
+    // A stress with a prescribed velocity is not computed.
+    v = with(
+        "/physics",
+        json!({"stress": "isotropic", "velocity": {"from": "uniform_shear", "shear_rate_per_s": 1}}),
+    );
+    assert_eq!(parse(&v).unwrap_err().field(), Some("physics.stress"));
+    // A table must cover the layer.
+    v = with(
+        "/physics",
+        json!({"velocity": {"from": "table", "y_m": [0, 0.1], "v_m_s": [0, 1]}}),
+    );
+    let e = parse(&v).unwrap_err();
+    assert_eq!(e.field(), Some("physics.velocity.y_m"));
+    assert!(e.to_string().contains("cover the layer"), "{e}");
+    // An incline has no top wall; a Couette cell needs one, and no slope.
+    v = with(
+        "/orientation/top_wall",
+        json!({"nu_bar_s": 0.02, "tensor": "flat"}),
+    );
+    assert_eq!(parse(&v).unwrap_err().field(), Some("orientation.top_wall"));
+    v = with("/geometry/kind", json!("couette"));
+    assert_eq!(parse(&v).unwrap_err().field(), Some("geometry.slope_deg"));
+    // A homogeneous scene has no rheology.
+    v = with(
+        "/geometry",
+        json!({"kind": "homogeneous", "flow": "simple_shear", "rate_per_s": 1}),
+    );
+    v.as_object_mut().unwrap().remove("orientation");
+    assert_eq!(parse(&v).unwrap_err().field(), Some("rheology"));
+    // A velocity gradient must be traceless.
+    v = with(
+        "/geometry",
+        json!({"kind": "homogeneous", "velocity_gradient_per_s": [[1, 0, 0], [0, 0, 0], [0, 0, 0]]}),
+    );
+    for k in ["orientation", "rheology", "velocity"] {
+        v.as_object_mut().unwrap().remove(k);
+    }
+    let e = parse(&v).unwrap_err();
+    assert_eq!(e.field(), Some("geometry.velocity_gradient_per_s"));
+    assert!(e.to_string().contains("traceless"), "{e}");
 }

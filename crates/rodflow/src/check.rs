@@ -2,9 +2,9 @@
 //! the bulk orientation and the window of slopes where a steady flow exists.
 
 use crate::{load, Failure};
+use orientation::WallCondition;
 use orientation::{invariants, SymTensor};
 use rheology::{ShearDiagnosis, ShearRheology};
-use orientation::WallCondition;
 use rodflow_io::scenario::{Derived, Effects, HomogeneousScene, Scene};
 use std::path::Path;
 
@@ -102,7 +102,7 @@ pub fn run(path: &Path) -> Result<(), Failure> {
         inv.ordering
     );
     if let Some(slope) = d.slope_rad {
-        print_window(&d, slope.to_degrees(), &bulk);
+        print_window(&d, (slope.to_degrees() * 1e9).round() / 1e9, &bulk);
     }
     Ok(())
 }
@@ -142,23 +142,20 @@ fn print_homogeneous(h: &HomogeneousScene) {
         println!("  r_g = {r_g:.6} (shape factor (l - d)/(l + d))");
     }
     println!("  lambda = {:.6}, psi = {:.6}", h.shape.lambda, h.shape.psi);
-    match orientation::homogeneous_equilibrium(l, &h.shape) {
-        Some(a) => {
-            let inv = invariants(&a);
-            println!(
-                "  equilibrium: a_3 = {:.6}, zeta = {:.6}, theta = {:.4} deg",
-                inv.nematic_order,
-                inv.ordering,
-                inv.theta.to_degrees()
-            );
-        }
-        None => println!("  no equilibrium found (e.g. a rotation-dominated flow with psi = 0)"),
-    }
+    let inv = invariants(&h.initial_orientation);
+    println!(
+        "  initial orientation: a_3 = {:.6}, zeta = {:.6}; `rodflow steady` integrates to the \
+         equilibrium, `rodflow run` records the history",
+        inv.nematic_order, inv.ordering
+    );
 }
 
 fn print_derived(d: &Derived) {
     let geometry = match d.slope_rad {
-        Some(slope) => format!("incline, slope = {} deg", slope.to_degrees()),
+        Some(slope) => format!(
+            "incline, slope = {} deg",
+            (slope.to_degrees() * 1e9).round() / 1e9
+        ),
         None => "couette".to_owned(),
     };
     println!(

@@ -12,10 +12,11 @@ use crate::steady_run::{self, diagnosis_sentence, significant};
 use crate::{load, Failure};
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use model::Layer;
-use orientation::invariants;
+use orientation::{invariants, HomogeneousFlow, SymTensor};
 use rheology::ShearDiagnosis;
-use rodflow_io::boundary_layer;
+use rodflow_io::scenario::Scene;
 use rodflow_io::transient_output::orientation_measures;
+use rodflow_io::Fields;
 use rodflow_io::{
     ResumeError, RunStatistics, RunStatus, Scenario, SnapshotFields, StepRecord, TransientFile,
 };
@@ -25,6 +26,7 @@ use std::process::ExitCode;
 use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
 use std::sync::Arc;
 use std::time::{Duration, Instant};
+use transient::homogeneous::run_homogeneous;
 use transient::{
     Ending, RunStats, Snapshot, StepInfo, StepState, TransientError, TransientOptions,
 };
@@ -66,27 +68,46 @@ pub struct Args {
 /// after a signal, which is reported on stderr), else the failure.
 pub fn run(args: Args) -> Result<ExitCode, Failure> {
     let scenario = load(&args.scenario)?;
-    let problem = scenario
-        .incline()
-        .map_err(|e| Failure::Input(format!("{}: {e}", args.scenario.display())))?;
+    let input = |e: String| Failure::Input(format!("{}: {e}", args.scenario.display()));
+    let scene = scenario.scene().map_err(|e| input(e.to_string()))?;
     let stop_after = stop_after_snapshots()?;
-    let heights = problem.grid().nodes().to_vec();
+    let (heights, fields) = match &scene {
+        Scene::Layer(p) => (
+            p.grid().nodes().to_vec(),
+            Fields {
+                velocity: true,
+                orientation: p.physics.orientation,
+            },
+        ),
+        Scene::Homogeneous(_) => (
+            vec![0.0],
+            Fields {
+                velocity: false,
+                orientation: true,
+            },
+        ),
+    };
     let json = scenario.to_json();
     let (mut file, initial) = match &args.resume {
         Some(path) => {
-            let (file, last) =
-                TransientFile::resume(path, &json, &heights).map_err(resume_failure)?;
+            let (file, last) = TransientFile::resume_with(path, &json, &heights, fields)
+                .map_err(resume_failure)?;
             let initial = last.map(|s| Snapshot {
                 time: s.time_s,
                 velocity: s.velocity_m_s,
                 pressure: s.pressure_pa,
-                orientation: s.orientation,
+                // Without the orientation, the isotropic A the driver ignores.
+                orientation: if fields.orientation {
+                    s.orientation
+                } else {
+                    vec![SymTensor::isotropic(); heights.len()]
+                },
             });
             (file, initial)
         }
         None => {
             let out = steady_run::output_path(&args.scenario, args.output.clone(), &scenario);
-            let file = TransientFile::create(&out, &json, &heights, args.force)
+            let file = TransientFile::create_with(&out, &json, &heights, fields, args.force)
                 .map_err(|e| Failure::Other(e.to_string()))?;
             (file, None)
         }
@@ -96,6 +117,7 @@ pub fn run(args: Args) -> Result<ExitCode, Failure> {
     let options = options(&scenario);
     let mut recorder = Recorder {
         file: &mut file,
+        fields,
         heights: &heights,
         stop: &stop,
         stop_after,
@@ -103,7 +125,15 @@ pub fn run(args: Args) -> Result<ExitCode, Failure> {
         error: None,
         progress: Progress::new(args.quiet, t_start, options.t_end),
     };
-    let result = transient::run(&problem, initial, &options, &mut recorder);
+    let result = match &scene {
+        Scene::Layer(problem) => transient::run(problem, initial, &options, &mut recorder),
+        Scene::Homogeneous(h) => {
+            let flow = HomogeneousFlow::new(h.velocity_gradient, h.shape).map_err(input)?;
+            let start =
+                initial.map_or((0.0, h.initial_orientation), |s| (s.time, s.orientation[0]));
+            run_homogeneous(&flow, Some(start), &options, &mut recorder)
+        }
+    };
     recorder.progress.finish();
     let write_error = recorder.error.take();
     let outcome = match (result, write_error) {
@@ -121,8 +151,12 @@ pub fn run(args: Args) -> Result<ExitCode, Failure> {
             return Err(failure);
         }
     };
+    let problem = match &scene {
+        Scene::Layer(p) => Some(p),
+        Scene::Homogeneous(_) => None,
+    };
     let result = finish(
-        &mut file, &problem, &scenario, &args, &fin, &ending, &stats, &stop,
+        &mut file, problem, &scenario, &args, &fin, &ending, &stats, &stop,
     );
     let closed = file.close().map_err(|e| Failure::Other(e.to_string()));
     result.and_then(|code| closed.map(|()| code))
@@ -133,7 +167,7 @@ pub fn run(args: Args) -> Result<ExitCode, Failure> {
 #[allow(clippy::too_many_arguments)]
 fn finish(
     file: &mut TransientFile,
-    problem: &Layer,
+    problem: Option<&Layer>,
     scenario: &Scenario,
     args: &Args,
     fin: &Snapshot,
@@ -153,8 +187,8 @@ fn finish(
     // time 1/ε, far past a usual t_end (tests/hard_cases_transient.rs): at
     // t_end, a layer that the steady diagnosis finds static for the final
     // orientation is reported as that diagnosis, not as a result.
-    let ending = &match ending {
-        Ending::TEnd => {
+    let ending = &match (ending, problem) {
+        (Ending::TEnd, Some(problem)) => {
             match transient::steady_diagnosis(problem, scenario.transient.regularisation_per_s, fin)
             {
                 Some(d) if matches!(d.diagnosis, ShearDiagnosis::Static { .. }) => {
@@ -163,28 +197,33 @@ fn finish(
                 _ => Ending::TEnd,
             }
         }
-        other => *other,
+        (other, _) => *other,
     };
     // The final state's boundary layer: recorded always, warned about when
     // the run produced a profile to use (not after a diagnosis).
-    let layer = boundary_layer(problem.grid().nodes(), &fin.orientation);
-    file.write_resolution(&layer).map_err(write_failure)?;
-    if !matches!(ending, Ending::Diagnosis(_)) {
-        if let Some(warning) = layer.warning() {
-            eprintln!("rodflow: warning: {warning}");
+    if let Some(problem) = problem.filter(|p| p.physics.orientation) {
+        let layer = steady_run::bed_layer(problem, &fin.orientation);
+        file.write_resolution(&layer).map_err(write_failure)?;
+        if !matches!(ending, Ending::Diagnosis(_)) {
+            if let Some(warning) = layer.warning() {
+                eprintln!("rodflow: warning: {warning}");
+            }
         }
     }
     let t = significant(fin.time);
     let (status, how, result, note) = match ending {
         Ending::Steady => {
             // The steady solver's own solution beside the history; a failure
-            // there does not undo the transient result.
-            match steady_run::solve(problem, &scenario.numerics) {
-                Ok(solved) => file.write_steady(&solved.profiles).map_err(write_failure)?,
-                Err(e) => eprintln!(
-                    "rodflow: warning: /steady not written: the steady solver failed: {}",
-                    e.message()
-                ),
+            // there does not undo the transient result. (A homogeneous run's
+            // end state is its equilibrium: there is no separate solver.)
+            if let Some(problem) = problem {
+                match steady_run::solve(problem, &scenario.numerics) {
+                    Ok(solved) => file.write_steady(&solved.profiles).map_err(write_failure)?,
+                    Err(e) => eprintln!(
+                        "rodflow: warning: /steady not written: the steady solver failed: {}",
+                        e.message()
+                    ),
+                }
             }
             (
                 RunStatus::Steady,
@@ -226,7 +265,10 @@ fn finish(
             )
         }
         Ending::Diagnosis(located) => {
-            let sentence = diagnosis_sentence(located, problem);
+            let sentence = match problem {
+                Some(problem) => diagnosis_sentence(located, problem),
+                None => located.to_string(),
+            };
             (
                 RunStatus::Diagnosis(sentence.clone()),
                 format!("diagnosis at t = {t} s"),
@@ -237,7 +279,11 @@ fn finish(
     };
     file.set_status(&status).map_err(write_failure)?;
     if !args.quiet {
-        println!("{}", summary_line(&how, fin, stats, file.path()));
+        let fields = Fields {
+            velocity: problem.is_some(),
+            orientation: problem.is_none_or(|p| p.physics.orientation),
+        };
+        println!("{}", summary_line(&how, fin, stats, file.path(), fields));
     }
     if let Some(note) = note {
         eprintln!("{note}");
@@ -246,7 +292,7 @@ fn finish(
 }
 
 /// The driver's options from the scenario's `transient` section.
-fn options(scenario: &Scenario) -> TransientOptions {
+pub(crate) fn options(scenario: &Scenario) -> TransientOptions {
     let t = &scenario.transient;
     TransientOptions {
         rtol: t.rtol,
@@ -262,15 +308,26 @@ fn options(scenario: &Scenario) -> TransientOptions {
 /// "steady at t = … s: surface velocity …, bulk theta …, …, wrote OUT.h5".
 /// The bulk values are the final state's at the free surface, outside the
 /// bed's boundary layer.
-fn summary_line(how: &str, fin: &Snapshot, stats: &RunStats, out: &Path) -> String {
-    let surface = fin.velocity.last().copied().unwrap_or(f64::NAN);
-    let bulk = fin.orientation.last().map(invariants);
-    let (theta, a3) = bulk.map_or((f64::NAN, f64::NAN), |i| {
-        (i.theta.to_degrees(), i.nematic_order)
-    });
+fn summary_line(how: &str, fin: &Snapshot, stats: &RunStats, out: &Path, fields: Fields) -> String {
+    let mut parts = Vec::new();
+    if let Some(surface) = fin.velocity.last().filter(|_| fields.velocity) {
+        parts.push(format!("surface velocity {surface:.4e} m/s"));
+    }
+    if let Some(i) = fin
+        .orientation
+        .last()
+        .filter(|_| fields.orientation)
+        .map(invariants)
+    {
+        parts.push(format!(
+            "bulk theta {:.3} deg, bulk a_3 {:.4}",
+            i.theta.to_degrees(),
+            i.nematic_order
+        ));
+    }
     format!(
-        "{how}: surface velocity {surface:.4e} m/s, bulk theta {theta:.3} deg, bulk a_3 {a3:.4}, \
-         {} steps, {} Jacobian evaluations, {} factorisations, {:.2} s, wrote {}",
+        "{how}: {}, {} steps, {} Jacobian evaluations, {} factorisations, {:.2} s, wrote {}",
+        parts.join(", "),
         stats.steps,
         stats.jacobian_evaluations,
         stats.factorisations,
@@ -333,6 +390,7 @@ fn install_signal_flags() -> Result<Arc<AtomicUsize>, Failure> {
 /// progress bar, and stops the run on a signal or a write error.
 struct Recorder<'a> {
     file: &'a mut TransientFile,
+    fields: Fields,
     heights: &'a [f64],
     stop: &'a AtomicUsize,
     stop_after: Option<usize>,
@@ -347,11 +405,21 @@ impl transient::Observer for Recorder<'_> {
         if self.error.is_some() {
             return ControlFlow::Break(());
         }
+        // Only the fields the scene has (the driver fills in the others).
+        let (v, p): (&[f64], &[f64]) = if self.fields.velocity {
+            (&snapshot.velocity, &snapshot.pressure)
+        } else {
+            (&[], &[])
+        };
         let fields = SnapshotFields {
             time_s: snapshot.time,
-            velocity_m_s: &snapshot.velocity,
-            pressure_pa: &snapshot.pressure,
-            orientation: &snapshot.orientation,
+            velocity_m_s: v,
+            pressure_pa: p,
+            orientation: if self.fields.orientation {
+                &snapshot.orientation
+            } else {
+                &[]
+            },
         };
         if let Err(e) = self.file.append_snapshot(&fields) {
             self.error = Some(e);

@@ -2,7 +2,7 @@
 
 use crate::{load, Failure};
 use model::{Geometry, Layer, LocatedDiagnosis};
-use orientation::invariants;
+use orientation::{invariants, SymTensor};
 use rheology::ShearDiagnosis;
 use rodflow_io::scenario::{HomogeneousScene, Numerics, Scene};
 use rodflow_io::{boundary_layer, write_steady_checked, BoundaryLayer, OutputError};
@@ -29,7 +29,7 @@ pub fn run(
     }
     let solved = match &scene {
         Scene::Layer(problem) => solve(problem, &scenario.numerics)?,
-        Scene::Homogeneous(h) => solve_homogeneous(h)?,
+        Scene::Homogeneous(h) => solve_homogeneous(h, &scenario)?,
     };
     write(&out, &scenario, &solved, force)?;
     if let Some(warning) = solved.layer.warning() {
@@ -89,7 +89,7 @@ pub fn solve(problem: &Layer, numerics: &Numerics) -> Result<Solved, Failure> {
     let solve_ms = start.elapsed().as_secs_f64() * 1e3;
     let profiles = profiles(problem, &solution);
     let summary = summarise(problem, &profiles, solve_ms)?;
-    let layer = boundary_layer(&profiles.heights_m, &profiles.orientation);
+    let layer = bed_layer(problem, &profiles.orientation);
     Ok(Solved {
         profiles,
         summary,
@@ -97,18 +97,47 @@ pub fn solve(problem: &Layer, numerics: &Numerics) -> Result<Solved, Failure> {
     })
 }
 
-/// The equilibrium of a homogeneous scene, `P(A, L) = 0` with `tr A = 1`.
-pub fn solve_homogeneous(scene: &HomogeneousScene) -> Result<Solved, Failure> {
+/// The bed's boundary layer of an orientation profile: on an incline
+/// against the free-surface value; in a Couette cell over the lower half,
+/// against the mid-gap value (the top wall has its own layer).
+pub fn bed_layer(problem: &Layer, orientation: &[SymTensor]) -> BoundaryLayer {
+    let nodes = problem.grid().nodes();
+    if orientation.is_empty() {
+        return boundary_layer(&[], &[]);
+    }
+    let end = match problem.geometry {
+        Geometry::Incline { .. } => nodes.len(),
+        Geometry::Couette { .. } => nodes.len() / 2 + 1,
+    };
+    boundary_layer(&nodes[..end], &orientation[..end])
+}
+
+/// The equilibrium of a homogeneous scene, `P(A, L) = 0` with `tr A = 1`:
+/// the end of its time integration from the initial orientation (Newton on
+/// `P = 0` alone may land on an inadmissible root in extension).
+pub fn solve_homogeneous(scene: &HomogeneousScene, scenario: &Scenario) -> Result<Solved, Failure> {
     let start = Instant::now();
-    let a = orientation::homogeneous_equilibrium(&scene.velocity_gradient, &scene.shape)
-        .ok_or_else(|| {
-            Failure::Diagnosis(
-                "no steady orientation: the homogeneous law has no equilibrium in this velocity \
-                 gradient (e.g. a rotation-dominated flow with psi = 0 tumbles for ever); \
-                 `rodflow run` follows it in time"
-                    .to_owned(),
-            )
-        })?;
+    let flow = orientation::HomogeneousFlow::new(scene.velocity_gradient, scene.shape)
+        .map_err(Failure::Input)?;
+    let options = crate::run::options(scenario);
+    let mut quiet =
+        |_: &transient::Snapshot, _: &transient::StepInfo| std::ops::ControlFlow::Continue(());
+    let (fin, ending, _) = transient::homogeneous::run_homogeneous(
+        &flow,
+        Some((0.0, scene.initial_orientation)),
+        &options,
+        &mut quiet,
+    )
+    .map_err(|e| Failure::Other(e.to_string()))?;
+    if ending != transient::Ending::Steady {
+        return Err(Failure::Diagnosis(format!(
+            "no steady orientation by t_end = {} s: the homogeneous law does not settle in this \
+             velocity gradient (a rotation-dominated flow with psi = 0 tumbles for ever); \
+             `rodflow run` follows it in time",
+            options.t_end
+        )));
+    }
+    let a = fin.orientation[0];
     let solve_ms = start.elapsed().as_secs_f64() * 1e3;
     let inv = invariants(&a);
     let profiles = SteadyProfiles {
@@ -178,7 +207,9 @@ pub(crate) fn output_path(
 fn explain(error: &SteadyError, problem: &Layer, numerics: &Numerics) -> Failure {
     match error {
         SteadyError::Diagnosis(located) => Failure::Diagnosis(diagnosis_sentence(located, problem)),
-        SteadyError::NoShear { .. } => Failure::Diagnosis(format!("no steady orientation: {error}")),
+        SteadyError::NoShear { .. } => {
+            Failure::Diagnosis(format!("no steady orientation: {error}"))
+        }
         SteadyError::NotConverged { .. } => Failure::Other(format!(
             "steady solve failed: {error}; raising numerics.max_newton_iterations \
              (now {}) or numerics.cells (now {}) may help",
@@ -306,10 +337,14 @@ pub fn boundary_layer_thickness(heights_m: &[f64], a3: &[f64]) -> f64 {
 
 /// The one-line summary printed on success.
 fn summary_line(s: &Summary, out: &Path) -> String {
+    let surface = if s.surface_velocity_m_s.is_nan() {
+        String::new()
+    } else {
+        format!("surface velocity {:.4e} m/s, ", s.surface_velocity_m_s)
+    };
     format!(
-        "steady: surface velocity {:.4e} m/s, bulk theta {:.3} deg, bulk a_3 {:.4}, \
+        "steady: {surface}bulk theta {:.3} deg, bulk a_3 {:.4}, \
          zeta {:.4}, {} Newton iterations, {:.1} ms, wrote {}",
-        s.surface_velocity_m_s,
         s.bulk_theta_deg,
         s.bulk_a3,
         s.bulk_zeta,

@@ -403,7 +403,8 @@ fn bagnold_scenario_matches_the_exact_profile() {
     // MODEL.md Sec. 5.
     let i0 = (std::f64::consts::SQRT_2 * gamma.unwrap().tan() - law.mu_s) / law.mu_1;
     let k =
-        2.0 / 3.0 * std::f64::consts::SQRT_2 * i0 * (rho * g * gamma.unwrap().cos() / rho_s).sqrt() / dia;
+        2.0 / 3.0 * std::f64::consts::SQRT_2 * i0 * (rho * g * gamma.unwrap().cos() / rho_s).sqrt()
+            / dia;
     let exact = |y: f64| k * (h.powf(1.5) - (h - y).powf(1.5));
     let file = hdf5::File::open(&out_path).unwrap();
     let group = file.group("steady").unwrap();

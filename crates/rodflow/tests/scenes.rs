@@ -1,0 +1,219 @@
+//! The shipped scene examples (`scenarios/scenes/`) end to end: each one is
+//! valid, `rodflow steady` and `rodflow run` write the datasets the scene
+//! has and no others, and the answers carry the physics the scene names.
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+mod common;
+use common::temp_dir;
+
+const BIN: &str = env!("CARGO_BIN_EXE_rodflow");
+
+fn scene(name: &str) -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("../../scenarios/scenes")
+        .join(format!("{name}.json"))
+}
+
+fn rodflow(args: &[&str], cwd: &Path) -> Output {
+    Command::new(BIN)
+        .args(args)
+        .current_dir(cwd)
+        .output()
+        .expect("rodflow runs")
+}
+
+/// Run `rodflow <command>` on a scene into `out`, expecting exit code `code`.
+fn command(command: &str, name: &str, out: &Path, code: i32) {
+    let dir = out.parent().unwrap();
+    let o = rodflow(
+        &[
+            command,
+            scene(name).to_str().unwrap(),
+            "-o",
+            out.to_str().unwrap(),
+            "--quiet",
+        ],
+        dir,
+    );
+    assert_eq!(
+        o.status.code(),
+        Some(code),
+        "{command} {name}: {}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+}
+
+fn names(group: &hdf5::Group) -> Vec<String> {
+    let mut n = group.member_names().unwrap();
+    n.sort();
+    n
+}
+
+fn read(file: &hdf5::File, name: &str) -> Vec<f64> {
+    file.dataset(name).unwrap().read_raw().unwrap()
+}
+
+const SCENES: [&str; 9] = [
+    "homogeneous-simple-shear",
+    "homogeneous-uniaxial-extension",
+    "homogeneous-jeffery-orbit",
+    "incline-coupled",
+    "incline-isotropic",
+    "incline-flow-only",
+    "incline-prescribed-bagnold",
+    "incline-no-diffusion",
+    "couette-two-walls",
+];
+
+#[test]
+fn every_scene_example_is_valid() {
+    let dir = temp_dir("scenes-check");
+    for name in SCENES {
+        let o = rodflow(&["check", scene(name).to_str().unwrap()], &dir);
+        assert_eq!(
+            o.status.code(),
+            Some(0),
+            "{name}: {}",
+            String::from_utf8_lossy(&o.stderr)
+        );
+    }
+}
+
+#[test]
+fn flow_only_scene_has_no_orientation_and_the_isotropic_one_its_velocity() {
+    let dir = temp_dir("scenes-flow-only");
+    let only = dir.join("only.h5");
+    let iso = dir.join("iso.h5");
+    command("run", "incline-flow-only", &only, 0);
+    command("steady", "incline-isotropic", &iso, 0);
+    let f = hdf5::File::open(&only).unwrap();
+    let t = f.group("transient").unwrap();
+    for absent in ["A", "theta", "nematic_order", "ordering"] {
+        assert!(!names(&t).contains(&absent.to_owned()), "{absent} written");
+    }
+    assert!(!names(&f.group("steady").unwrap()).contains(&"A".to_owned()));
+    // η = 0 either way: the flow-only velocity is the isotropic scene's
+    // (which also evolves the orientation, without feeding it back).
+    let g = hdf5::File::open(&iso).unwrap();
+    let (a, b) = (read(&f, "steady/v"), read(&g, "steady/v"));
+    let top = b[b.len() - 1];
+    for (x, y) in a.iter().zip(&b) {
+        assert!((x - y).abs() <= 1e-12 * top, "{x} vs {y}");
+    }
+    // The transient's end state is steady to its tolerance (1e-6 rtol).
+    let v_end = read(&f, "transient/v");
+    let n = a.len();
+    let last = &v_end[v_end.len() - n..];
+    for (x, y) in last.iter().zip(&a) {
+        assert!((x - y).abs() <= 1e-5 * top, "{x} vs {y}");
+    }
+}
+
+#[test]
+fn homogeneous_scenes_are_single_points_with_the_exact_answers() {
+    let dir = temp_dir("scenes-homogeneous");
+    // Uniaxial extension, λ = 1, ψ = 0, from I/3: A_xx = 1/(1 + 2 e^{−3 ε̇ t}).
+    let ext = dir.join("ext.h5");
+    command("run", "homogeneous-uniaxial-extension", &ext, 0);
+    let f = hdf5::File::open(&ext).unwrap();
+    let t = f.group("transient").unwrap();
+    assert_eq!(
+        names(&t),
+        [
+            "A",
+            "nematic_order",
+            "ordering",
+            "steps",
+            "theta",
+            "time",
+            "y"
+        ]
+    );
+    assert_eq!(read(&f, "transient/y"), [0.0]);
+    let time = read(&f, "transient/time");
+    let a = read(&f, "transient/A");
+    for (k, &tk) in time.iter().enumerate() {
+        let exact = 1.0 / (1.0 + 2.0 * (-3.0 * tk).exp());
+        // rtol 1e-8 of the scenario, with atol 1e-11: a global error far below 1e-6.
+        assert!(
+            (a[9 * k] - exact).abs() < 1e-6,
+            "t = {tk}: {} vs {exact}",
+            a[9 * k]
+        );
+    }
+    // The Jeffery orbit never settles: the steady command says so (exit 3);
+    // the run reaches t_end with the tensor's half period T/2 = π (r_e + 1/r_e)
+    // (λ = 0.8: r_e = 3), read from the sign changes of A_xy (every T/4).
+    command(
+        "steady",
+        "homogeneous-jeffery-orbit",
+        &dir.join("j-steady.h5"),
+        3,
+    );
+    let jef = dir.join("jeffery.h5");
+    command("run", "homogeneous-jeffery-orbit", &jef, 0);
+    let f = hdf5::File::open(&jef).unwrap();
+    let time = read(&f, "transient/time");
+    let a = read(&f, "transient/A");
+    let axy: Vec<f64> = (0..time.len()).map(|k| a[9 * k + 1]).collect();
+    let crossings: Vec<f64> = (1..time.len())
+        .filter(|&k| axy[k - 1].signum() != axy[k].signum())
+        .map(|k| {
+            let (t0, t1, x0, x1) = (time[k - 1], time[k], axy[k - 1], axy[k]);
+            t0 - x0 * (t1 - t0) / (x1 - x0)
+        })
+        .collect();
+    // 70 s is 3.3 periods of T = 20.9 s: 13 sign changes.
+    assert!(crossings.len() >= 12, "{} crossings", crossings.len());
+    // Two crossings apart is half a period; linear interpolation between
+    // snapshots 0.25 s apart errs by O(Δt² A''/A') per crossing, ~1e-3 s.
+    let quarter = std::f64::consts::PI * (3.0 + 1.0 / 3.0) / 2.0;
+    let measured = (crossings[crossings.len() - 1] - crossings[0]) / (crossings.len() - 1) as f64;
+    assert!(
+        (measured / quarter - 1.0).abs() < 1e-4,
+        "T/4 measured {measured}, Jeffery {quarter}"
+    );
+}
+
+#[test]
+fn couette_with_two_walls_meets_the_wall_speed_with_two_layers() {
+    let dir = temp_dir("scenes-couette");
+    let out = dir.join("couette.h5");
+    command("run", "couette-two-walls", &out, 0);
+    let f = hdf5::File::open(&out).unwrap();
+    assert_eq!(
+        f.group("steady")
+            .unwrap()
+            .attr("geometry")
+            .unwrap()
+            .read_scalar::<hdf5::types::VarLenUnicode>()
+            .unwrap()
+            .as_str(),
+        "couette"
+    );
+    let v = read(&f, "steady/v");
+    assert!(
+        (v[v.len() - 1] - 0.5).abs() < 1e-9,
+        "top {}",
+        v[v.len() - 1]
+    );
+    let tau: f64 = f
+        .group("steady")
+        .unwrap()
+        .attr("top_shear_stress_pa")
+        .unwrap()
+        .read_scalar()
+        .unwrap();
+    assert!(tau > 0.0 && tau < 100.0, "τ = {tau} Pa under P = 100 Pa");
+    // Different walls, different layers: a flat bed orders the grains more
+    // than the isotropic top wall, so a_3 at the bed exceeds a_3 at the top.
+    let a3 = read(&f, "steady/nematic_order");
+    assert!(
+        a3[0] > a3[a3.len() - 1] + 0.01,
+        "{} vs {}",
+        a3[0],
+        a3[a3.len() - 1]
+    );
+}
