@@ -579,8 +579,8 @@ pub struct HomogeneousScene {
 /// The problem a scenario describes.
 #[derive(Clone, Debug)]
 pub enum Scene {
-    /// An incline or a Couette cell on a grid.
-    Layer(Layer),
+    /// An incline or a Couette cell on a grid (boxed: it holds the grid).
+    Layer(Box<Layer>),
     /// The orientation law at one material point.
     Homogeneous(HomogeneousScene),
 }
@@ -634,7 +634,7 @@ impl Scenario {
     pub fn scene(&self) -> Result<Scene, ScenarioError> {
         match self.geometry.kind {
             GeometryKind::Homogeneous => self.homogeneous().map(Scene::Homogeneous),
-            _ => self.layer().map(Scene::Layer),
+            _ => self.layer().map(|l| Scene::Layer(Box::new(l))),
         }
     }
 
@@ -743,7 +743,7 @@ impl Scenario {
                 return Err(invalid(
                     "grains.diameter_m",
                     "missing",
-                    format!("a {} scene needs the grain diameter", kind.name()),
+                    format!("geometry.kind = {} needs the grain diameter", kind.name()),
                 ))
             }
         };
@@ -766,7 +766,7 @@ impl Scenario {
             invalid(
                 "rheology",
                 "missing",
-                format!("a {} scene needs the rheology", kind.name()),
+                format!("geometry.kind = {} needs the rheology", kind.name()),
             )
         })?;
         let mut rheology = rheology_spec.shear_rheology(diameter)?;

@@ -23,6 +23,8 @@ fn profiles(n: usize) -> SteadyProfiles {
     let mut orientation = vec![SymTensor::isotropic(); n];
     orientation[n - 1] = SymTensor::from_components([0.6, 0.2, 0.2, 0.1, 0.0, 0.0]);
     SteadyProfiles {
+        geometry: "incline".to_owned(),
+        top_shear_stress_pa: Some(0.0),
         velocity_m_s: heights_m.iter().map(|y| 2.0 * y).collect(),
         pressure_pa: heights_m.iter().map(|y| 10.0 * (h - y)).collect(),
         heights_m,

@@ -152,7 +152,7 @@ pub fn run(args: Args) -> Result<ExitCode, Failure> {
         }
     };
     let problem = match &scene {
-        Scene::Layer(p) => Some(p),
+        Scene::Layer(p) => Some(&**p),
         Scene::Homogeneous(_) => None,
     };
     let result = finish(

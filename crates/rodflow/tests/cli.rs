@@ -441,8 +441,11 @@ fn more_invalid_input_exits_2_naming_the_field() {
     let mut v = paper_value();
     v["grains"].as_object_mut().unwrap().remove("diameter_m");
     let missing = scenario_file(&dir, "missing.json", &v.to_string());
-    let msg = expect_invalid(&dir, &missing, "grains");
-    assert!(msg.contains("missing field `diameter_m`"), "{msg}");
+    let msg = expect_invalid(&dir, &missing, "grains.diameter_m");
+    assert!(
+        msg.contains("missing") && msg.contains("needs the grain diameter"),
+        "{msg}"
+    );
     for slope in [-5.0, 90.0, 120.0] {
         let msg = expect_invalid(
             &dir,

@@ -13,7 +13,7 @@
 //!
 //! Run with `cargo test --release -p transient --test homogeneous`.
 
-use model::Incline;
+use model::Layer;
 use nalgebra::{Matrix3, SymmetricEigen, Vector3};
 use orientation::{
     homogeneous_equilibrium, GrainShape, Grid, HomogeneousFlow, NamedFlow, SymTensor, WallCondition,
@@ -128,7 +128,7 @@ fn affine_solution(flow: &HomogeneousFlow, a0: &SymTensor, t: f64) -> SymTensor 
 }
 
 /// The incline of the paper (MODEL.md Sec. 8) with `α = 0`, 40 cells.
-fn incline_without_diffusion(shape: GrainShape) -> Incline {
+fn incline_without_diffusion(shape: GrainShape) -> Layer {
     let d = 1.9e-3;
     let h = 100.0 * d;
     let rheology = ShearRheology {
@@ -144,7 +144,7 @@ fn incline_without_diffusion(shape: GrainShape) -> Incline {
         diameter: d,
         solid_density: 2500.0,
     };
-    Incline::new(
+    Layer::incline(
         Grid::clustered(h, 40, 0.9).expect("valid grid"),
         30f64.to_radians(),
         9.81,

@@ -1,0 +1,147 @@
+//! What each scene costs: the shipped scene examples at a fixed grid, from
+//! rest to steady state with the transient driver, and the steady solve.
+//!
+//! `cargo bench -p study --bench scenes [-- CELLS]` (default 200 cells)
+//! prints one table: unknowns, Jacobian non-zeros, BDF steps, and the median
+//! wall time of each scene over repeated runs, with its ratio to the fully
+//! coupled incline measured in the same process. A simpler scene should
+//! cost less, roughly in proportion to its unknowns.
+
+use rodflow_io::scenario::Scene;
+use rodflow_io::Scenario;
+use std::ops::ControlFlow;
+use std::path::Path;
+use std::time::{Duration, Instant};
+use transient::{Snapshot, StepInfo, TransientOptions};
+
+/// Repetitions per scene (the median is reported).
+const RUNS: usize = 15;
+
+fn load(name: &str, cells: usize) -> Scenario {
+    let path = Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("../../scenarios/scenes")
+        .join(format!("{name}.json"));
+    let mut s = Scenario::from_path(&path).expect("shipped scene");
+    s.numerics.cells = cells;
+    // Same integrator settings for every scene: the paper's rtol 1e-6.
+    s.transient.rtol = 1e-6;
+    s.transient.atol = 1e-9;
+    s.transient.snapshot_times_s = Some(vec![s.transient.t_end_s]);
+    s
+}
+
+fn options(s: &Scenario) -> TransientOptions {
+    let t = &s.transient;
+    TransientOptions {
+        rtol: t.rtol,
+        atol: t.atol,
+        regularisation: t.regularisation_per_s,
+        t_end: t.t_end_s,
+        steady_tolerance: t.steady_tolerance,
+        snapshot_times: t.snapshot_times_s.clone().unwrap_or_default(),
+        ..TransientOptions::default()
+    }
+}
+
+fn median(mut d: Vec<Duration>) -> f64 {
+    d.sort();
+    d[d.len() / 2].as_secs_f64() * 1e3
+}
+
+struct Row {
+    name: &'static str,
+    unknowns: usize,
+    nonzeros: usize,
+    steps: usize,
+    transient_ms: f64,
+    steady_ms: f64,
+}
+
+fn measure(name: &'static str, cells: usize) -> Row {
+    let s = load(name, cells);
+    let o = options(&s);
+    let mut quiet = |_: &Snapshot, _: &StepInfo| ControlFlow::Continue(());
+    let newton = steady::NewtonOptions {
+        tolerance: s.numerics.newton_tolerance,
+        max_iterations: s.numerics.max_newton_iterations,
+    };
+    let (mut times, mut steady_times) = (Vec::new(), Vec::new());
+    let (unknowns, nonzeros, mut steps);
+    match s.scene().expect("valid") {
+        Scene::Layer(p) => {
+            let sys = transient::system::System::new(&p, o.regularisation);
+            (unknowns, nonzeros) = (sys.len(), sys.jacobian_nonzeros());
+            steps = 0;
+            for _ in 0..RUNS {
+                let t = Instant::now();
+                let (_, ending, stats) = transient::run(&p, None, &o, &mut quiet).expect("runs");
+                times.push(t.elapsed());
+                assert_eq!(ending, transient::Ending::Steady, "{name}");
+                steps = stats.steps;
+                let t = Instant::now();
+                steady::solve(&p, &newton).expect("steady");
+                steady_times.push(t.elapsed());
+            }
+        }
+        Scene::Homogeneous(h) => {
+            let flow = orientation::HomogeneousFlow::new(h.velocity_gradient, h.shape).unwrap();
+            (unknowns, nonzeros) = (6, 36);
+            steps = 0;
+            for _ in 0..RUNS {
+                let t = Instant::now();
+                let start = Some((0.0, h.initial_orientation));
+                let (_, ending, stats) =
+                    transient::homogeneous::run_homogeneous(&flow, start, &o, &mut quiet)
+                        .expect("runs");
+                times.push(t.elapsed());
+                assert_eq!(ending, transient::Ending::Steady, "{name}");
+                steps = stats.steps;
+                steady_times.push(Duration::ZERO);
+            }
+        }
+    }
+    Row {
+        name,
+        unknowns,
+        nonzeros,
+        steps,
+        transient_ms: median(times),
+        steady_ms: median(steady_times),
+    }
+}
+
+fn main() {
+    let cells: usize = std::env::args()
+        .skip(1)
+        .find_map(|a| a.parse().ok())
+        .unwrap_or(200);
+    let names = [
+        "incline-coupled",
+        "incline-isotropic",
+        "incline-prescribed-bagnold",
+        "incline-flow-only",
+        "homogeneous-simple-shear",
+    ];
+    let rows: Vec<Row> = names.iter().map(|n| measure(n, cells)).collect();
+    let base = &rows[0];
+    println!(
+        "scene costs at {cells} cells, rtol 1e-6, median of {RUNS} runs (ratio to incline-coupled)"
+    );
+    println!(
+        "| scene | unknowns | Jacobian non-zeros | BDF steps | transient (ms) | ratio | steady solve (ms) | ratio |"
+    );
+    println!("| --- | --- | --- | --- | --- | --- | --- | --- |");
+    for r in &rows {
+        println!(
+            "| {} | {} | {} | {} | {:.2} | {:.3} | {:.3} | {:.3} |",
+            r.name,
+            r.unknowns,
+            r.nonzeros,
+            r.steps,
+            r.transient_ms,
+            r.transient_ms / base.transient_ms,
+            r.steady_ms,
+            r.steady_ms / base.steady_ms
+        );
+    }
+}
