@@ -26,6 +26,8 @@ fn load(name: &str, cells: usize) -> Scenario {
     // Same integrator settings for every scene: the paper's rtol 1e-6.
     s.transient.rtol = 1e-6;
     s.transient.atol = 1e-9;
+    // Long enough for every scene to reach its steady state (the run stops there).
+    s.transient.t_end_s = 1e5;
     s.transient.snapshot_times_s = Some(vec![s.transient.t_end_s]);
     s
 }
