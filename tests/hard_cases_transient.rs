@@ -254,12 +254,10 @@ fn nearly_zero_flux_wall_puts_the_bed_near_the_bulk() {
 
 /// A static layer creeps at the regularisation's rates (|v'| ~ ε = 1e-6 1/s),
 /// so its orientation relaxes on the time 1/D' ~ 1/ε: the driver's steady
-/// test (and with it the static diagnosis) is reached only after ~1e4–1e7 s
-/// of simulated time (a few hundred steps). With the default
-/// `t_end_s = 2000` the driver ends at t_end; `rodflow run` then applies the
-/// steady diagnosis to the final orientation and reports it (exit 3,
-/// `crates/rodflow/tests/faults.rs`). Here: t_end = 1e9 s, and the ending is
-/// the driver's own diagnosis.
+/// test is reached only after ~1e4–1e7 s of simulated time. Either way the
+/// ending is the static diagnosis: at the steady test, or at `t_end` (the
+/// default 2000 s here), where the driver applies the steady diagnosis to
+/// the final orientation.
 #[test]
 fn gentle_slopes_end_with_the_static_diagnosis() {
     for (slope, label) in [
@@ -271,20 +269,8 @@ fn gentle_slopes_end_with_the_static_diagnosis() {
         s.geometry.slope_deg = Some(slope);
         s.transient.t_end_s = 1e9;
         run(&s).assert_diagnosis(label, false);
-        // At the default t_end the final orientation already has the diagnosis.
         s.transient.t_end_s = 2000.0;
-        let r = run(&s);
-        assert_eq!(r.ending, Ending::TEnd, "{label}");
-        let d = s
-            .incline()
-            .unwrap()
-            .steady_face_shear(&r.fin.orientation, 0.0)
-            .expect_err("no steady flow for the orientation at t_end");
-        println!("{label}, t_end = 2000 s: diagnosis of the final orientation: {d}");
-        assert!(matches!(
-            d.diagnosis,
-            rheology::ShearDiagnosis::Static { .. }
-        ));
+        run(&s).assert_diagnosis(&format!("{label}, t_end = 2000 s"), false);
     }
 }
 

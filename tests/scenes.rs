@@ -35,7 +35,7 @@ use rodflow_acceptance::{newton_options, paper_scenario};
 use std::f64::consts::{FRAC_1_SQRT_2, SQRT_2};
 use std::ops::ControlFlow;
 use steady::{SteadyError, SteadySolution};
-use transient::system::System;
+use transient::system::{Components, System};
 use transient::{Ending, Snapshot, StepInfo, TransientOptions};
 
 /// Cells of every grid but the Bagnold ladder (50, 100, 200) and the
@@ -660,16 +660,20 @@ fn isotropic_incline_is_bagnold_and_needs_no_orientation() {
 }
 
 /// 6. Cost counts on `N` = [`CELLS`] cells (nodes `0..=N`), from the layout
-///    and the pattern of `transient/src/system.rs`. Unknowns: `v_i` at the
-///    nodes `V` (no slip: `1..=N` on the incline), `A_i` (6 components) at
-///    the nodes `O` (all `0..=N`: a jump bed and a free surface fix none).
-///    Non-zeros, column by column, with `near(j) = {j−1, j, j+1} ∩ [0, N]`:
+///    and the pattern of `transient/src/system.rs`, with `c` orientation
+///    unknowns per node: `c = 3` in-plane (`A_xx, A_yy, A_xy`; the default
+///    from rest with walls without out-of-plane components), `c = 6` with
+///    every component. Unknowns: `v_i` at the nodes `V` (no slip: `1..=N` on
+///    the incline), `A_i` (`c` unknowns) at the nodes `O` (all `0..=N`: a
+///    jump bed and a free surface fix none). Non-zeros, column by column,
+///    with `near(j) = {j−1, j, j+1} ∩ [0, N]`:
 ///
-///    - column `v_j`, `j ∈ V`: one per velocity row `i ∈ near(j) ∩ V`, six
+///    - column `v_j`, `j ∈ V`: one per velocity row `i ∈ near(j) ∩ V`, `c`
 ///      per orientation row `i ∈ near(j) ∩ O`;
-///    - column `A_j,m`, `j ∈ O`: one per velocity row `i ∈ near(j) ∩ V`
-///      (only with feedback: η ≠ 0 and the velocity solved), six at `i = j`
-///      (the dense 6×6 block), one at `i = j ± 1` (only with α > 0).
+///    - column of an orientation unknown of node `j ∈ O`: one per velocity
+///      row `i ∈ near(j) ∩ V` (only with feedback: η ≠ 0 and the velocity
+///      solved), `c` at `i = j` (the dense `c × c` block), one at `i = j ± 1`
+///      (only with α > 0: the diffusion is diagonal in either set of unknowns).
 ///
 ///    Sums over the incline's nodes (`N ≥ 3`): `Σ_{j∈V} |near(j)| = 3N − 1`,
 ///    `Σ_{j∈V} |near(j) ∩ V| = 3N − 2`, `Σ_{j∈O} |near(j) ∩ V| = 3N − 1`,
@@ -677,22 +681,20 @@ fn isotropic_incline_is_bagnold_and_needs_no_orientation() {
 ///
 ///    | scene | length | non-zeros |
 ///    | --- | --- | --- |
-///    | coupled | `N + 6(N+1) = 7N + 6` | `(3N−2) + 6(3N−1) + 6[(3N−1) + 6(N+1) + 2N] = 87N + 22` |
-///    | isotropic | `7N + 6` | coupled `− 6(3N − 1)` = `69N + 28` |
-///    | prescribed v | `6(N + 1)` | `6[6(N+1) + 2N] = 48N + 36` |
+///    | coupled | `N + c(N+1)` | `(3N−2) + c(3N−1) + c[(3N−1) + c(N+1) + 2N]` (`c = 6`: `87N + 22`; `c = 3`: `36N + 1`) |
+///    | isotropic | as coupled | coupled `− c(3N − 1)` |
+///    | prescribed v | `c(N + 1)` | `c[c(N+1) + 2N]` |
 ///    | orientation off | `N` | `3N − 2` (tridiagonal) |
-///    | α = 0 | `7N + 6` | coupled `− 6 · 2N` = `75N + 22` |
-///    | Couette, τ given, jump walls | `7N + 6` | as the coupled incline |
-///    | Couette, U given, jump walls | `7N + 5` | `87N − 5` |
-///    | Couette, U given, fixed walls | `7(N − 1)` | `87N − 125` |
+///    | α = 0 | as coupled | coupled `− c · 2N` |
+///    | Couette, τ given, jump walls | as coupled | as the coupled incline |
+///    | Couette, U given, jump walls | `(N−1) + c(N+1)` | `(3N−5) + 3c(N−1) + c[3(N−1) + c(N+1) + 2N]` |
+///    | Couette, U given, fixed walls | `(1+c)(N − 1)` | `(1+c)(3N−5) + c[(3N−5) + c(N−1) + (2N−4)]` |
 ///
 ///    In a Couette cell driven at a speed the top wall's `v_N` is not an
 ///    unknown: `V = 1..=N−1`, `Σ_{j∈V} |near(j)| = 3(N − 1)`,
 ///    `Σ_{j∈V} |near(j) ∩ V| = 3N − 5`, and (`i ∈ near(j)` iff
-///    `j ∈ near(i)`) `Σ_{j∈O} |near(j) ∩ V| = Σ_{i∈V} |near(i) ∩ O|`. With
-///    jump walls `O = 0..=N`: `(3N−5) + 6·3(N−1) + 6[3(N−1) + 6(N+1) + 2N]
-///    = 87N − 5`. With fixed walls also `O = 1..=N−1`:
-///    `7(3N−5) + 6[(3N−5) + 6(N−1) + (2N−4)] = 87N − 125`.
+///    `j ∈ near(i)`) `Σ_{j∈O} |near(j) ∩ V| = Σ_{i∈V} |near(i) ∩ O|`; with
+///    fixed walls also `O = 1..=N−1`.
 ///
 ///    Each declared pattern must equal the one diffsol detects by pushing
 ///    NaN through the Jacobian-vector product, which checks the structural
@@ -702,100 +704,125 @@ fn cost_counts_are_exact_and_the_declared_patterns_are_detected() {
     let n = CELLS;
     let eps = 1e-6;
     let paper = incline(n);
-    let c = solve(&paper);
+    let sol = solve(&paper);
     let mut no_diffusion = paper.clone();
     no_diffusion.orientation.alpha = 0.0;
-    let scenes: [(&str, Layer, usize, usize); 8] = [
-        ("coupled", paper.clone(), 7 * n + 6, 87 * n + 22),
-        (
-            "isotropic",
-            paper.clone().isotropic(),
-            7 * n + 6,
-            69 * n + 28,
-        ),
-        (
-            "prescribed velocity",
-            paper
-                .clone()
-                .with_physics(Physics {
-                    orientation: true,
-                    velocity: VelocityField::Prescribed(c.velocity.clone()),
-                })
-                .expect("consistent"),
-            6 * (n + 1),
-            48 * n + 36,
-        ),
-        (
-            "orientation off",
-            paper
-                .clone()
-                .with_physics(Physics {
-                    orientation: false,
-                    velocity: VelocityField::Momentum,
-                })
-                .expect("consistent"),
-            n,
-            3 * n - 2,
-        ),
-        ("α = 0", no_diffusion, 7 * n + 6, 75 * n + 22),
-        (
-            "Couette, τ, jump",
-            couette(n, CouetteDrive::ShearStress(tau_30())),
-            7 * n + 6,
-            87 * n + 22,
-        ),
-        (
-            "Couette, U, jump",
-            couette(n, CouetteDrive::Speed(0.5)),
-            7 * n + 5,
-            87 * n - 5,
-        ),
-        (
-            "Couette, U, fixed",
-            couette_with_walls(
-                n,
-                CouetteDrive::Speed(0.5),
-                WallCondition::Fixed(SymTensor::flat_bed()),
-            ),
-            7 * (n - 1),
-            87 * n - 125,
-        ),
-    ];
-    let mut patterns = Vec::new();
-    for (name, layer, len, nonzeros) in &scenes {
-        let sys = System::new(layer, eps);
-        let pattern = sys.pattern();
-        println!(
-            "{name:>20}: {} unknowns, {} non-zeros ({:.2} per unknown)",
-            sys.len(),
-            sys.jacobian_nonzeros(),
-            sys.jacobian_nonzeros() as f64 / sys.len() as f64
+    let prescribed = paper
+        .clone()
+        .with_physics(Physics {
+            orientation: true,
+            velocity: VelocityField::Prescribed(sol.velocity.clone()),
+        })
+        .expect("consistent");
+    let flow_only = paper
+        .clone()
+        .with_physics(Physics {
+            orientation: false,
+            velocity: VelocityField::Momentum,
+        })
+        .expect("consistent");
+    let fixed_walls = couette_with_walls(
+        n,
+        CouetteDrive::Speed(0.5),
+        WallCondition::Fixed(SymTensor::flat_bed()),
+    );
+    for components in [Components::InPlane, Components::Full] {
+        let c = components.count();
+        assert_eq!(
+            c,
+            if components == Components::InPlane {
+                3
+            } else {
+                6
+            }
         );
-        assert_eq!(sys.len(), *len, "{name}: length");
-        assert_eq!(sys.jacobian_nonzeros(), *nonzeros, "{name}: non-zeros");
-        assert_eq!(pattern.len(), *nonzeros, "{name}: pattern");
-        let detected = transient::detected_pattern(layer, eps);
-        assert_eq!(detected, pattern, "{name}: detected vs declared");
-        patterns.push((sys.layout().clone(), pattern));
+        let coupled = (3 * n - 2) + c * (3 * n - 1) + c * ((3 * n - 1) + c * (n + 1) + 2 * n);
+        let scenes: [(&str, &Layer, usize, usize); 8] = [
+            ("coupled", &paper, n + c * (n + 1), coupled),
+            (
+                "isotropic",
+                &paper.clone().isotropic(),
+                n + c * (n + 1),
+                coupled - c * (3 * n - 1),
+            ),
+            (
+                "prescribed velocity",
+                &prescribed,
+                c * (n + 1),
+                c * (c * (n + 1) + 2 * n),
+            ),
+            ("orientation off", &flow_only, n, 3 * n - 2),
+            ("α = 0", &no_diffusion, n + c * (n + 1), coupled - c * 2 * n),
+            (
+                "Couette, τ, jump",
+                &couette(n, CouetteDrive::ShearStress(tau_30())),
+                n + c * (n + 1),
+                coupled,
+            ),
+            (
+                "Couette, U, jump",
+                &couette(n, CouetteDrive::Speed(0.5)),
+                (n - 1) + c * (n + 1),
+                (3 * n - 5) + 3 * c * (n - 1) + c * (3 * (n - 1) + c * (n + 1) + 2 * n),
+            ),
+            (
+                "Couette, U, fixed",
+                &fixed_walls,
+                (1 + c) * (n - 1),
+                (1 + c) * (3 * n - 5) + c * ((3 * n - 5) + c * (n - 1) + (2 * n - 4)),
+            ),
+        ];
+        let mut patterns = Vec::new();
+        for (name, layer, len, nonzeros) in scenes {
+            // Without the orientation there is nothing to reduce.
+            let components = if layer.physics.orientation {
+                components
+            } else {
+                Components::Full
+            };
+            let sys = System::with_components(layer, eps, components);
+            let pattern = sys.pattern();
+            println!(
+                "{name:>20} (c = {c}): {} unknowns, {} non-zeros ({:.2} per unknown)",
+                sys.len(),
+                sys.jacobian_nonzeros(),
+                sys.jacobian_nonzeros() as f64 / sys.len() as f64
+            );
+            assert_eq!(sys.len(), len, "{name}, c = {c}: length");
+            assert_eq!(
+                sys.jacobian_nonzeros(),
+                nonzeros,
+                "{name}, c = {c}: non-zeros"
+            );
+            assert_eq!(pattern.len(), nonzeros, "{name}, c = {c}: pattern");
+            let detected = transient::detected_pattern_with(layer, eps, components);
+            assert_eq!(detected, pattern, "{name}, c = {c}: detected vs declared");
+            patterns.push((sys.layout().clone(), pattern));
+        }
+        // The isotropic pattern is the coupled one without exactly the entries
+        // (velocity row, orientation column).
+        let (layout, coupled) = &patterns[0];
+        let velocity_rows: std::collections::HashSet<usize> =
+            layout.velocity.iter().flatten().copied().collect();
+        let orientation_cols: std::collections::HashSet<usize> = layout
+            .orientation
+            .iter()
+            .flatten()
+            .flat_map(|&k| k..k + c)
+            .collect();
+        let expected: Vec<(usize, usize)> = coupled
+            .iter()
+            .copied()
+            .filter(|(r, col)| !(velocity_rows.contains(r) && orientation_cols.contains(col)))
+            .collect();
+        assert_eq!(patterns[1].1, expected);
+        assert_eq!(coupled.len() - expected.len(), c * (3 * n - 1));
     }
-    // The isotropic pattern is the coupled one without exactly the entries
-    // (velocity row, orientation column).
-    let (layout, coupled) = &patterns[0];
-    let velocity_rows: std::collections::HashSet<usize> =
-        layout.velocity.iter().flatten().copied().collect();
-    let orientation_cols: std::collections::HashSet<usize> = layout
-        .orientation
-        .iter()
-        .flatten()
-        .flat_map(|&k| k..k + 6)
-        .collect();
-    let expected: Vec<(usize, usize)> = coupled
-        .iter()
-        .copied()
-        .filter(|(r, c)| !(velocity_rows.contains(r) && orientation_cols.contains(c)))
-        .collect();
-    assert_eq!(patterns[1].1, expected);
-    assert_eq!(coupled.len() - expected.len(), 6 * (3 * n - 1));
+    // From rest with the paper's flat bed the driver takes the in-plane set.
+    assert_eq!(
+        transient::system::Layout::new(&paper).components,
+        Components::InPlane
+    );
 }
 
 /// 7. Scenes that do not fit together are refused: the orientation off with

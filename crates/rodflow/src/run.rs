@@ -13,7 +13,6 @@ use crate::{load, Failure};
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use model::Layer;
 use orientation::{invariants, HomogeneousFlow, SymTensor};
-use rheology::ShearDiagnosis;
 use rodflow_io::scenario::Scene;
 use rodflow_io::transient_output::orientation_measures;
 use rodflow_io::Fields;
@@ -183,22 +182,8 @@ fn finish(
         wall_time_s: stats.wall_time.as_secs_f64(),
     })
     .map_err(write_failure)?;
-    // A static layer creeps at the regularisation's rates and relaxes on the
-    // time 1/ε, far past a usual t_end (tests/hard_cases_transient.rs): at
-    // t_end, a layer that the steady diagnosis finds static for the final
-    // orientation is reported as that diagnosis, not as a result.
-    let ending = &match (ending, problem) {
-        (Ending::TEnd, Some(problem)) => {
-            match transient::steady_diagnosis(problem, scenario.transient.regularisation_per_s, fin)
-            {
-                Some(d) if matches!(d.diagnosis, ShearDiagnosis::Static { .. }) => {
-                    Ending::Diagnosis(d)
-                }
-                _ => Ending::TEnd,
-            }
-        }
-        (other, _) => *other,
-    };
+    // (A layer found static at t_end already ends with the diagnosis: the
+    // driver checks it.)
     // The final state's boundary layer: recorded always, warned about when
     // the run produced a profile to use (not after a diagnosis).
     if let Some(problem) = problem.filter(|p| p.physics.orientation) {

@@ -27,28 +27,29 @@ use std::rc::Rc;
 
 type Mat = FaerSparseMat<f64>;
 
-/// The largest block: blocks are stored as `P` columns (zero columns beyond
-/// the block's own size, identity on the padded diagonal), so that every
-/// block operation has fixed trip counts the compiler unrolls. Blocks of more
-/// than `P` unknowns are not supported (use faer's sparse LU for such
-/// matrices). `P` is one node's unknowns, [`crate::system::FIELDS_PER_NODE`].
+/// The largest block of the default solver, [`BlockTridiagonalLu`]: one
+/// node's unknowns of the full model, [`crate::system::FIELDS_PER_NODE`].
 pub const MAX_BLOCK: usize = 7;
-const P: usize = MAX_BLOCK;
-/// The stored length of a block column: `P` rounded up to a multiple of four
-/// (the SIMD width), so that a column is two full vector registers; the row
-/// beyond `P` is zero throughout.
-const R: usize = 8;
 
-/// A padded block, column-major: `m[c][r]` is row `r`, column `c`.
-type Block = [[f64; R]; P];
+/// A padded block, column-major: `m[c][r]` is row `r`, column `c`. Blocks
+/// are stored as `P` columns (zero columns beyond the block's own size,
+/// identity on the padded diagonal), so that every block operation has fixed
+/// trip counts the compiler unrolls; a column holds `R ≥ P` rows, `P` rounded
+/// up to the SIMD width of four, the rows beyond `P` zero throughout.
+type Block<const P: usize, const R: usize> = [[f64; R]; P];
 /// A padded block of a vector (entries beyond `P` are zero).
-type Part = [f64; R];
+type Part<const R: usize> = [f64; R];
 
-const ZERO: Block = [[0.0; R]; P];
+/// The block-tridiagonal LU for blocks of up to seven unknowns (one node of
+/// the full model: `v` and six components of `A`).
+pub type BlockTridiagonalLu = BlockLu<7, 8>;
+/// The block-tridiagonal LU for blocks of up to four unknowns (one node of
+/// the reduced model: `v`, `A_xx`, `A_yy`, `A_xy`), one SIMD register a column.
+pub type BlockTridiagonalLu4 = BlockLu<4, 4>;
 
 /// `y += m x`.
 #[inline(always)]
-fn mul_add(m: &Block, x: &Part, y: &mut Part) {
+fn mul_add<const P: usize, const R: usize>(m: &Block<P, R>, x: &Part<R>, y: &mut Part<R>) {
     for c in 0..P {
         let xc = x[c];
         for r in 0..R {
@@ -59,7 +60,7 @@ fn mul_add(m: &Block, x: &Part, y: &mut Part) {
 
 /// `y −= m x`.
 #[inline(always)]
-fn mul_sub(m: &Block, x: &Part, y: &mut Part) {
+fn mul_sub<const P: usize, const R: usize>(m: &Block<P, R>, x: &Part<R>, y: &mut Part<R>) {
     for c in 0..P {
         let xc = x[c];
         for r in 0..R {
@@ -70,7 +71,11 @@ fn mul_sub(m: &Block, x: &Part, y: &mut Part) {
 
 /// `y −= mᵀ x`.
 #[inline(always)]
-fn mul_sub_transpose(m: &Block, x: &Part, y: &mut Part) {
+fn mul_sub_transpose<const P: usize, const R: usize>(
+    m: &Block<P, R>,
+    x: &Part<R>,
+    y: &mut Part<R>,
+) {
     for c in 0..P {
         let mut s = 0.0;
         for r in 0..R {
@@ -82,7 +87,11 @@ fn mul_sub_transpose(m: &Block, x: &Part, y: &mut Part) {
 
 /// `d −= a b` (`b` dense: the columns of `a` are combined whole, vectorised).
 #[inline(always)]
-fn mul_sub_assign(a: &Block, b: &Block, d: &mut Block) {
+fn mul_sub_assign<const P: usize, const R: usize>(
+    a: &Block<P, R>,
+    b: &Block<P, R>,
+    d: &mut Block<P, R>,
+) {
     for c in 0..P {
         let mut lw = [0.0; R];
         for j in 0..P {
@@ -101,8 +110,8 @@ fn mul_sub_assign(a: &Block, b: &Block, d: &mut Block) {
 /// the matrix are mostly zero: a node's orientation couples to its
 /// neighbours' through one diffusion entry per component).
 #[inline(always)]
-fn mat_mul(a: &Block, b: &Block) -> Block {
-    let mut out = ZERO;
+fn mat_mul<const P: usize, const R: usize>(a: &Block<P, R>, b: &Block<P, R>) -> Block<P, R> {
+    let mut out = [[0.0; R]; P];
     for c in 0..P {
         for j in 0..P {
             let x = b[c][j];
@@ -127,7 +136,7 @@ fn mat_mul(a: &Block, b: &Block) -> Block {
 /// non-finite entries, so the Newton iteration that uses it fails and the
 /// step is retried smaller.
 #[inline(always)]
-fn invert_in_place(a: &mut Block) {
+fn invert_in_place<const P: usize, const R: usize>(a: &mut Block<P, R>) {
     let mut perm = [0usize; P];
     for j in 0..P {
         let mut p = j;
@@ -201,23 +210,25 @@ pub(crate) struct SharedJacobian {
 /// `W_k = D'_k⁻¹ U_k`. The inverses `D'_k⁻¹` are kept explicitly (a pivoted
 /// Gauss–Jordan inversion of each block): a solve is then three small
 /// matrix–vector products per block.
-#[derive(Default)]
-pub struct BlockTridiagonalLu {
+///
+/// Generic over the padded block size `P` (rows `R`); see
+/// [`BlockTridiagonalLu`] and [`BlockTridiagonalLu4`].
+pub struct BlockLu<const P: usize, const R: usize> {
     /// Block `k` holds the unknowns `starts[k]..starts[k + 1]`.
     starts: Vec<usize>,
     /// The matrix: the diagonal blocks `D_k` (identity on the padding), then
     /// the sub-diagonal blocks `L_k` (`L_0` is zero), then the
     /// super-diagonal blocks `U_k` (the last is zero); see [`Self::diag`].
-    matrix: Vec<Block>,
+    matrix: Vec<Block<P, R>>,
     /// `D'_k⁻¹`.
-    dinv: Vec<Block>,
+    dinv: Vec<Block<P, R>>,
     /// `W_k = D'_k⁻¹ U_k`.
-    w: Vec<Block>,
+    w: Vec<Block<P, R>>,
     /// Where each stored entry of the CSC matrix goes in `matrix`, as an
     /// index into its entries (so the scatter is one store per entry).
     map: Vec<usize>,
     /// Padded work vector of a solve.
-    work: RefCell<Vec<Part>>,
+    work: RefCell<Vec<Part<R>>>,
     /// The matrix diffsol evaluates the operator into.
     a: Option<Mat>,
     /// The Jacobian handed over directly, if any (see [`SharedJacobian`]).
@@ -228,7 +239,27 @@ pub struct BlockTridiagonalLu {
     diag_places: Vec<usize>,
 }
 
-impl BlockTridiagonalLu {
+impl<const P: usize, const R: usize> Default for BlockLu<P, R> {
+    fn default() -> Self {
+        Self {
+            starts: Vec::new(),
+            matrix: Vec::new(),
+            dinv: Vec::new(),
+            w: Vec::new(),
+            map: Vec::new(),
+            work: RefCell::new(Vec::new()),
+            a: None,
+            shared: None,
+            marker: 0,
+            diag_places: Vec::new(),
+        }
+    }
+}
+
+impl<const P: usize, const R: usize> BlockLu<P, R> {
+    /// The largest block this solver takes.
+    pub const MAX_BLOCK: usize = P;
+
     /// A solver that takes `J` from `shared` and only `c` from diffsol's
     /// matrix (see [`SharedJacobian`]).
     pub(crate) fn with_shared_jacobian(shared: Rc<SharedJacobian>) -> Self {
@@ -248,22 +279,22 @@ impl BlockTridiagonalLu {
     }
 
     /// `D_k`.
-    fn diag(&self, k: usize) -> &Block {
+    fn diag(&self, k: usize) -> &Block<P, R> {
         &self.matrix[k]
     }
 
     /// `L_k`.
-    fn lower(&self, k: usize) -> &Block {
+    fn lower(&self, k: usize) -> &Block<P, R> {
         &self.matrix[self.blocks() + k]
     }
 
     /// `U_k`.
-    fn upper(&self, k: usize) -> &Block {
+    fn upper(&self, k: usize) -> &Block<P, R> {
         &self.matrix[2 * self.blocks() + k]
     }
 
     /// The block-tridiagonal partition of an `n × n` pattern (given by its
-    /// CSC arrays) with the fewest blocks of at most [`MAX_BLOCK`] unknowns
+    /// CSC arrays) with the fewest blocks of at most `P` unknowns
     /// (every padded block costs the same), `None` if there is none.
     ///
     /// With `hi(r)` the largest index coupled to `r` (by row or by column),
@@ -286,8 +317,8 @@ impl BlockTridiagonalLu {
         }
         const NONE: usize = usize::MAX;
         // count[e][b]: fewest blocks covering 0..e with a last block of size b.
-        let mut count = vec![[NONE; P + 1]; n + 1];
-        let mut back = vec![[0u8; P + 1]; n + 1];
+        let mut count = vec![vec![NONE; P + 1]; n + 1];
+        let mut back = vec![vec![0u8; P + 1]; n + 1];
         for (b, row) in count.iter_mut().enumerate().take(P.min(n) + 1).skip(1) {
             row[b] = 1;
         }
@@ -339,7 +370,7 @@ impl BlockTridiagonalLu {
     }
 
     /// Copy `x` into the padded work vector.
-    fn load(&self, x: &[f64], work: &mut [Part]) {
+    fn load(&self, x: &[f64], work: &mut [Part<R>]) {
         for (k, part) in work.iter_mut().enumerate() {
             // Element loops, not copy_from_slice: a library memcpy call per
             // block of seven costs more than the copy.
@@ -352,7 +383,7 @@ impl BlockTridiagonalLu {
     }
 
     /// Copy the padded work vector back into `x`.
-    fn store(&self, work: &[Part], x: &mut [f64]) {
+    fn store(&self, work: &[Part<R>], x: &mut [f64]) {
         for (k, part) in work.iter().enumerate() {
             let (s, e) = (self.starts[k], self.starts[k + 1]);
             for (v, &p) in x[s..e].iter_mut().zip(part) {
@@ -368,7 +399,7 @@ impl BlockTridiagonalLu {
         let mut work = self.work.borrow_mut();
         let w = &mut work[..];
         self.load(x, w);
-        let mut prev: Part = [0.0; R];
+        let mut prev: Part<R> = [0.0; R];
         for (k, part) in w.iter_mut().enumerate() {
             let mut t = *part;
             if k > 0 {
@@ -411,14 +442,14 @@ impl BlockTridiagonalLu {
     }
 }
 
-impl LinearSolver<Mat> for BlockTridiagonalLu {
+impl<const P: usize, const R: usize> LinearSolver<Mat> for BlockLu<P, R> {
     /// Infer the block partition from the pattern and map the entries of the
     /// CSC matrix onto the blocks.
     ///
     /// # Panics
     ///
-    /// If the pattern is not block tridiagonal with blocks of at most
-    /// [`MAX_BLOCK`] unknowns.
+    /// If the pattern is not block tridiagonal with blocks of at most `P`
+    /// unknowns.
     fn set_sparsity<C: LinearOp<V = FaerVec<f64>, T = f64, M = Mat, C = FaerContext>>(
         &mut self,
         op: &C,
@@ -439,7 +470,7 @@ impl LinearSolver<Mat> for BlockTridiagonalLu {
         };
         self.starts = Self::partition(n, col_ptr, row_idx).unwrap_or_else(|| {
             panic!(
-                "block-tridiagonal LU: the matrix is not block tridiagonal with blocks of at most {MAX_BLOCK} unknowns; use faer's sparse LU"
+                "block-tridiagonal LU: the matrix is not block tridiagonal with blocks of at most {P} unknowns; use faer's sparse LU"
             )
         });
         let nb = self.blocks();
@@ -462,7 +493,7 @@ impl LinearSolver<Mat> for BlockTridiagonalLu {
                 self.map.push((block * P + j) * R + i);
             }
         }
-        self.matrix = vec![ZERO; 3 * nb];
+        self.matrix = vec![[[0.0; R]; P]; 3 * nb];
         for k in 0..nb {
             // Identity on the padding, so that D'_k stays invertible there.
             let b = self.starts[k + 1] - self.starts[k];
@@ -493,8 +524,8 @@ impl LinearSolver<Mat> for BlockTridiagonalLu {
                 })
                 .collect();
         }
-        self.dinv = vec![ZERO; nb];
-        self.w = vec![ZERO; nb];
+        self.dinv = vec![[[0.0; R]; P]; nb];
+        self.w = vec![[[0.0; R]; P]; nb];
         self.work = RefCell::new(vec![[0.0; R]; nb]);
         self.a = Some(a);
     }

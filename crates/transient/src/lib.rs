@@ -67,7 +67,9 @@
 //! the steady diagnosis to the current orientation and ends with
 //! [`Ending::Diagnosis`] if that finds no steady state. A failure of the
 //! pressure closure itself (no positive pressure carries the overburden) that
-//! makes the integrator give up ends the same way, with that diagnosis.
+//! makes the integrator give up ends the same way, with that diagnosis. At
+//! `t_end`, a layer whose orientation the steady diagnosis finds static ends
+//! with that diagnosis too: it only creeps at the regularisation's rates.
 //!
 //! # The homogeneous scene
 //!
@@ -81,7 +83,7 @@ mod equations;
 pub mod homogeneous;
 pub mod system;
 
-use block::BlockTridiagonalLu;
+use block::BlockLu;
 use diffsol::{
     FaerSparseLU, FaerSparseMat, OdeBuilder, OdeEquations, OdeSolverMethod, OdeSolverStopReason,
     Op, Vector, VectorCommon,
@@ -132,6 +134,9 @@ pub struct TransientOptions {
     pub max_steps: usize,
     /// The linear solver of the Newton iteration.
     pub linear_solver: LinearSolverKind,
+    /// Which orientation components are unknowns; `None` (default): the
+    /// in-plane set wherever it is exact (see [`system::Components`]).
+    pub components: Option<system::Components>,
 }
 
 /// Which linear solver factorises the BDF iteration matrix `I − hγJ`.
@@ -163,6 +168,7 @@ impl Default for TransientOptions {
             runaway_inertia: 1.0,
             max_steps: 1_000_000,
             linear_solver: LinearSolverKind::default(),
+            components: None,
         }
     }
 }
@@ -426,7 +432,20 @@ pub fn run(
             options.t_end, initial.time
         )));
     }
-    let sys = System::new(problem, options.regularisation);
+    let widest = system::Components::for_problem(problem, &initial.orientation);
+    let components = match options.components {
+        // The in-plane set only where it is exact.
+        Some(system::Components::InPlane) if widest == system::Components::Full => {
+            return Err(TransientError::BadOption(
+                "components = InPlane, but a wall or the start has out-of-plane (xz, yz) \
+                 components"
+                    .to_owned(),
+            ))
+        }
+        Some(c) => c,
+        None => widest,
+    };
+    let sys = System::with_components(problem, options.regularisation, components);
     let y0 = sys.layout().pack(&initial.velocity, &initial.orientation);
     let t0 = initial.time;
 
@@ -451,20 +470,12 @@ pub fn run(
         wall,
     };
     match options.linear_solver {
-        LinearSolverKind::Banded => {
-            let lu = match ode.eqn.shared_jacobian() {
-                Some(shared) => BlockTridiagonalLu::with_shared_jacobian(shared),
-                None => BlockTridiagonalLu::default(),
-            };
-            let state = ode
-                .bdf_state::<BlockTridiagonalLu>()
-                .map_err(|e| solver_error(t0, e))?;
-            driver.drive(
-                diffsol::Bdf::<_, _>::new(&ode, state, lu).map_err(|e| solver_error(t0, e))?,
-                &ode,
-                observer,
-            )
+        // Blocks of one node's unknowns: four in-plane (v, A_xx, A_yy, A_xy),
+        // seven with every component.
+        LinearSolverKind::Banded if sys.layout().node_unknowns() <= 4 => {
+            drive_banded::<4, 4>(&driver, &ode, observer, t0)
         }
+        LinearSolverKind::Banded => drive_banded::<7, 8>(&driver, &ode, observer, t0),
         LinearSolverKind::FaerSparseLu => driver.drive(
             ode.bdf::<FaerSparseLU<f64>>()
                 .map_err(|e| solver_error(t0, e))?,
@@ -472,6 +483,27 @@ pub fn run(
             observer,
         ),
     }
+}
+
+/// The step loop with the block-tridiagonal LU of blocks of at most `P` unknowns.
+fn drive_banded<const P: usize, const R: usize>(
+    driver: &Driver<'_, '_, '_>,
+    ode: &diffsol::OdeSolverProblem<Equations<'_, '_>>,
+    observer: &mut dyn Observer,
+    t0: f64,
+) -> Result<(Snapshot, Ending, RunStats), TransientError> {
+    let lu = match ode.eqn.shared_jacobian() {
+        Some(shared) => BlockLu::<P, R>::with_shared_jacobian(shared),
+        None => BlockLu::<P, R>::default(),
+    };
+    let state = ode
+        .bdf_state::<BlockLu<P, R>>()
+        .map_err(|e| solver_error(t0, e))?;
+    driver.drive(
+        diffsol::Bdf::<_, _>::new(ode, state, lu).map_err(|e| solver_error(t0, e))?,
+        ode,
+        observer,
+    )
 }
 
 fn solver_error(time: f64, e: diffsol::DiffsolError) -> TransientError {
@@ -648,7 +680,16 @@ impl Driver<'_, '_, '_> {
                 }
             }
             if reason == OdeSolverStopReason::TstopReached {
-                break (Ending::TEnd, t);
+                // A static layer creeps at the regularisation's rates and
+                // relaxes on the time 1/ε, far past a usual t_end: a layer the
+                // steady diagnosis finds static is reported as that diagnosis,
+                // not as a result.
+                break match sys.steady_diagnosis(&y) {
+                    Some(d) if matches!(d.diagnosis, rheology::ShearDiagnosis::Static { .. }) => {
+                        (Ending::Diagnosis(d), t)
+                    }
+                    _ => (Ending::TEnd, t),
+                };
             }
         };
         let stats = stats_of(&solver, ode, monitor_evaluations, nstates, self.wall);
@@ -706,7 +747,17 @@ pub fn steady_diagnosis(
 /// column) pairs sorted by column then row; compare with
 /// [`system::System::pattern`].
 pub fn detected_pattern(problem: &Layer, regularisation: f64) -> Vec<(usize, usize)> {
-    let sys = System::new(problem, regularisation);
+    let rest = system::Layout::new(problem).components;
+    detected_pattern_with(problem, regularisation, rest)
+}
+
+/// [`detected_pattern`] for the orientation unknowns `components`.
+pub fn detected_pattern_with(
+    problem: &Layer,
+    regularisation: f64,
+    components: system::Components,
+) -> Vec<(usize, usize)> {
+    let sys = System::with_components(problem, regularisation, components);
     let y0 = sys.layout().pack(
         &rest_state(problem).velocity,
         &rest_state(problem).orientation,

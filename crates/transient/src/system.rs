@@ -52,12 +52,89 @@
 //! shear `v'_f` and the face rate `D'_f = |D|_ε,f`.
 
 use model::{Layer, LocatedDiagnosis, VelocityField};
-use orientation::{NodeJacobian, Sym6, SymTensor, NCOMP};
+use orientation::{NodeJacobian, Sym6, SymTensor, WallCondition, NCOMP};
 use rheology::{FrictionLaw, ShearDiagnosis};
 use std::cell::RefCell;
 
 /// Unknowns per node when both velocity and orientation are free.
 pub const FIELDS_PER_NODE: usize = 1 + NCOMP;
+
+/// Which orientation components are unknowns.
+///
+/// In the layer's shear `L = v' i⊗j` the in-plane components
+/// `(A_xx, A_yy, A_zz, A_xy)` never feel `A_xz, A_yz`, and the out-of-plane
+/// ones obey a linear homogeneous law: from a start and walls without them
+/// (`A_xz = A_yz = 0`, every named wall tensor and the isotropic start) they
+/// stay exactly zero (MODEL.md Sec. 1). The trace is conserved, so
+/// `A_zz = 1 − A_xx − A_yy`. [`Components::InPlane`] keeps only
+/// `(A_xx, A_yy, A_xy)` as unknowns: the same solution, with the trace held
+/// by construction and four unknowns per node instead of seven.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Components {
+    /// All six components `[xx, yy, zz, xy, xz, yz]`.
+    Full,
+    /// `[xx, yy, xy]`; `A_zz = 1 − A_xx − A_yy`, `A_xz = A_yz = 0`.
+    InPlane,
+}
+
+/// Positions in [`Sym6`] of the unknowns of [`Components::InPlane`].
+const IN_PLANE: [usize; 3] = [0, 1, 3];
+/// Positions in [`Sym6`] of the unknowns of [`Components::Full`].
+const ALL: [usize; NCOMP] = [0, 1, 2, 3, 4, 5];
+
+impl Components {
+    /// The smallest set for a problem and a start: in-plane when no wall
+    /// tensor and no starting tensor has an out-of-plane component.
+    pub fn for_problem(problem: &Layer, start: &[SymTensor]) -> Self {
+        let in_plane = |a: &SymTensor| a.0[4] == 0.0 && a.0[5] == 0.0;
+        let walls = [&problem.orientation.bed, &problem.orientation.top];
+        let walls_ok = walls.iter().all(|w| match w {
+            WallCondition::Fixed(a) | WallCondition::Jump { wall: a, .. } => in_plane(a),
+            WallCondition::ZeroFlux => true,
+        });
+        if walls_ok && start.iter().all(in_plane) {
+            Components::InPlane
+        } else {
+            Components::Full
+        }
+    }
+
+    /// Where the unknowns sit in [`Sym6`] (the rows kept of a full residual).
+    pub fn positions(self) -> &'static [usize] {
+        match self {
+            Components::Full => &ALL,
+            Components::InPlane => &IN_PLANE,
+        }
+    }
+
+    /// Number of orientation unknowns per node.
+    pub fn count(self) -> usize {
+        self.positions().len()
+    }
+
+    /// The tensor of the unknowns `x` (its first [`Components::count`] entries).
+    pub fn expand(self, x: &[f64]) -> Sym6 {
+        match self {
+            Components::Full => Sym6::from_column_slice(&x[..NCOMP]),
+            Components::InPlane => Sym6::new(x[0], x[1], 1.0 - x[0] - x[1], x[2], 0.0, 0.0),
+        }
+    }
+
+    /// The tensor perturbation of the unknowns' perturbations `dx`.
+    pub fn expand_linear(self, dx: &[f64]) -> Sym6 {
+        match self {
+            Components::Full => Sym6::from_column_slice(&dx[..NCOMP]),
+            Components::InPlane => Sym6::new(dx[0], dx[1], -dx[0] - dx[1], dx[2], 0.0, 0.0),
+        }
+    }
+
+    /// The change of the tensor per unit change of unknown `m`, `∂A/∂x_m`.
+    pub fn direction(self, m: usize) -> Sym6 {
+        let mut unit = [0.0; NCOMP];
+        unit[m] = 1.0;
+        self.expand_linear(&unit)
+    }
+}
 
 /// Where each node's unknowns sit in the state vector.
 #[derive(Clone, Debug, PartialEq)]
@@ -66,8 +143,10 @@ pub struct Layout {
     pub velocity: Vec<Option<usize>>,
     /// The velocity of each node that is not an unknown (m/s; 0 elsewhere).
     pub fixed_velocity: Vec<f64>,
-    /// Index of the first of the six components of `A_i`, `None` if fixed.
+    /// Index of the first orientation unknown of node `i`, `None` if fixed.
     pub orientation: Vec<Option<usize>>,
+    /// Which components are unknowns.
+    pub components: Components,
     /// The fixed orientation of each node, where there is one.
     pub fixed: Vec<Option<SymTensor>>,
     /// Length of the state vector.
@@ -75,8 +154,15 @@ pub struct Layout {
 }
 
 impl Layout {
-    /// The layout of a problem: see the module documentation.
+    /// The layout of a problem started from rest: see the module documentation.
     pub fn new(problem: &Layer) -> Self {
+        let rest = [SymTensor::isotropic()];
+        Self::with_components(problem, Components::for_problem(problem, &rest))
+    }
+
+    /// The layout of a problem with the orientation unknowns `components`.
+    pub fn with_components(problem: &Layer, components: Components) -> Self {
+        let nc = components.count();
         let n = problem.grid().cells();
         let mut velocity = Vec::with_capacity(n + 1);
         let mut fixed_velocity = vec![0.0; n + 1];
@@ -113,7 +199,7 @@ impl Layout {
             fixed.push(f);
             if f.is_none() {
                 orientation.push(Some(len));
-                len += NCOMP;
+                len += nc;
             } else {
                 orientation.push(None);
             }
@@ -122,9 +208,21 @@ impl Layout {
             velocity,
             fixed_velocity,
             orientation,
+            components,
             fixed,
             len,
         }
+    }
+
+    /// The largest number of unknowns of one node.
+    pub fn node_unknowns(&self) -> usize {
+        (0..self.velocity.len())
+            .map(|i| {
+                usize::from(self.velocity[i].is_some())
+                    + self.orientation[i].map_or(0, |_| self.components.count())
+            })
+            .max()
+            .unwrap_or(0)
     }
 
     /// The velocity of node `i` (m/s) in state `y`.
@@ -137,7 +235,7 @@ impl Layout {
         for i in 0..self.velocity.len() {
             v[i] = self.velocity_of(i, y);
             a[i] = match self.orientation[i] {
-                Some(k) => SymTensor(Sym6::from_column_slice(&y[k..k + NCOMP])),
+                Some(k) => SymTensor(self.components.expand(&y[k..])),
                 None => self.fixed[i].expect("a node is either free or fixed"),
             };
         }
@@ -151,7 +249,9 @@ impl Layout {
                 y[k] = v[i];
             }
             if let Some(k) = self.orientation[i] {
-                y[k..k + NCOMP].copy_from_slice(a[i].0.as_slice());
+                for (m, &c) in self.components.positions().iter().enumerate() {
+                    y[k + m] = a[i].0[c];
+                }
             }
         }
         y
@@ -238,8 +338,22 @@ pub struct System<'p> {
 }
 
 impl<'p> System<'p> {
-    /// The system of `problem` with the regularisation `ε` (1/s, `> 0`).
+    /// The system of `problem` started from rest, with the regularisation
+    /// `ε` (1/s, `> 0`).
     pub fn new(problem: &'p Layer, epsilon: f64) -> Self {
+        Self::with_layout(problem, epsilon, Layout::new(problem))
+    }
+
+    /// The system of `problem` with the orientation unknowns `components`.
+    pub fn with_components(problem: &'p Layer, epsilon: f64, components: Components) -> Self {
+        Self::with_layout(
+            problem,
+            epsilon,
+            Layout::with_components(problem, components),
+        )
+    }
+
+    fn with_layout(problem: &'p Layer, epsilon: f64, layout: Layout) -> Self {
         let g = problem.grid();
         let n = g.cells();
         let work = Work {
@@ -251,7 +365,6 @@ impl<'p> System<'p> {
             residual: vec![Sym6::zeros(); n + 1],
             node_jac: vec![NodeJacobian::default(); n + 1],
         };
-        let layout = Layout::new(problem);
         let mut sys = Self {
             problem,
             epsilon,
@@ -500,12 +613,15 @@ impl<'p> System<'p> {
             }
         }
         if self.evolve {
+            let rows = self.layout.components.positions();
             #[allow(clippy::needless_range_loop)]
             // i indexes nodes, faces i−1 and i, and the layout
             for i in 0..=n {
                 if let Some(k) = self.layout.orientation[i] {
                     let da = w.residual[i] / vols[i];
-                    out[k..k + NCOMP].copy_from_slice(da.as_slice());
+                    for (m, &c) in rows.iter().enumerate() {
+                        out[k + m] = da[c];
+                    }
                     if MONITOR {
                         // Relaxation rate of the node: D' (volume-weighted face rates, ≥ ε).
                         let (wl, wr) = g.node_weights(i);
@@ -543,7 +659,7 @@ impl<'p> System<'p> {
                 let rl = if i > 0 { rate(i - 1) } else { 0.0 };
                 let rr = if i < n { rate(i) } else { 0.0 };
                 let node_rate = (wl * rl + wr * rr).max(self.epsilon);
-                let da = dydt[k..k + NCOMP]
+                let da = dydt[k..k + lay.components.count()]
                     .iter()
                     .fold(0.0f64, |m, x| m.max(x.abs()));
                 r = r.max(da / node_rate);
@@ -594,9 +710,7 @@ impl<'p> System<'p> {
         let lay = &self.layout;
         let dv = |i: usize| lay.velocity[i].map_or(0.0, |k| delta[k]);
         let da = |i: usize| {
-            lay.orientation[i].map_or(Sym6::zeros(), |k| {
-                Sym6::from_column_slice(&delta[k..k + NCOMP])
-            })
+            lay.orientation[i].map_or(Sym6::zeros(), |k| lay.components.expand_linear(&delta[k..]))
         };
         // Face perturbations: δv'_f, δ|D|_ε,f = D̄_xy δv'_f, δσ_f.
         let mut d_shear = vec![0.0; n];
@@ -646,7 +760,10 @@ impl<'p> System<'p> {
                         r += da(i + 1) * nj.upper;
                     }
                 }
-                out[k..k + NCOMP].copy_from_slice((r / vols[i]).as_slice());
+                let r = r / vols[i];
+                for (m, &c) in lay.components.positions().iter().enumerate() {
+                    out[k + m] = r[c];
+                }
             }
         }
     }
@@ -702,6 +819,7 @@ impl<'p> System<'p> {
         let vols = g.volumes();
         let widths = g.widths();
         let lay = &self.layout;
+        let rows = lay.components.positions();
         let diffusion = p.orientation.alpha > 0.0;
         let rho = p.bulk_density;
         // ∂v'_f/∂v_j.
@@ -746,20 +864,21 @@ impl<'p> System<'p> {
                             }
                             r / vols[i]
                         });
-                        for m in 0..NCOMP {
-                            emit(row + m, col, r[m]);
+                        for (m, &c) in rows.iter().enumerate() {
+                            emit(row + m, col, r[c]);
                         }
                     }
                 }
             }
             if let Some(col0) = lay.orientation[j] {
-                for m in 0..NCOMP {
+                for m in 0..rows.len() {
                     let col = col0 + m;
+                    let dir = lay.components.direction(m);
                     // The face orientation is the mean of the two nodes.
                     let dsig = |f: usize| {
                         cache.map_or(0.0, |c| {
                             if j == f || j == f + 1 {
-                                0.5 * c.faces[f].dstress_da[m]
+                                0.5 * c.faces[f].dstress_da.dot(&dir)
                             } else {
                                 0.0
                             }
@@ -771,12 +890,10 @@ impl<'p> System<'p> {
                         }
                         if let Some(row) = lay.orientation[i] {
                             if i == j {
-                                for l in 0..NCOMP {
-                                    emit(
-                                        row + l,
-                                        col,
-                                        cache.map_or(0.0, |c| c.node_jac[i].diag[(l, m)] / vols[i]),
-                                    );
+                                let d = cache
+                                    .map_or(Sym6::zeros(), |c| c.node_jac[i].diag * dir / vols[i]);
+                                for (l, &r) in rows.iter().enumerate() {
+                                    emit(row + l, col, d[r]);
                                 }
                             } else if diffusion {
                                 let value = cache.map_or(0.0, |c| {

@@ -718,3 +718,83 @@ fn final_state_is_the_last_snapshot() {
     assert_eq!(times.iter().filter(|&&t| t == 1.0).count(), 1, "{times:?}");
     assert_eq!(*times.last().expect("snapshots"), 1.0);
 }
+
+/// The in-plane unknowns (`A_xx, A_yy, A_xy`, with `A_zz = 1 − A_xx − A_yy`
+/// and `A_xz = A_yz = 0`) solve the same semi-discrete system as all six
+/// components from the isotropic start: the right-hand sides agree at
+/// random in-plane states to round-off, both runs reach the steady solution,
+/// and only the full set carries a trace error and out-of-plane components
+/// (exactly zero here, since they obey a linear homogeneous law from zero).
+#[test]
+fn in_plane_unknowns_solve_the_full_system() {
+    use transient::system::{Components, System};
+    let p = paper(0.01, 0.05, 100);
+    let full = System::with_components(&p, 1e-6, Components::Full);
+    let plane = System::with_components(&p, 1e-6, Components::InPlane);
+    assert_eq!((full.len(), plane.len()), (7 * 100 + 6, 4 * 100 + 3));
+    let n = p.grid().cells();
+    let mut worst: f64 = 0.0;
+    for seed in 0..5u64 {
+        // A flowing, in-plane, unit-trace state near the rest state.
+        let mut rng = seed
+            .wrapping_mul(6364136223846793005)
+            .wrapping_add(1442695040888963407);
+        let mut next = || {
+            rng = rng.wrapping_mul(6364136223846793005).wrapping_add(1);
+            (rng >> 11) as f64 / (1u64 << 53) as f64 - 0.5
+        };
+        let v: Vec<f64> = (0..=n)
+            .map(|i| 0.01 * i as f64 / n as f64 + 1e-4 * next())
+            .collect();
+        let a: Vec<SymTensor> = (0..=n)
+            .map(|_| {
+                let (xx, yy, xy) = (
+                    1.0 / 3.0 + 0.1 * next(),
+                    1.0 / 3.0 + 0.1 * next(),
+                    0.1 * next(),
+                );
+                SymTensor::from_components([xx, yy, 1.0 - xx - yy, xy, 0.0, 0.0])
+            })
+            .collect();
+        let (yf, yp) = (full.layout().pack(&v, &a), plane.layout().pack(&v, &a));
+        let (mut ff, mut fp) = (vec![0.0; yf.len()], vec![0.0; yp.len()]);
+        full.rhs(&yf, &mut ff).expect("flows");
+        plane.rhs(&yp, &mut fp).expect("flows");
+        let scale = ff.iter().fold(0.0f64, |m, x| m.max(x.abs()));
+        // Every unknown of the in-plane set is one of the full set.
+        for i in 0..=n {
+            if let (Some(kf), Some(kp)) = (full.layout().velocity[i], plane.layout().velocity[i]) {
+                worst = worst.max((ff[kf] - fp[kp]).abs() / scale);
+            }
+            if let (Some(kf), Some(kp)) =
+                (full.layout().orientation[i], plane.layout().orientation[i])
+            {
+                for (m, c) in [0, 1, 3].into_iter().enumerate() {
+                    worst = worst.max((ff[kf + c] - fp[kp + m]).abs() / scale);
+                }
+                // The full set's dA_zz/dt = −(dA_xx + dA_yy)/dt: the trace is conserved.
+                let dtrace = ff[kf] + ff[kf + 1] + ff[kf + 2];
+                worst = worst.max(dtrace.abs() / scale);
+            }
+        }
+    }
+    println!("largest relative difference of the right-hand sides: {worst:.3e}");
+    assert!(worst < 1e-13, "{worst:.3e}");
+    // Whole runs: both reach the steady solution within the run tolerance.
+    for components in [Components::Full, Components::InPlane] {
+        let mut o = options(1e-6, 1e-6);
+        o.components = Some(components);
+        let (fin, history) = run_to_steady(&p, &o);
+        let (dv, da, _) = distance(&p, &fin);
+        let trace = history
+            .iter()
+            .flat_map(|s| &s.orientation)
+            .map(|a| (a.trace() - 1.0).abs())
+            .fold(0.0, f64::max);
+        println!("{components:?}: |dv|/vmax = {dv:.3e}, |dA| = {da:.3e}, |tr A − 1| ≤ {trace:.3e}");
+        assert!(dv < 1e-5 && da < 1e-5, "{components:?}: {dv:.3e}, {da:.3e}");
+        if components == Components::InPlane {
+            assert!(trace <= 4.0 * f64::EPSILON, "{trace:.3e}");
+        }
+    }
+}
