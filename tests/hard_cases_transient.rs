@@ -27,7 +27,7 @@
 //!   per unit of local strain, of `v` per `g sin γ`) is below 1e-6, so the end
 //!   state lies within O(1e-6) of the fixed point; the integration
 //!   tolerances (rtol 1e-6, atol 1e-9) and the regularisation (O(ε²/D'²),
-//!   ε = 1e-6 1/s) are smaller still. The same bound as
+//!   ε = 1e-5 1/s) are smaller still. The same bound as
 //!   `crates/rodflow/tests/run.rs`.
 
 use orientation::{invariants, SymTensor};
@@ -333,4 +333,21 @@ fn the_density_range_reaches_the_steady_solution() {
         s.rheology.as_mut().unwrap().bulk_density_kg_m3 = rho;
         run(&s).assert_steady_solution(&format!("ρ = {rho} kg/m³"));
     }
+}
+
+/// Fine grids: the start from rest sends a yield front through the layer,
+/// every face crossing the regularisation's kink in turn, and a step may
+/// need many Newton retries there. Under diffsol's default of ten failures
+/// per step both runs below stopped with "too many nonlinear solver
+/// failures"; with [`transient::NEWTON_FAILURES_PER_STEP`] they reach the
+/// steady solution on the same grid.
+#[test]
+fn fine_grids_get_through_the_yield_front() {
+    let mut bagnold = load("bagnold.json");
+    bagnold.numerics.cells = 1600;
+    run(&bagnold).assert_steady_solution("bagnold.json, 1600 cells");
+    let mut s = dense(1600);
+    s.orientation.as_mut().unwrap().alpha_bar = Some(0.001);
+    s.orientation.as_mut().unwrap().nu_bar_s = Some(0.0);
+    run(&s).assert_steady_solution("dense, ᾱ = 0.001, ν̄ = 0, 1600 cells");
 }

@@ -473,7 +473,7 @@ pub struct TransientSpec {
     pub rtol: f64,
     /// Absolute tolerance of the time integrator (default 1e-9).
     pub atol: f64,
-    /// Regularisation `ε` of `|D|_ε = sqrt(D:D + ε²)` (1/s, default 1e-6).
+    /// Regularisation `ε` of `|D|_ε = sqrt(D:D + ε²)` (1/s, default 1e-5, see `transient::DEFAULT_REGULARISATION`).
     pub regularisation_per_s: f64,
     /// End time (s, default 2000).
     pub t_end_s: f64,
@@ -493,7 +493,7 @@ impl Default for TransientSpec {
         Self {
             rtol: 1e-6,
             atol: 1e-9,
-            regularisation_per_s: 1e-6,
+            regularisation_per_s: 1e-5,
             t_end_s: 2000.0,
             steady_tolerance: 1e-6,
             snapshot_times_s: None,

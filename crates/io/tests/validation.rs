@@ -360,7 +360,7 @@ fn transient_settings_in_range_with_defaults() {
     let t = &s.transient;
     assert_eq!(
         (t.rtol, t.atol, t.regularisation_per_s, t.t_end_s),
-        (1e-6, 1e-9, 1e-6, 2000.0)
+        (1e-6, 1e-9, 1e-5, 2000.0)
     );
     let transient = |t: Value| edited("/transient", Some(t));
     invalid(&transient(json!({"rtol": 0})), "transient.rtol");

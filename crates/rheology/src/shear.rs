@@ -108,6 +108,10 @@ pub struct PressureClosure {
     pub d_rate: f64,
     /// `∂p/∂c` (Pa).
     pub d_normal_factor: f64,
+    /// `sqrt(p)` (Pa^½), the closure's own unknown.
+    pub sqrt_pressure: f64,
+    /// The inertia number at the root, `I = |D| d sqrt(ρ_s/p)` (∞ at `p = 0`).
+    pub inertia_number: f64,
 }
 
 /// The rheology of a grain assembly in simple shear.
@@ -248,9 +252,12 @@ impl ShearRheology {
                 friction: mu_s,
                 d_rate: 0.0,
                 d_normal_factor: 0.0,
+                sqrt_pressure: 0.0,
+                inertia_number: f64::INFINITY,
             });
         }
-        let k = rate * self.diameter * self.solid_density.sqrt();
+        let dk_drate = self.diameter * self.solid_density.sqrt();
+        let k = rate * dk_drate;
         let g = |q: f64| {
             let i = k / q;
             let mu = self.friction.friction(i);
@@ -302,12 +309,13 @@ impl ShearRheology {
         let slope = self.friction.friction_slope(i);
         let dg_dk = -q * slope * c;
         let dg_dc = -q * q * mu;
-        let dk_drate = self.diameter * self.solid_density.sqrt();
         Ok(PressureClosure {
             pressure: q * q,
             friction: mu,
             d_rate: -2.0 * q * dg_dk / dgdq * dk_drate,
             d_normal_factor: -2.0 * q * dg_dc / dgdq,
+            sqrt_pressure: q,
+            inertia_number: i,
         })
     }
 }

@@ -9,7 +9,7 @@
 //! runs stop once the scaled time derivative (the change of `A` per unit of
 //! local strain, of `v` per `g sin γ`) is below 1e-6, so each end state lies
 //! within O(1e-6) of the same fixed point; the integration tolerances
-//! (rtol 1e-6, atol 1e-9) and the regularisation (O(ε²) = 1e-12) are
+//! (rtol 1e-6, atol 1e-9) and the regularisation (O(ε²) = 1e-10) are
 //! smaller still. Measured: 3e-8 (resume) and 1e-7 (steady) at 50 cells.
 
 use hdf5::types::VarLenUnicode;

@@ -108,6 +108,32 @@ pub const MONITOR_EVERY: usize = 10;
 /// paper case 577 instead of 925 iterations, 381 instead of 446 steps.
 pub const JACOBIAN_EVERY: usize = 10;
 
+/// The default regularisation `ε` (1/s) of `|D|_ε = sqrt(D:D + ε²)`.
+///
+/// The end state differs from the unregularised steady state by `O(ε²/D'²)`,
+/// below the integration tolerance for the paper's flows at both 1e-6 and
+/// 1e-5 (measured: `|Δv|/v_max` 5.5e-8 and 7.0e-8, `|ΔA|` 7.5e-8 and 9.4e-8
+/// at 200 cells, rtol 1e-6). But the start from rest sends a yield front
+/// through the layer, every face crossing the kink at `|v'| ~ ε` in turn, and
+/// the sharper the kink the more the Newton iteration fails there on fine
+/// grids: the paper case at 1600 cells takes 962 steps at ε = 1e-6 and 412
+/// at 1e-5; at 4000 cells 417 steps at 1e-5, while at 1e-6 the start stalls
+/// (over 57,000 steps by t = 5e-9 s); nine of ten paper and dense cases at
+/// 1600 cells are cheaper at 1e-5.
+pub const DEFAULT_REGULARISATION: f64 = 1e-5;
+
+/// Newton convergence failures allowed within one BDF step (diffsol's
+/// default is 10) before the integrator gives up; after each failure the
+/// step is retried smaller with a fresh Jacobian. The start from rest sends
+/// a yield front through the layer: every face in turn crosses the
+/// regularisation's kink at `|v'| ~ ε`, where the stress changes by twice the
+/// yield stress over `Δv' ~ ε`, and on fine grids a step may need more than
+/// ten retries there (measured: `scenarios/bagnold.json` and the dense
+/// `ᾱ = 0.001, ν̄ = 0` case at 1600 cells stopped with "too many nonlinear
+/// solver failures" under diffsol's default and reach the steady state with
+/// 30 or more).
+pub const NEWTON_FAILURES_PER_STEP: usize = 100;
+
 /// Settings of a transient run.
 #[derive(Clone, Debug, PartialEq)]
 pub struct TransientOptions {
@@ -161,7 +187,7 @@ impl Default for TransientOptions {
         Self {
             rtol: 1e-6,
             atol: 1e-9,
-            regularisation: 1e-6,
+            regularisation: DEFAULT_REGULARISATION,
             t_end: 1e5,
             steady_tolerance: 1e-6,
             snapshot_times: Vec::new(),
@@ -463,6 +489,7 @@ pub fn run(
     ode.ode_options.max_number_timesteps = options.max_steps;
     ode.ode_options.update_jacobian_after_steps = JACOBIAN_EVERY;
     ode.ode_options.update_rhs_jacobian_after_steps = JACOBIAN_EVERY;
+    ode.ode_options.max_nonlinear_solver_failures = NEWTON_FAILURES_PER_STEP;
     let driver = Driver {
         problem,
         options,

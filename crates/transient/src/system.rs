@@ -325,6 +325,8 @@ pub struct System<'p> {
     top_stress: f64,
     /// Acceleration scale of the steady measure (m/s²).
     accel: f64,
+    /// `d sqrt(ρ_s)`: the inertia number is `I = |D| d sqrt(ρ_s) / sqrt(p)`.
+    k_rate: f64,
     /// Whether the velocity is solved (else the faces are fixed, set once).
     momentum: bool,
     /// Whether the orientation is solved.
@@ -380,6 +382,7 @@ impl<'p> System<'p> {
             g_sin: problem.body_force().0,
             top_stress: problem.top_shear_stress().unwrap_or(0.0),
             accel: problem.acceleration_scale(),
+            k_rate: problem.rheology.diameter * problem.rheology.solid_density.sqrt(),
             momentum: problem.solves_momentum(),
             evolve: problem.physics.orientation,
             feedback: problem.feedback(),
@@ -480,10 +483,10 @@ impl<'p> System<'p> {
         let (pr, mu) = (closure.pressure, closure.friction);
         let shear_factor = dbar * s_unit;
         let stress = pr * mu * shear_factor;
-        let q = pr.sqrt();
-        let k_rate = rheo.diameter * rheo.solid_density.sqrt();
+        let q = closure.sqrt_pressure;
+        let k_rate = self.k_rate;
         let big_k = r * k_rate;
-        let inertia = big_k / q;
+        let inertia = closure.inertia_number;
         let mut face = Face {
             shear: s,
             rate: r,
@@ -644,26 +647,33 @@ impl<'p> System<'p> {
         let n = g.cells();
         let lay = &self.layout;
         let eps2 = self.epsilon * self.epsilon;
-        let v = |i: usize| lay.velocity_of(i, y);
-        let rate = |f: usize| {
-            let s = (v(f + 1) - v(f)) / g.widths()[f];
-            (0.5 * s * s + eps2).sqrt()
-        };
+        let widths = g.widths();
+        // Face rates in one pass, each face once.
+        let mut v_prev = lay.velocity_of(0, y);
+        let mut rate_left = 0.0;
         let mut r: f64 = 0.0;
+        #[allow(clippy::needless_range_loop)] // i indexes nodes, face i and the layout
         for i in 0..=n {
+            let rate_right = if i < n {
+                let v_next = lay.velocity_of(i + 1, y);
+                let s = (v_next - v_prev) / widths[i];
+                v_prev = v_next;
+                (0.5 * s * s + eps2).sqrt()
+            } else {
+                0.0
+            };
             if let Some(k) = lay.velocity[i] {
                 r = r.max(dydt[k].abs() / self.accel);
             }
             if let Some(k) = lay.orientation[i] {
                 let (wl, wr) = g.node_weights(i);
-                let rl = if i > 0 { rate(i - 1) } else { 0.0 };
-                let rr = if i < n { rate(i) } else { 0.0 };
-                let node_rate = (wl * rl + wr * rr).max(self.epsilon);
+                let node_rate = (wl * rate_left + wr * rate_right).max(self.epsilon);
                 let da = dydt[k..k + lay.components.count()]
                     .iter()
                     .fold(0.0f64, |m, x| m.max(x.abs()));
                 r = r.max(da / node_rate);
             }
+            rate_left = rate_right;
         }
         r
     }
