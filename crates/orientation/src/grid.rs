@@ -107,31 +107,37 @@ impl Grid {
     }
 
     /// Number of cells (faces) `N`; there are `N + 1` nodes.
+    #[inline]
     pub fn cells(&self) -> usize {
         self.widths.len()
     }
 
     /// Node heights `y_i` (m).
+    #[inline]
     pub fn nodes(&self) -> &[f64] {
         &self.nodes
     }
 
     /// Face heights `y_{i+1/2}` (m), halfway between nodes.
+    #[inline]
     pub fn faces(&self) -> &[f64] {
         &self.faces
     }
 
     /// Cell widths `Δ_{i+1/2} = y_{i+1} − y_i` (m).
+    #[inline]
     pub fn widths(&self) -> &[f64] {
         &self.widths
     }
 
     /// Control-volume sizes of the nodes (m); half cells at the ends.
+    #[inline]
     pub fn volumes(&self) -> &[f64] {
         &self.volumes
     }
 
     /// Layer height `h` (m).
+    #[inline]
     pub fn height(&self) -> f64 {
         self.nodes[self.cells()]
     }
@@ -139,6 +145,7 @@ impl Grid {
     /// Weights of the faces left and right of node `i` in the node average of a
     /// face quantity: proportional to the share of the control volume each
     /// half cell covers (so the end nodes take their single face).
+    #[inline]
     pub fn node_weights(&self, i: usize) -> (f64, f64) {
         self.weights[i]
     }

@@ -100,6 +100,7 @@ impl FlowProduction {
     }
 
     /// `WA − AW + λ[AD + DA − 2(A:D)A]`.
+    #[inline]
     pub fn apply(&self, a: &SymTensor) -> Sym6 {
         let a_d = self.contraction.dot(&a.0);
         self.linear * a.0 - a.0 * (2.0 * self.lambda * a_d)

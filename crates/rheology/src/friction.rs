@@ -28,6 +28,7 @@ pub struct PowerLaw {
 }
 
 impl FrictionLaw for PowerLaw {
+    #[inline]
     fn friction(&self, i: f64) -> f64 {
         // β = 1 (the paper's law) is common enough to spare the powf.
         if self.beta == 1.0 {
@@ -36,6 +37,7 @@ impl FrictionLaw for PowerLaw {
             self.mu_s + self.mu_1 * i.powf(self.beta)
         }
     }
+    #[inline]
     fn friction_slope(&self, i: f64) -> f64 {
         if self.beta == 1.0 {
             self.mu_1
@@ -43,9 +45,11 @@ impl FrictionLaw for PowerLaw {
             self.mu_1 * self.beta * i.powf(self.beta - 1.0)
         }
     }
+    #[inline]
     fn static_friction(&self) -> f64 {
         self.mu_s
     }
+    #[inline]
     fn limiting_friction(&self) -> f64 {
         f64::INFINITY
     }
@@ -76,15 +80,19 @@ pub struct JopLaw {
 }
 
 impl FrictionLaw for JopLaw {
+    #[inline]
     fn friction(&self, i: f64) -> f64 {
         self.mu_s + (self.mu_2 - self.mu_s) * i / (i + self.i_0)
     }
+    #[inline]
     fn friction_slope(&self, i: f64) -> f64 {
         (self.mu_2 - self.mu_s) * self.i_0 / (i + self.i_0).powi(2)
     }
+    #[inline]
     fn static_friction(&self) -> f64 {
         self.mu_s
     }
+    #[inline]
     fn limiting_friction(&self) -> f64 {
         self.mu_2
     }
@@ -107,29 +115,36 @@ pub enum Friction {
     Jop(JopLaw),
 }
 
-impl Friction {
-    fn law(&self) -> &dyn FrictionLaw {
-        match self {
-            Friction::Power(l) => l,
-            Friction::Jop(l) => l,
+/// Static dispatch to the law (a match the compiler inlines, where a
+/// `&dyn FrictionLaw` would cost an indirect call per face and evaluation).
+macro_rules! dispatch {
+    ($self:ident, $law:ident => $e:expr) => {
+        match $self {
+            Friction::Power($law) => $e,
+            Friction::Jop($law) => $e,
         }
-    }
+    };
 }
 
 impl FrictionLaw for Friction {
+    #[inline]
     fn friction(&self, i: f64) -> f64 {
-        self.law().friction(i)
+        dispatch!(self, l => l.friction(i))
     }
+    #[inline]
     fn friction_slope(&self, i: f64) -> f64 {
-        self.law().friction_slope(i)
+        dispatch!(self, l => l.friction_slope(i))
     }
+    #[inline]
     fn static_friction(&self) -> f64 {
-        self.law().static_friction()
+        dispatch!(self, l => l.static_friction())
     }
+    #[inline]
     fn limiting_friction(&self) -> f64 {
-        self.law().limiting_friction()
+        dispatch!(self, l => l.limiting_friction())
     }
+    #[inline]
     fn inertia_number(&self, mu: f64) -> Option<(f64, f64)> {
-        self.law().inertia_number(mu)
+        dispatch!(self, l => l.inertia_number(mu))
     }
 }

@@ -133,6 +133,7 @@ const XY: usize = 3;
 
 impl ShearRheology {
     /// `S(A) = φ D̄_xy [1 + η (A_xx + A_yy)]` and its gradient, so that `σ_xy = p μ S`.
+    #[inline]
     pub fn shear_factor(&self, dbar_xy: f64, a: &SymTensor) -> (f64, Sym6) {
         let Anisotropy { phi, eta } = self.anisotropy;
         let s = phi * dbar_xy * (1.0 + eta * (a.0[XX] + a.0[YY]));
@@ -143,6 +144,7 @@ impl ShearRheology {
     }
 
     /// `c(A) = φ η D̄_xy (2/3) A_xy` and its gradient, so that `σ_yy = −p (1 − μ c)`.
+    #[inline]
     pub fn normal_factor(&self, dbar_xy: f64, a: &SymTensor) -> (f64, Sym6) {
         let Anisotropy { phi, eta } = self.anisotropy;
         let k = phi * eta * dbar_xy * 2.0 / 3.0;
@@ -234,6 +236,7 @@ impl ShearRheology {
     /// `N` (Pa), the rate `|D|` (1/s) and the normal factor `c`. In `q = sqrt(p)`
     /// it is a quadratic for the power law with `β = 1` (solved in closed
     /// form); otherwise a scalar Newton iteration.
+    #[inline]
     pub fn pressure_closure(
         &self,
         normal_load: f64,
