@@ -161,21 +161,20 @@ impl OrientationBalance {
             let mut r = (flow * node_shear + random * node_rate) * vol;
             // The Jacobian's terms only when it is asked for (a right-hand
             // side alone would pay for several 6×6 updates per node).
-            let want = jac.is_some();
-            let mut nj = NodeJacobian::default();
-            if want {
-                nj.diag = (unit.jacobian(&a[i]) * node_shear
-                    - Jac6::identity() * (psi * node_rate))
-                    * vol;
-                nj.d_shear = [flow * (vol * wl), flow * (vol * wr)];
-                nj.d_rate = [random * (vol * wl), random * (vol * wr)];
-            }
+            let mut nj = jac.is_some().then(|| NodeJacobian {
+                diag: (unit.jacobian(&a[i]) * node_shear - Jac6::identity() * (psi * node_rate))
+                    * vol,
+                lower: 0.0,
+                upper: 0.0,
+                d_shear: [flow * (vol * wl), flow * (vol * wr)],
+                d_rate: [random * (vol * wl), random * (vol * wr)],
+            });
             if self.alpha > 0.0 {
                 if i < n {
                     let c = self.alpha / widths[i];
                     let grad = a[i + 1].0 - a[i].0;
                     r += grad * (c * rr);
-                    if want {
+                    if let Some(nj) = nj.as_mut() {
                         nj.upper = c * rr;
                         nj.diag -= Jac6::identity() * (c * rr);
                         nj.d_rate[1] += grad * c;
@@ -185,7 +184,7 @@ impl OrientationBalance {
                     let c = self.alpha / widths[i - 1];
                     let grad = a[i].0 - a[i - 1].0;
                     r -= grad * (c * rl);
-                    if want {
+                    if let Some(nj) = nj.as_mut() {
                         nj.lower = c * rl;
                         nj.diag -= Jac6::identity() * (c * rl);
                         nj.d_rate[0] -= grad * c;
@@ -197,14 +196,14 @@ impl OrientationBalance {
                         // Eq. (2.18): the flux leaving through the wall is α (A_w − A_s)/ν.
                         let k = self.alpha / nu;
                         r -= (a[i].0 - wall.0) * k;
-                        if want {
+                        if let Some(nj) = nj.as_mut() {
                             nj.diag -= Jac6::identity() * k;
                         }
                     }
                 }
             }
             residual[i] = r;
-            if let Some(j) = jac.as_deref_mut() {
+            if let (Some(j), Some(nj)) = (jac.as_deref_mut(), nj) {
                 j[i] = nj;
             }
         }
