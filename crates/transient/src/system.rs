@@ -4,8 +4,10 @@
 //!
 //! # Unknowns
 //!
-//! Per node `i`, in this order: the velocity `v_i` (m/s), then the six
-//! orientation components `A_i` (`[xx, yy, zz, xy, xz, yz]`). Left out (they
+//! Per node `i`, in this order: the velocity `v_i` (m/s), then the
+//! orientation unknowns of [`Components`]: the in-plane `[A_xx, A_yy, A_xy]`
+//! wherever that is exact (no out-of-plane wall or start tensor), else all
+//! six components `[xx, yy, zz, xy, xz, yz]`. Left out (they
 //! are not unknowns): `v_0` under no slip (`ν_t = 0`, then `v_0 = 0`), the
 //! top wall's `v_N` in a Couette cell driven at a speed, and the orientation
 //! of a node with a fixed (Dirichlet, `ν = 0`) wall condition.
