@@ -82,7 +82,7 @@ pub fn run(path: &Path) -> Result<(), Failure> {
         Scene::Layer(l) => l,
     };
     let d = scenario.derived().map_err(input)?;
-    print_derived(&d);
+    print_derived(&d, scenario.geometry.slope_deg);
     let sys = transient::system::System::new(&problem, scenario.transient.regularisation_per_s);
     println!(
         "  physics: {}; transient unknowns: {}, Jacobian non-zeros: {}",
@@ -101,8 +101,9 @@ pub fn run(path: &Path) -> Result<(), Failure> {
         inv.nematic_order,
         inv.ordering
     );
-    if let Some(slope) = d.slope_rad {
-        print_window(&d, (slope.to_degrees() * 1e9).round() / 1e9, &bulk);
+    // The slope as given (the radians of `Derived` would print 29.999999999999996).
+    if let Some(slope_deg) = scenario.geometry.slope_deg {
+        print_window(&d, slope_deg, &bulk);
     }
     Ok(())
 }
@@ -150,12 +151,9 @@ fn print_homogeneous(h: &HomogeneousScene) {
     );
 }
 
-fn print_derived(d: &Derived) {
-    let geometry = match d.slope_rad {
-        Some(slope) => format!(
-            "incline, slope = {} deg",
-            (slope.to_degrees() * 1e9).round() / 1e9
-        ),
+fn print_derived(d: &Derived, slope_deg: Option<f64>) {
+    let geometry = match slope_deg {
+        Some(slope) => format!("incline, slope = {slope} deg"),
         None => "couette".to_owned(),
     };
     println!(

@@ -12,7 +12,8 @@ use rodflow_io::Scenario;
 use std::ops::ControlFlow;
 use std::path::Path;
 use std::time::{Duration, Instant};
-use transient::{Snapshot, StepInfo, TransientOptions};
+use study::study::{scenario_newton_options, scenario_transient_options};
+use transient::{Snapshot, StepInfo};
 
 /// Repetitions per scene (the median is reported).
 const RUNS: usize = 15;
@@ -32,19 +33,6 @@ fn load(name: &str, cells: usize) -> Scenario {
     s
 }
 
-fn options(s: &Scenario) -> TransientOptions {
-    let t = &s.transient;
-    TransientOptions {
-        rtol: t.rtol,
-        atol: t.atol,
-        regularisation: t.regularisation_per_s,
-        t_end: t.t_end_s,
-        steady_tolerance: t.steady_tolerance,
-        snapshot_times: t.snapshot_times_s.clone().unwrap_or_default(),
-        ..TransientOptions::default()
-    }
-}
-
 fn median(mut d: Vec<Duration>) -> f64 {
     d.sort();
     d[d.len() / 2].as_secs_f64() * 1e3
@@ -61,12 +49,9 @@ struct Row {
 
 fn measure(name: &'static str, cells: usize) -> Row {
     let s = load(name, cells);
-    let o = options(&s);
+    let o = scenario_transient_options(&s);
     let mut quiet = |_: &Snapshot, _: &StepInfo| ControlFlow::Continue(());
-    let newton = steady::NewtonOptions {
-        tolerance: s.numerics.newton_tolerance,
-        max_iterations: s.numerics.max_newton_iterations,
-    };
+    let newton = scenario_newton_options(&s);
     let (mut times, mut steady_times) = (Vec::new(), Vec::new());
     let (unknowns, nonzeros, mut steps);
     match s.scene().expect("valid") {

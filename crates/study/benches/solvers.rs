@@ -13,8 +13,9 @@ use std::hint::black_box;
 use std::ops::ControlFlow;
 use std::path::Path;
 use std::time::Duration;
+use study::study::{scenario_newton_options, scenario_transient_options};
 use transient::system::System;
-use transient::{Snapshot, StepInfo, TransientOptions};
+use transient::{Snapshot, StepInfo};
 
 /// The grids of every benchmark.
 const CELLS: [usize; 3] = [100, 400, 1600];
@@ -28,28 +29,9 @@ fn paper(cells: usize) -> (Scenario, Layer) {
     (scenario, problem)
 }
 
-fn newton(scenario: &Scenario) -> steady::NewtonOptions {
-    steady::NewtonOptions {
-        tolerance: scenario.numerics.newton_tolerance,
-        max_iterations: scenario.numerics.max_newton_iterations,
-    }
-}
-
-fn options(scenario: &Scenario) -> TransientOptions {
-    let t = &scenario.transient;
-    TransientOptions {
-        rtol: t.rtol,
-        atol: t.atol,
-        regularisation: t.regularisation_per_s,
-        t_end: t.t_end_s,
-        steady_tolerance: t.steady_tolerance,
-        ..TransientOptions::default()
-    }
-}
-
 /// The steady state of the problem, packed as the transient's state vector.
 fn steady_state(scenario: &Scenario, problem: &Layer, sys: &System) -> Vec<f64> {
-    let s = steady::solve(problem, &newton(scenario)).expect("steady flow");
+    let s = steady::solve(problem, &scenario_newton_options(scenario)).expect("steady flow");
     sys.layout().pack(&s.velocity, &s.orientation)
 }
 
@@ -57,7 +39,7 @@ fn steady_solve(c: &mut Criterion) {
     let mut group = c.benchmark_group("study_steady_solve");
     for n in CELLS {
         let (scenario, problem) = paper(n);
-        let opts = newton(&scenario);
+        let opts = scenario_newton_options(&scenario);
         group.bench_with_input(BenchmarkId::from_parameter(n), &n, |b, _| {
             b.iter(|| steady::solve(black_box(&problem), &opts).expect("steady flow"))
         });
@@ -71,7 +53,7 @@ fn transient_run(c: &mut Criterion) {
     group.measurement_time(Duration::from_secs(10));
     for n in CELLS {
         let (scenario, problem) = paper(n);
-        let opts = options(&scenario);
+        let opts = scenario_transient_options(&scenario);
         group.bench_with_input(BenchmarkId::from_parameter(n), &n, |b, _| {
             b.iter(|| {
                 transient::run(

@@ -238,6 +238,29 @@ pub fn steady_ladder(scenario: &Scenario, config: &StudyConfig) -> Result<Vec<St
         .collect()
 }
 
+/// The transient driver's options of the scenario's `transient` section, as
+/// given (its snapshot times, default when absent).
+pub fn scenario_transient_options(scenario: &Scenario) -> TransientOptions {
+    let t = &scenario.transient;
+    TransientOptions {
+        rtol: t.rtol,
+        atol: t.atol,
+        regularisation: t.regularisation_per_s,
+        t_end: t.t_end_s,
+        steady_tolerance: t.steady_tolerance,
+        snapshot_times: t.snapshot_times_s.clone().unwrap_or_default(),
+        ..TransientOptions::default()
+    }
+}
+
+/// The steady solver's options of the scenario's `numerics` section.
+pub fn scenario_newton_options(scenario: &Scenario) -> steady::NewtonOptions {
+    steady::NewtonOptions {
+        tolerance: scenario.numerics.newton_tolerance,
+        max_iterations: scenario.numerics.max_newton_iterations,
+    }
+}
+
 /// The transient options of the scenario at tolerance `rtol`, with the
 /// study's snapshot times.
 pub fn transient_options(scenario: &Scenario, config: &StudyConfig, rtol: f64) -> TransientOptions {

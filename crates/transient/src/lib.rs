@@ -757,18 +757,6 @@ where
     }
 }
 
-/// The steady solver's diagnosis for a snapshot's orientation: `Some` if no
-/// steady flowing state exists for it (see [`system::System::steady_diagnosis`]).
-pub fn steady_diagnosis(
-    problem: &Layer,
-    regularisation: f64,
-    snapshot: &Snapshot,
-) -> Option<LocatedDiagnosis> {
-    let sys = System::new(problem, regularisation);
-    let y = sys.layout().pack(&snapshot.velocity, &snapshot.orientation);
-    sys.steady_diagnosis(&y)
-}
-
 /// The structural Jacobian pattern diffsol detects for `problem` (by pushing
 /// NaN through the Jacobian-vector product at the rest state), as (row,
 /// column) pairs sorted by column then row; compare with
