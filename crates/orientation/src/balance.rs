@@ -17,7 +17,7 @@
 //! bed flux needs no shear rate at the wall itself.
 
 use crate::grid::Grid;
-use crate::production::{unit_simple_shear, FlowProduction, GrainShape};
+use crate::production::{simple_shear_production, unit_simple_shear, FlowProduction, GrainShape};
 use crate::tensor::{Jac6, Sym6, SymTensor};
 
 /// Orientation condition at a wall.
@@ -141,7 +141,7 @@ impl OrientationBalance {
         };
         let jumps = [jump(&self.bed), jump(&self.top)];
         let volumes = g.volumes();
-        let widths = g.widths();
+        let inverse_widths = g.inverse_widths();
         for i in 0..=n {
             if (i == 0 && fixed[0]) || (i == n && fixed[1]) {
                 residual[i] = Sym6::zeros();
@@ -156,7 +156,7 @@ impl OrientationBalance {
             let (rl, rr) = face_pair(rate, i, n);
             let node_shear = wl * sl + wr * sr;
             let node_rate = wl * rl + wr * rr;
-            let flow = unit.apply(&a[i]);
+            let flow = simple_shear_production(&a[i], self.shape.lambda);
             let random = (a[i].0 - iso) * (-psi);
             let mut r = (flow * node_shear + random * node_rate) * vol;
             // The Jacobian's terms only when it is asked for (a right-hand
@@ -171,7 +171,7 @@ impl OrientationBalance {
             });
             if self.alpha > 0.0 {
                 if i < n {
-                    let c = self.alpha / widths[i];
+                    let c = self.alpha * inverse_widths[i];
                     let grad = a[i + 1].0 - a[i].0;
                     r += grad * (c * rr);
                     if let Some(nj) = nj.as_mut() {
@@ -181,7 +181,7 @@ impl OrientationBalance {
                     }
                 }
                 if i > 0 {
-                    let c = self.alpha / widths[i - 1];
+                    let c = self.alpha * inverse_widths[i - 1];
                     let grad = a[i].0 - a[i - 1].0;
                     r -= grad * (c * rl);
                     if let Some(nj) = nj.as_mut() {
@@ -191,7 +191,7 @@ impl OrientationBalance {
                     }
                 }
                 // The bed, then the top (both at a single-cell grid).
-                for (at_wall, jump) in [(i == 0, jumps[0]), (i == n, jumps[1])] {
+                for (at_wall, jump) in [(i == 0, &jumps[0]), (i == n, &jumps[1])] {
                     if let (true, Some((nu, wall))) = (at_wall, jump) {
                         // Eq. (2.18): the flux leaving through the wall is α (A_w − A_s)/ν.
                         let k = self.alpha / nu;

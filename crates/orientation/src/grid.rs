@@ -12,6 +12,8 @@ pub struct Grid {
     faces: Vec<f64>,
     widths: Vec<f64>,
     volumes: Vec<f64>,
+    inverse_widths: Vec<f64>,
+    inverse_volumes: Vec<f64>,
     weights: Vec<(f64, f64)>,
 }
 
@@ -84,7 +86,7 @@ impl Grid {
             let right = if i < n { widths[i] } else { 0.0 };
             (left, right)
         };
-        let volumes = (0..=n)
+        let volumes: Vec<f64> = (0..=n)
             .map(|i| {
                 let (left, right) = halves(i);
                 0.5 * (left + right)
@@ -97,11 +99,17 @@ impl Grid {
                 (left / (left + right), right / (left + right))
             })
             .collect();
+        // Divisions cost several multiplications; the grid code takes these
+        // at every face and node of every evaluation.
+        let inverse_widths = widths.iter().map(|w| 1.0 / w).collect();
+        let inverse_volumes = volumes.iter().map(|v: &f64| 1.0 / v).collect();
         Ok(Self {
             nodes,
             faces,
             widths,
             volumes,
+            inverse_widths,
+            inverse_volumes,
             weights,
         })
     }
@@ -134,6 +142,18 @@ impl Grid {
     #[inline]
     pub fn volumes(&self) -> &[f64] {
         &self.volumes
+    }
+
+    /// `1/Δ_{i+1/2}` of every cell (1/m).
+    #[inline]
+    pub fn inverse_widths(&self) -> &[f64] {
+        &self.inverse_widths
+    }
+
+    /// `1/vol_i` of every node (1/m).
+    #[inline]
+    pub fn inverse_volumes(&self) -> &[f64] {
+        &self.inverse_volumes
     }
 
     /// Layer height `h` (m).

@@ -22,6 +22,6 @@ pub use invariants::{invariants, ordering, Invariants};
 pub use production::{
     deviatoric_magnitude, flow_production, flow_production_jacobian, homogeneous_equilibrium,
     production, production_jacobian, randomisation, randomisation_jacobian, shape_factor,
-    unit_simple_shear, FlowProduction, GrainShape,
+    simple_shear_production, unit_simple_shear, FlowProduction, GrainShape,
 };
 pub use tensor::{Jac6, Sym6, SymTensor, COMPONENT_NAMES, NCOMP};

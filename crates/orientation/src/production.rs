@@ -125,6 +125,31 @@ pub fn randomisation_jacobian(d_prime: f64, psi: f64) -> Jac6 {
     Jac6::identity() * (-psi * d_prime)
 }
 
+/// [`flow_production`] of the incline's simple shear at unit rate,
+/// `L = i⊗j` ([`unit_simple_shear`]), component by component (MODEL.md
+/// Sec. 2 with `v' = 1`): with `A:D = A_xy`,
+///
+/// `P_xx = (1 + λ) A_xy`, `P_yy = −(1 − λ) A_xy`, `P_zz = 0`,
+/// `P_xy = [(1 + λ) A_yy − (1 − λ) A_xx]/2`, `P_xz = (1 + λ) A_yz/2`,
+/// `P_yz = −(1 − λ) A_xz/2`, each minus `2λ A_xy A_ij`.
+///
+/// The grid code evaluates it at every node; the general operator
+/// [`FlowProduction`] would spend a dense 6×6 product on its six non-zeros.
+#[inline]
+pub fn simple_shear_production(a: &SymTensor, lambda: f64) -> Sym6 {
+    let [xx, yy, _, xy, xz, yz] = [a.0[0], a.0[1], a.0[2], a.0[3], a.0[4], a.0[5]];
+    let (plus, minus) = (1.0 + lambda, 1.0 - lambda);
+    let linear = Sym6::new(
+        plus * xy,
+        -minus * xy,
+        0.0,
+        0.5 * (plus * yy - minus * xx),
+        0.5 * plus * yz,
+        -0.5 * minus * xz,
+    );
+    linear - a.0 * (2.0 * lambda * xy)
+}
+
 /// Velocity gradient of the incline's simple shear at unit rate, `L = i⊗j`
 /// (`v = v(y) i`, Sec. 4), so that `L = v' i⊗j` in general.
 pub fn unit_simple_shear() -> Matrix3<f64> {

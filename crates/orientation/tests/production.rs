@@ -180,3 +180,23 @@ fn rank_one_state_stays_rank_one_without_randomisation() {
         }
     }
 }
+
+/// The closed form of the flow production in the incline's simple shear
+/// equals the general operator of the full 3×3 tensor formula, for every
+/// component (out-of-plane ones included) and for rods, spheres and discs.
+#[test]
+fn simple_shear_production_matches_the_general_operator() {
+    let mut rng = Rng(11);
+    for lambda in [0.8, 0.0, -0.6, 1.0] {
+        for _ in 0..50 {
+            let a = rng.orientation();
+            let want = flow_production(&a, &unit_simple_shear(), lambda);
+            let got = simple_shear_production(&a, lambda);
+            assert!(
+                (got - want.0).amax() < 1e-15,
+                "λ = {lambda}: {got} vs {}",
+                want.0
+            );
+        }
+    }
+}

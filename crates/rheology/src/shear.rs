@@ -147,7 +147,7 @@ impl ShearRheology {
     #[inline]
     pub fn normal_factor(&self, dbar_xy: f64, a: &SymTensor) -> (f64, Sym6) {
         let Anisotropy { phi, eta } = self.anisotropy;
-        let k = phi * eta * dbar_xy * 2.0 / 3.0;
+        let k = phi * eta * dbar_xy * (2.0 / 3.0);
         let mut g = Sym6::zeros();
         g[XY] = k;
         (k * a.0[XY], g)
@@ -266,13 +266,24 @@ impl ShearRheology {
             let mu = self.friction.friction(i);
             let val = q * q * (1.0 - mu * c) - normal_load;
             let dq = 2.0 * q * (1.0 - mu * c) + k * self.friction.friction_slope(i) * c;
-            (val, dq, mu, i)
+            (val, dq)
         };
-        let q = match self.friction {
+        // The root q = sqrt(p) and I = K/q.
+        let (q, i) = match self.friction {
             Friction::Power(law) if law.beta == 1.0 => {
+                // q²(1 − μ_s c) − μ_1 K c q − N = 0, in the form without
+                // cancellation for either sign of b = μ_1 K c, and I without
+                // a division waiting on q.
                 let a2 = 1.0 - mu_s * c;
                 let b = law.mu_1 * k * c;
-                (b + (b * b + 4.0 * a2 * normal_load).sqrt()) / (2.0 * a2)
+                let root = (b * b + 4.0 * a2 * normal_load).sqrt();
+                if b >= 0.0 {
+                    let t = b + root;
+                    (t * (0.5 / a2), k * (2.0 * a2) / t)
+                } else {
+                    let t = root - b;
+                    (2.0 * normal_load / t, k * t * (0.5 / normal_load))
+                }
             }
             _ => {
                 // Newton from the rate-independent root; g is increasing in q
@@ -280,7 +291,7 @@ impl ShearRheology {
                 let mut q = (normal_load / (1.0 - mu_s * c)).sqrt();
                 let mut converged = false;
                 for _ in 0..100 {
-                    let (val, dq, _, _) = g(q);
+                    let (val, dq) = g(q);
                     if dq <= 0.0 || dq.is_nan() {
                         break;
                     }
@@ -298,18 +309,19 @@ impl ShearRheology {
                         ),
                     });
                 }
-                q
+                (q, k / q)
             }
         };
-        let (_, dgdq, mu, i) = g(q);
+        let mu = self.friction.friction(i);
+        let slope = self.friction.friction_slope(i);
         let nd = 1.0 - mu * c;
+        let dgdq = 2.0 * q * nd + k * slope * c;
         if nd <= 0.0 || dgdq <= 0.0 || nd.is_nan() || dgdq.is_nan() {
             return Err(ShearDiagnosis::Runaway {
                 reason: RunawayReason::NormalDenominator(nd),
             });
         }
         // Implicit derivatives of g(q; K, c) = q²(1 − μ c) − N = 0.
-        let slope = self.friction.friction_slope(i);
         let dg_dk = -q * slope * c;
         let dg_dc = -q * q * mu;
         Ok(PressureClosure {

@@ -304,3 +304,34 @@ fn gentle_slopes_are_static_and_steep_slopes_run_away() {
         })
     ));
 }
+
+/// The closed-form closure of the linear law (β = 1) solves its defining
+/// equation `q²(1 − μ(I) c) = N`, `I = K/q`, to round-off for either sign of
+/// `b = μ_1 K c`, also where `|b| ≫ sqrt(N)` (thin overburden at a fast
+/// face), where the textbook root `(b + sqrt(b² + 4aN))/2a` loses digits
+/// for `b < 0` to cancellation.
+#[test]
+fn linear_law_closure_solves_its_equation_for_either_sign_of_c() {
+    let r = paper_rheology();
+    let k_per_rate = r.diameter * r.solid_density.sqrt();
+    for c in [-0.3, -0.05, -1e-6, 0.0, 1e-6, 0.05, 0.3] {
+        for load in [1e-9, 1e-3, 1.0, 80.0] {
+            for rate in [1e-5, 1.0, 100.0] {
+                let cl = r.pressure_closure(load, rate, c).expect("a root");
+                let q = cl.sqrt_pressure;
+                let k = rate * k_per_rate;
+                assert!((cl.inertia_number - k / q).abs() <= 4e-16 * (k / q));
+                let mu = r.friction.friction(cl.inertia_number);
+                assert!((cl.friction - mu).abs() <= 1e-16 * mu);
+                // The terms of the equation, not just its value, set the scale.
+                let residual = q * q * (1.0 - mu * c) - load;
+                let scale = q * q * (1.0 + (mu * c).abs()) + load;
+                assert!(
+                    residual.abs() <= 4e-16 * scale,
+                    "c {c}, N {load}, rate {rate}: residual {residual:e} of {scale:e}"
+                );
+                assert!((cl.pressure - q * q).abs() <= 2e-16 * q * q);
+            }
+        }
+    }
+}

@@ -7,6 +7,12 @@
 //! times compared are those of the integrations alone: the peer reports the
 //! time of its `solve_ivp` call (Python start-up, imports and the sparsity
 //! pattern excluded), rodflow the median of its runs.
+//!
+//! The runs are paired: each round runs the peer once and rodflow
+//! [`PeerConfig::rodflow_runs`] times right after it, and the ratio is the
+//! median of the rounds' ratios. The speed of a shared virtual machine drifts
+//! over seconds; runs of the two side by side see the same machine, where
+//! all runs of one and then all of the other need not.
 
 use crate::study::{run_once, with_cells};
 use orientation::SymTensor;
@@ -14,7 +20,6 @@ use rodflow_io::scenario::Scenario;
 use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
 use std::process::{Command, Stdio};
-use std::time::Duration;
 use transient::{Snapshot, TransientOptions};
 
 /// What to compare.
@@ -34,9 +39,9 @@ pub struct PeerConfig {
     pub t_end: f64,
     /// Snapshot times compared besides the end (s).
     pub snapshot_times: Vec<f64>,
-    /// Runs of rodflow (the median wall time is kept).
+    /// Runs of rodflow in each round (the round keeps their median).
     pub rodflow_runs: usize,
-    /// Runs of the peer (the median wall time is kept).
+    /// Rounds, each one run of the peer and [`PeerConfig::rodflow_runs`] of rodflow.
     pub peer_runs: usize,
 }
 
@@ -50,8 +55,8 @@ impl Default for PeerConfig {
             atol: 1e-9,
             t_end: 511.0,
             snapshot_times: vec![10.0, 100.0],
-            rodflow_runs: 5,
-            peer_runs: 3,
+            rodflow_runs: 3,
+            peer_runs: 5,
         }
     }
 }
@@ -74,10 +79,12 @@ pub struct PeerComparison {
     pub config: PeerConfig,
     /// Median wall time of the peer's `solve_ivp` over its runs (s).
     pub peer_wall_s: f64,
-    /// Median wall time of rodflow's run (s).
+    /// Median wall time of rodflow's run over all its runs (s).
     pub rodflow_wall_s: f64,
-    /// `peer_wall_s / rodflow_wall_s`.
+    /// The median of [`PeerComparison::round_ratios`].
     pub ratio: f64,
+    /// Each round's peer wall time over its rodflow median, in run order.
+    pub round_ratios: Vec<f64>,
     /// The peer's right-hand sides (its finite-difference Jacobians included).
     pub peer_rhs_evaluations: u64,
     /// The peer's Jacobians.
@@ -161,17 +168,6 @@ pub fn compare(
         .iter()
         .map(|t| t.to_string())
         .collect();
-    let mut peer_walls = Vec::new();
-    let mut peer = None;
-    for _ in 0..config.peer_runs.max(1) {
-        let result = run_peer(scenario_path, scenario, config, &times, &out)?;
-        peer_walls.push(result.wall_time_s);
-        peer = Some(result);
-    }
-    peer_walls.sort_by(f64::total_cmp);
-    let peer_wall_s = peer_walls[peer_walls.len() / 2];
-    let peer = peer.expect("the peer ran");
-
     let problem = with_cells(scenario, config.cells)?;
     let options = TransientOptions {
         rtol: config.rtol,
@@ -183,15 +179,34 @@ pub fn compare(
         snapshot_times: config.snapshot_times.clone(),
         ..TransientOptions::default()
     };
+    let mut peer_walls = Vec::new();
     let mut walls = Vec::new();
+    let mut round_ratios = Vec::new();
+    let mut peer = None;
     let mut last = None;
-    for _ in 0..config.rodflow_runs.max(1) {
-        let (snapshots, _, stats, _) = run_once(&problem, &options, 1e9)?;
-        walls.push(stats.wall_time);
-        last = Some((snapshots, stats));
+    for _ in 0..config.peer_runs.max(1) {
+        let result = run_peer(scenario_path, scenario, config, &times, &out)?;
+        let mut round = Vec::new();
+        for _ in 0..config.rodflow_runs.max(1) {
+            let (snapshots, _, stats, _) = run_once(&problem, &options, 1e9)?;
+            round.push(stats.wall_time.as_secs_f64());
+            last = Some((snapshots, stats));
+        }
+        round.sort_by(f64::total_cmp);
+        round_ratios.push(result.wall_time_s / round[round.len() / 2]);
+        peer_walls.push(result.wall_time_s);
+        walls.extend(round);
+        peer = Some(result);
     }
-    walls.sort();
-    let rodflow_wall: Duration = walls[walls.len() / 2];
+    let median = |v: &[f64]| {
+        let mut v = v.to_vec();
+        v.sort_by(f64::total_cmp);
+        v[v.len() / 2]
+    };
+    let peer_wall_s = median(&peer_walls);
+    let rodflow_wall_s = median(&walls);
+    let ratio = median(&round_ratios);
+    let peer = peer.expect("the peer ran");
     let (snapshots, stats) = last.expect("ran at least once");
     let fin = snapshots.last().ok_or("no final state")?;
     if fin.time != config.t_end {
@@ -214,12 +229,12 @@ pub fn compare(
         &peer.velocity_m_s,
         &peer.orientation,
     ));
-    let rodflow_wall_s = rodflow_wall.as_secs_f64();
     Ok(PeerComparison {
         config: config.clone(),
         peer_wall_s,
         rodflow_wall_s,
-        ratio: peer_wall_s / rodflow_wall_s,
+        ratio,
+        round_ratios,
         peer_rhs_evaluations: peer.steps_rhs_evaluations,
         peer_jacobians: peer.jacobian_evaluations,
         peer_lu: peer.lu_decompositions,

@@ -710,7 +710,9 @@ impl Report {
         match (&self.peer, &self.peer_error) {
             (Some(p), _) => {
                 let pc = &p.config;
-                let _ = writeln!(s, "Both from rest to t = {} s (no steady stop), {} cells, rtol {:e}, atol {:e}. scipy `solve_ivp(method=\"BDF\", jac_sparsity=…)`: {:.3} s (median of {}; {} right sides, {} Jacobians, {} LU); rodflow: {:.1} ms (median of {}; {} steps, {} factorisations). **Ratio {:.1}×.**\n", pc.t_end, pc.cells, pc.rtol, pc.atol, p.peer_wall_s, pc.peer_runs, p.peer_rhs_evaluations, p.peer_jacobians, p.peer_lu, p.rodflow_wall_s * 1e3, pc.rodflow_runs, p.rodflow_steps, p.rodflow_factorisations, p.ratio);
+                let rounds: Vec<String> =
+                    p.round_ratios.iter().map(|r| format!("{r:.1}")).collect();
+                let _ = writeln!(s, "Both from rest to t = {} s (no steady stop), {} cells, rtol {:e}, atol {:e}. scipy `solve_ivp(method=\"BDF\", jac_sparsity=…)`: {:.3} s (median of {}; {} right sides, {} Jacobians, {} LU); rodflow: {:.1} ms (median of {}; {} steps, {} factorisations). {} paired rounds (one peer run, then {} of rodflow): ratios {}. **Ratio {:.1}× (median of the rounds).**\n", pc.t_end, pc.cells, pc.rtol, pc.atol, p.peer_wall_s, pc.peer_runs, p.peer_rhs_evaluations, p.peer_jacobians, p.peer_lu, p.rodflow_wall_s * 1e3, pc.peer_runs * pc.rodflow_runs, p.rodflow_steps, p.rodflow_factorisations, pc.peer_runs, pc.rodflow_runs, rounds.join(", "), p.ratio);
                 let _ = writeln!(
                     s,
                     "| t (s) | max \\|Δv\\| / v_surface | max \\|ΔA\\| |\n|---|---|---|"

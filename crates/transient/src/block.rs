@@ -58,14 +58,26 @@ fn mul_add<const P: usize, const R: usize>(m: &Block<P, R>, x: &Part<R>, y: &mut
     }
 }
 
-/// `y −= m x`.
+/// `y −= m x`, the columns summed in two interleaved halves (a solve is a
+/// chain of these, and two partial sums halve the chain of dependent adds).
 #[inline(always)]
 fn mul_sub<const P: usize, const R: usize>(m: &Block<P, R>, x: &Part<R>, y: &mut Part<R>) {
-    for c in 0..P {
+    let mut even = [0.0; R];
+    let mut odd = [0.0; R];
+    for c in (0..P).step_by(2) {
         let xc = x[c];
         for r in 0..R {
-            y[r] -= m[c][r] * xc;
+            even[r] += m[c][r] * xc;
         }
+    }
+    for c in (1..P).step_by(2) {
+        let xc = x[c];
+        for r in 0..R {
+            odd[r] += m[c][r] * xc;
+        }
+    }
+    for r in 0..R {
+        y[r] -= even[r] + odd[r];
     }
 }
 
@@ -125,6 +137,146 @@ fn mat_mul<const P: usize, const R: usize>(a: &Block<P, R>, b: &Block<P, R>) -> 
     out
 }
 
+/// Invert `a` in place: a block of four by its cofactors where that is
+/// accurate (see [`invert4_by_cofactors`]), others without row exchanges
+/// where the pivots allow (see [`PIVOT_THRESHOLD`]), else with partial
+/// pivoting ([`invert_pivoted`]).
+#[inline(always)]
+fn invert_in_place<const P: usize, const R: usize>(a: &mut Block<P, R>) {
+    let done = if P == 4 {
+        invert4_by_cofactors(a)
+    } else {
+        invert_without_exchanges(a)
+    };
+    if !done {
+        invert_pivoted(a);
+    }
+}
+
+/// The smallest `|det A| / Π_i |row_i|` (Hadamard's ratio, 1 for orthogonal
+/// rows, 0 for singular blocks) that [`invert4_by_cofactors`] accepts.
+const COFACTOR_HADAMARD_RATIO: f64 = 1e-6;
+
+/// Invert the leading 4×4 of `a` (the whole block when `P = 4`) by its
+/// cofactors, unless the block is near singular by Hadamard's ratio
+/// ([`COFACTOR_HADAMARD_RATIO`]); then leave `a` as it was and return
+/// `false`.
+///
+/// Why: the factorisation is a chain, each block's Schur complement waiting
+/// on the previous block's inverse, so the inverse's latency is the
+/// factorisation's. Gauss–Jordan is four dependent pivot steps, each a
+/// division and an elimination; the cofactor form computes its twelve 2×2
+/// minors at once and divides once. It loses digits to cancellation where
+/// the block is ill-conditioned; those go to pivoting. (The inverse forms a
+/// Newton iteration matrix: a relative error far below the Jacobian's own
+/// staleness does not matter.)
+#[inline(always)]
+fn invert4_by_cofactors<const P: usize, const R: usize>(a: &mut Block<P, R>) -> bool {
+    // m(i, j): row i, column j (blocks are stored by columns).
+    let m = |i: usize, j: usize| a[j][i];
+    let s0 = m(0, 0) * m(1, 1) - m(1, 0) * m(0, 1);
+    let s1 = m(0, 0) * m(1, 2) - m(1, 0) * m(0, 2);
+    let s2 = m(0, 0) * m(1, 3) - m(1, 0) * m(0, 3);
+    let s3 = m(0, 1) * m(1, 2) - m(1, 1) * m(0, 2);
+    let s4 = m(0, 1) * m(1, 3) - m(1, 1) * m(0, 3);
+    let s5 = m(0, 2) * m(1, 3) - m(1, 2) * m(0, 3);
+    let c5 = m(2, 2) * m(3, 3) - m(3, 2) * m(2, 3);
+    let c4 = m(2, 1) * m(3, 3) - m(3, 1) * m(2, 3);
+    let c3 = m(2, 1) * m(3, 2) - m(3, 1) * m(2, 2);
+    let c2 = m(2, 0) * m(3, 3) - m(3, 0) * m(2, 3);
+    let c1 = m(2, 0) * m(3, 2) - m(3, 0) * m(2, 2);
+    let c0 = m(2, 0) * m(3, 1) - m(3, 0) * m(2, 1);
+    let det = s0 * c5 - s1 * c4 + s2 * c3 + s3 * c2 - s4 * c1 + s5 * c0;
+    let d = 1.0 / det;
+    // inv[i][j]: row i, column j of the inverse.
+    let inv = [
+        [
+            (m(1, 1) * c5 - m(1, 2) * c4 + m(1, 3) * c3) * d,
+            (-m(0, 1) * c5 + m(0, 2) * c4 - m(0, 3) * c3) * d,
+            (m(3, 1) * s5 - m(3, 2) * s4 + m(3, 3) * s3) * d,
+            (-m(2, 1) * s5 + m(2, 2) * s4 - m(2, 3) * s3) * d,
+        ],
+        [
+            (-m(1, 0) * c5 + m(1, 2) * c2 - m(1, 3) * c1) * d,
+            (m(0, 0) * c5 - m(0, 2) * c2 + m(0, 3) * c1) * d,
+            (-m(3, 0) * s5 + m(3, 2) * s2 - m(3, 3) * s1) * d,
+            (m(2, 0) * s5 - m(2, 2) * s2 + m(2, 3) * s1) * d,
+        ],
+        [
+            (m(1, 0) * c4 - m(1, 1) * c2 + m(1, 3) * c0) * d,
+            (-m(0, 0) * c4 + m(0, 1) * c2 - m(0, 3) * c0) * d,
+            (m(3, 0) * s4 - m(3, 1) * s2 + m(3, 3) * s0) * d,
+            (-m(2, 0) * s4 + m(2, 1) * s2 - m(2, 3) * s0) * d,
+        ],
+        [
+            (-m(1, 0) * c3 + m(1, 1) * c1 - m(1, 2) * c0) * d,
+            (m(0, 0) * c3 - m(0, 1) * c1 + m(0, 2) * c0) * d,
+            (-m(3, 0) * s3 + m(3, 1) * s1 - m(3, 2) * s0) * d,
+            (m(2, 0) * s3 - m(2, 1) * s1 + m(2, 2) * s0) * d,
+        ],
+    ];
+    // Hadamard: |det| ≤ Π |row_i|, with equality for orthogonal rows (a NaN
+    // fails the test too).
+    let mut rows = 1.0;
+    for i in 0..4 {
+        rows *= m(i, 0) * m(i, 0) + m(i, 1) * m(i, 1) + m(i, 2) * m(i, 2) + m(i, 3) * m(i, 3);
+    }
+    let accepted = det * det >= COFACTOR_HADAMARD_RATIO * COFACTOR_HADAMARD_RATIO * rows;
+    if !accepted {
+        return false;
+    }
+    for (j, column) in a.iter_mut().enumerate().take(4) {
+        for (i, x) in column.iter_mut().enumerate().take(4) {
+            *x = inv[i][j];
+        }
+    }
+    true
+}
+
+/// The pivot of an elimination step is kept in place if it is at least this
+/// fraction of the largest candidate in its column (threshold pivoting, as
+/// in sparse LU codes): the growth of the entries stays bounded by
+/// `(1 + 1/u)` a step, and the exchanges, whose data-dependent row moves
+/// cost more than the arithmetic of a small block, are skipped.
+const PIVOT_THRESHOLD: f64 = 0.5;
+
+/// Gauss–Jordan inversion of `a` without row exchanges (see
+/// [`invert_pivoted`] for the layout), if every pivot passes
+/// [`PIVOT_THRESHOLD`]; else `a` is left as it was and `false` returned.
+#[inline(always)]
+fn invert_without_exchanges<const P: usize, const R: usize>(a: &mut Block<P, R>) -> bool {
+    let mut b = *a;
+    for j in 0..P {
+        let pivot = b[j][j];
+        let mut big: f64 = 0.0;
+        for row in b.iter().skip(j + 1) {
+            big = big.max(row[j].abs());
+        }
+        // Also refuses a NaN pivot, so the pivoted path decides.
+        let kept = pivot.abs() >= PIVOT_THRESHOLD * big && pivot != 0.0;
+        if !kept {
+            return false;
+        }
+        let d = 1.0 / pivot;
+        b[j][j] = 1.0;
+        for x in b[j].iter_mut() {
+            *x *= d;
+        }
+        let pivot_row = b[j];
+        for (i, row) in b.iter_mut().enumerate() {
+            if i != j {
+                let f = row[j];
+                row[j] = 0.0;
+                for (x, p) in row.iter_mut().zip(&pivot_row) {
+                    *x -= f * p;
+                }
+            }
+        }
+    }
+    *a = b;
+    true
+}
+
 /// Invert `a` in place by Gauss–Jordan elimination with partial pivoting.
 ///
 /// The elimination runs on the transpose `aᵀ` (the stored columns of `a`
@@ -135,8 +287,8 @@ fn mat_mul<const P: usize, const R: usize>(a: &Block<P, R>, b: &Block<P, R>) -> 
 /// `(aᵀ)⁻¹` row by row, is `a⁻¹` column by column. A singular block gives
 /// non-finite entries, so the Newton iteration that uses it fails and the
 /// step is retried smaller.
-#[inline(always)]
-fn invert_in_place<const P: usize, const R: usize>(a: &mut Block<P, R>) {
+#[inline(never)]
+fn invert_pivoted<const P: usize, const R: usize>(a: &mut Block<P, R>) {
     let mut perm = [0usize; P];
     for j in 0..P {
         let mut p = j;
@@ -224,6 +376,9 @@ pub struct BlockLu<const P: usize, const R: usize> {
     dinv: Vec<Block<P, R>>,
     /// `W_k = D'_k⁻¹ U_k`.
     w: Vec<Block<P, R>>,
+    /// `G_k = D'_k⁻¹ L_k`, so that the forward sweep of a solve has one
+    /// block product on its chain of dependences instead of two.
+    g: Vec<Block<P, R>>,
     /// Where each stored entry of the CSC matrix goes in `matrix`, as an
     /// index into its entries (so the scatter is one store per entry).
     map: Vec<usize>,
@@ -246,6 +401,7 @@ impl<const P: usize, const R: usize> Default for BlockLu<P, R> {
             matrix: Vec::new(),
             dinv: Vec::new(),
             w: Vec::new(),
+            g: Vec::new(),
             map: Vec::new(),
             work: RefCell::new(Vec::new()),
             a: None,
@@ -363,6 +519,9 @@ impl<const P: usize, const R: usize> BlockLu<P, R> {
             }
             invert_in_place(&mut d);
             self.dinv[k] = d;
+            if k > 0 {
+                self.g[k] = mat_mul(&self.dinv[k], self.lower(k));
+            }
             if k + 1 < nb {
                 self.w[k] = mat_mul(&self.dinv[k], self.upper(k));
             }
@@ -392,7 +551,7 @@ impl<const P: usize, const R: usize> BlockLu<P, R> {
         }
     }
 
-    /// Solve `M x = r` in place: `y_k = D'_k⁻¹ (r_k − L_k y_{k−1})`, then
+    /// Solve `M x = r` in place: `y_k = D'_k⁻¹ r_k − G_k y_{k−1}`, then
     /// `x_k = y_k − W_k x_{k+1}`.
     fn solve(&self, x: &mut [f64]) {
         let nb = self.blocks();
@@ -401,12 +560,12 @@ impl<const P: usize, const R: usize> BlockLu<P, R> {
         self.load(x, w);
         let mut prev: Part<R> = [0.0; R];
         for (k, part) in w.iter_mut().enumerate() {
-            let mut t = *part;
-            if k > 0 {
-                mul_sub(self.lower(k), &prev, &mut t);
-            }
+            // D'_k⁻¹ r_k does not wait for y_{k−1}.
             let mut y = [0.0; R];
-            mul_add(&self.dinv[k], &t, &mut y);
+            mul_add(&self.dinv[k], part, &mut y);
+            if k > 0 {
+                mul_sub(&self.g[k], &prev, &mut y);
+            }
             *part = y;
             prev = y;
         }
@@ -526,6 +685,7 @@ impl<const P: usize, const R: usize> LinearSolver<Mat> for BlockLu<P, R> {
         }
         self.dinv = vec![[[0.0; R]; P]; nb];
         self.w = vec![[[0.0; R]; P]; nb];
+        self.g = vec![[[0.0; R]; P]; nb];
         self.work = RefCell::new(vec![[0.0; R]; nb]);
         self.a = Some(a);
     }
@@ -570,5 +730,56 @@ impl<const P: usize, const R: usize> LinearSolver<Mat> for BlockLu<P, R> {
     fn solve_transpose_in_place(&self, b: &mut FaerVec<f64>) -> Result<(), LaError> {
         b.for_each_batch_host([], |x, [], _| self.solve_transpose(x));
         Ok(())
+    }
+}
+
+#[cfg(test)]
+#[allow(clippy::needless_range_loop)] // i, j, c, k index rows and columns of blocks
+mod tests {
+    use super::*;
+
+    /// `max |A B − I|` for blocks of four.
+    fn residual(a: &Block<4, 4>, inv: &Block<4, 4>) -> f64 {
+        let mut worst: f64 = 0.0;
+        for i in 0..4 {
+            for j in 0..4 {
+                let e: f64 = (0..4).map(|k| a[k][i] * inv[j][k]).sum();
+                worst = worst.max((e - if i == j { 1.0 } else { 0.0 }).abs());
+            }
+        }
+        worst
+    }
+
+    #[test]
+    fn blocks_of_four_invert_by_cofactors_or_by_pivoting() {
+        // Well conditioned, with a zero diagonal entry that elimination
+        // without exchanges could not take as a pivot.
+        let a: Block<4, 4> = [
+            [0.0, 2.0, 0.5, -1.0],
+            [1.0, 0.0, 0.3, 0.2],
+            [0.4, -0.7, 3.0, 0.1],
+            [0.2, 0.1, -0.5, 1.5],
+        ];
+        let mut inv = a;
+        assert!(invert4_by_cofactors(&mut inv));
+        assert!(residual(&a, &inv) < 1e-15, "{:e}", residual(&a, &inv));
+        // Rows parallel to 1e-9 (κ ≈ 3e11): Hadamard's ratio sends it to
+        // pivoting, which leaves `I − A A⁻¹` at LAPACK's level (numpy's
+        // `inv` gives 7.6e-6 here), below κ ε ≈ 6e-5.
+        let mut near: Block<4, 4> = a;
+        for c in 0..4 {
+            near[c][3] = near[c][1] * (1.0 + 1e-9) + if c == 0 { 1e-9 } else { 0.0 };
+        }
+        let mut inv = near;
+        assert!(!invert4_by_cofactors(&mut inv));
+        assert_eq!(inv, near, "a refused block is left as it was");
+        invert_in_place(&mut inv);
+        assert!(residual(&near, &inv) < 2e-5, "{:e}", residual(&near, &inv));
+        // A singular block gives non-finite entries (the Newton iteration
+        // that uses them fails and the step is retried smaller).
+        let mut singular = a;
+        singular[2] = singular[1];
+        invert_in_place(&mut singular);
+        assert!(singular.iter().flatten().any(|x| !x.is_finite()));
     }
 }

@@ -323,6 +323,8 @@ pub struct System<'p> {
     node_load: Vec<f64>,
     /// Body force along the layer, `g sin γ` (m/s²).
     g_sin: f64,
+    /// `1/ρ` (m³/kg).
+    inverse_density: f64,
     /// Shear stress on the top face (Pa), where `v_N` is an unknown.
     top_stress: f64,
     /// Acceleration scale of the steady measure (m/s²).
@@ -382,6 +384,7 @@ impl<'p> System<'p> {
             face_load: g.faces().iter().map(|&y| problem.normal_load(y)).collect(),
             node_load: g.nodes().iter().map(|&y| problem.normal_load(y)).collect(),
             g_sin: problem.body_force().0,
+            inverse_density: 1.0 / problem.bulk_density,
             top_stress: problem.top_shear_stress().unwrap_or(0.0),
             accel: problem.acceleration_scale(),
             k_rate: problem.rheology.diameter * problem.rheology.solid_density.sqrt(),
@@ -415,8 +418,7 @@ impl<'p> System<'p> {
 
     /// The face's shear `v'`, regularised rate `|D|_ε` and direction `D̄_xy`.
     fn kinematics(&self, f: usize, v: &[f64]) -> Face {
-        let width = self.problem.grid().widths()[f];
-        let s = (v[f + 1] - v[f]) / width;
+        let s = (v[f + 1] - v[f]) * self.problem.grid().inverse_widths()[f];
         let r = (0.5 * s * s + self.epsilon * self.epsilon).sqrt();
         Face {
             shear: s,
@@ -463,19 +465,14 @@ impl<'p> System<'p> {
     fn face(
         &self,
         f: usize,
-        v: &[f64],
+        kinematics: (f64, f64, f64),
         a: &[SymTensor],
         derivatives: bool,
     ) -> Result<Face, ShearDiagnosis> {
         let p = self.problem;
         let rheo = &p.rheology;
         let eps2 = self.epsilon * self.epsilon;
-        let Face {
-            shear: s,
-            rate: r,
-            dbar,
-            ..
-        } = self.kinematics(f, v);
+        let (s, r, dbar) = kinematics;
         let af = SymTensor((a[f].0 + a[f + 1].0) * 0.5);
         // S and c are linear in D̄_xy: evaluate at unit direction, scale after.
         let (s_unit, ds_unit) = rheo.shear_factor(1.0, &af);
@@ -544,16 +541,23 @@ impl<'p> System<'p> {
             // Fixed faces, set at construction.
             return Ok(());
         }
+        // The kinematics of every face first: a short loop of independent
+        // divisions and square roots, which the closure's chain of them
+        // would otherwise hold up face after face.
         for f in 0..n {
-            let face =
-                self.face(f, &w.v, &w.a, derivatives)
-                    .map_err(|diagnosis| LocatedDiagnosis {
-                        height: self.problem.grid().faces()[f],
-                        diagnosis,
-                    })?;
-            w.faces[f] = face;
-            w.shear[f] = face.shear;
-            w.rate[f] = face.rate;
+            let k = self.kinematics(f, &w.v);
+            w.shear[f] = k.shear;
+            w.rate[f] = k.rate;
+            w.faces[f].dbar = k.dbar;
+        }
+        for f in 0..n {
+            let kinematics = (w.shear[f], w.rate[f], w.faces[f].dbar);
+            w.faces[f] = self
+                .face(f, kinematics, &w.a, derivatives)
+                .map_err(|diagnosis| LocatedDiagnosis {
+                    height: self.problem.grid().faces()[f],
+                    diagnosis,
+                })?;
         }
         Ok(())
     }
@@ -583,7 +587,7 @@ impl<'p> System<'p> {
         let p = self.problem;
         let g = p.grid();
         let n = g.cells();
-        let vols = g.volumes();
+        let inv_vols = g.inverse_volumes();
         let mut monitor = Monitor {
             surface_velocity: w.v[n],
             ..Default::default()
@@ -609,7 +613,7 @@ impl<'p> System<'p> {
                         // Slip law v_0 = ν_t σ_bed: the bed traction (only reached for ν_t > 0).
                         w.v[0] / p.slip
                     };
-                    let dv = (right - left) / (p.bulk_density * vols[i]) + self.g_sin;
+                    let dv = (right - left) * inv_vols[i] * self.inverse_density + self.g_sin;
                     out[k] = dv;
                     if MONITOR {
                         monitor.residual = monitor.residual.max(dv.abs() / self.accel);
@@ -623,7 +627,7 @@ impl<'p> System<'p> {
             // i indexes nodes, faces i−1 and i, and the layout
             for i in 0..=n {
                 if let Some(k) = self.layout.orientation[i] {
-                    let da = w.residual[i] / vols[i];
+                    let da = w.residual[i] * inv_vols[i];
                     for (m, &c) in rows.iter().enumerate() {
                         out[k + m] = da[c];
                     }
@@ -649,7 +653,9 @@ impl<'p> System<'p> {
         let n = g.cells();
         let lay = &self.layout;
         let eps2 = self.epsilon * self.epsilon;
-        let widths = g.widths();
+        let inverse_widths = g.inverse_widths();
+        let inverse_accel = 1.0 / self.accel;
+        let count = lay.components.count();
         // Face rates in one pass, each face once.
         let mut v_prev = lay.velocity_of(0, y);
         let mut rate_left = 0.0;
@@ -658,22 +664,25 @@ impl<'p> System<'p> {
         for i in 0..=n {
             let rate_right = if i < n {
                 let v_next = lay.velocity_of(i + 1, y);
-                let s = (v_next - v_prev) / widths[i];
+                let s = (v_next - v_prev) * inverse_widths[i];
                 v_prev = v_next;
                 (0.5 * s * s + eps2).sqrt()
             } else {
                 0.0
             };
             if let Some(k) = lay.velocity[i] {
-                r = r.max(dydt[k].abs() / self.accel);
+                r = r.max(dydt[k].abs() * inverse_accel);
             }
             if let Some(k) = lay.orientation[i] {
                 let (wl, wr) = g.node_weights(i);
                 let node_rate = (wl * rate_left + wr * rate_right).max(self.epsilon);
-                let da = dydt[k..k + lay.components.count()]
+                let da = dydt[k..k + count]
                     .iter()
                     .fold(0.0f64, |m, x| m.max(x.abs()));
-                r = r.max(da / node_rate);
+                // r = max(r, da/D'), dividing only where the maximum moves.
+                if da > r * node_rate {
+                    r = da / node_rate;
+                }
             }
             rate_left = rate_right;
         }

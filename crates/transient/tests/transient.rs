@@ -476,7 +476,7 @@ impl diffsol::LaLinearOp for MatrixOp {
 fn block_tridiagonal_lu_agrees_with_faer_sparse_lu() {
     use diffsol::{FaerContext, FaerSparseLU, FaerSparseMat, FaerVec, Vector};
     use diffsol_la::LinearSolver;
-    use transient::block::BlockTridiagonalLu;
+    use transient::block::{BlockTridiagonalLu, BlockTridiagonalLu4};
     let eps = 1e-2;
     let cases = [
         ("jump", paper(0.01, 0.05, 40)),
@@ -515,18 +515,28 @@ fn block_tridiagonal_lu_agrees_with_faer_sparse_lu() {
             // At most one block per node (the node partition is one valid choice).
             let blocks = block.block_starts().len() - 1;
             assert!(blocks <= p.grid().cells() + 1, "{name}: {blocks} blocks");
+            // The default for in-plane unknowns (four per node), with its
+            // cofactor inverses of the blocks, as well.
+            let mut block4 = BlockTridiagonalLu4::default();
+            block4.set_sparsity(&op);
+            block4.set_linearisation(&op);
             let mut faer = FaerSparseLU::<f64>::default();
             faer.set_sparsity(&op);
             faer.set_linearisation(&op);
             let b: Vec<f64> = (0..m).map(|_| rng.next() - 0.5).collect();
-            for transpose in [false, true] {
+            for (transpose, four) in [(false, false), (true, false), (false, true), (true, true)] {
                 let mut x1 = FaerVec::from_slice(&b, ctx);
                 let mut x2 = FaerVec::from_slice(&b, ctx);
+                match (transpose, four) {
+                    (true, false) => block.solve_transpose_in_place(&mut x1),
+                    (false, false) => block.solve_in_place(&mut x1),
+                    (true, true) => block4.solve_transpose_in_place(&mut x1),
+                    (false, true) => block4.solve_in_place(&mut x1),
+                }
+                .expect("solve");
                 if transpose {
-                    block.solve_transpose_in_place(&mut x1).expect("solve");
                     faer.solve_transpose_in_place(&mut x2).expect("solve");
                 } else {
-                    block.solve_in_place(&mut x1).expect("solve");
                     faer.solve_in_place(&mut x2).expect("solve");
                 }
                 let (x1, x2) = (x1.clone_as_vec(), x2.clone_as_vec());
@@ -550,14 +560,14 @@ fn block_tridiagonal_lu_agrees_with_faer_sparse_lu() {
                     .map(|(a, b)| (a - b).abs())
                     .fold(0.0, f64::max)
                     / xmax;
-                println!("{name}, c = {c:e}, transpose {transpose}: residual {worst_res:.2e}, |x − x_faer|/|x| {diff:.2e}");
+                println!("{name}, c = {c:e}, transpose {transpose}, blocks of four {four}: residual {worst_res:.2e}, |x − x_faer|/|x| {diff:.2e}");
                 assert!(
                     worst_res < 1e-12,
-                    "{name}, c = {c:e}: residual {worst_res:.3e}"
+                    "{name}, c = {c:e}, four {four}: residual {worst_res:.3e}"
                 );
                 assert!(
                     diff < 1e-8,
-                    "{name}, c = {c:e}: differs from faer by {diff:.3e}"
+                    "{name}, c = {c:e}, four {four}: differs from faer by {diff:.3e}"
                 );
             }
         }
