@@ -243,6 +243,27 @@ impl ShearRheology {
         rate: f64,
         c: f64,
     ) -> Result<PressureClosure, ShearDiagnosis> {
+        self.pressure_closure_of_inertia_rate(normal_load, rate * self.inertia_scale(), c)
+    }
+
+    /// `d sqrt(ρ_s)` (kg^½ m^-½): the inertia number is `I = K/sqrt(p)` with
+    /// `K = |D| d sqrt(ρ_s)`.
+    #[inline]
+    pub fn inertia_scale(&self) -> f64 {
+        self.diameter * self.solid_density.sqrt()
+    }
+
+    /// [`ShearRheology::pressure_closure`] for `K = |D|` ×
+    /// [`ShearRheology::inertia_scale`] (Pa^½) instead of the rate, so that
+    /// grid code with the scale at hand spares a square root per face.
+    /// `d_rate` is still `∂p/∂|D|`.
+    #[inline]
+    pub fn pressure_closure_of_inertia_rate(
+        &self,
+        normal_load: f64,
+        k: f64,
+        c: f64,
+    ) -> Result<PressureClosure, ShearDiagnosis> {
         let mu_s = self.friction.static_friction();
         if 1.0 - mu_s * c <= 0.0 || c.is_nan() {
             return Err(ShearDiagnosis::Runaway {
@@ -259,8 +280,6 @@ impl ShearRheology {
                 inertia_number: f64::INFINITY,
             });
         }
-        let dk_drate = self.diameter * self.solid_density.sqrt();
-        let k = rate * dk_drate;
         let g = |q: f64| {
             let i = k / q;
             let mu = self.friction.friction(i);
@@ -274,15 +293,21 @@ impl ShearRheology {
                 // q²(1 − μ_s c) − μ_1 K c q − N = 0, in the form without
                 // cancellation for either sign of b = μ_1 K c, and I without
                 // a division waiting on q.
+                // One division for both q and I: the grid code evaluates
+                // this at every face, and divisions are the costly part.
                 let a2 = 1.0 - mu_s * c;
                 let b = law.mu_1 * k * c;
                 let root = (b * b + 4.0 * a2 * normal_load).sqrt();
                 if b >= 0.0 {
+                    // q = t/(2 a2), I = 2 a2 K/t.
                     let t = b + root;
-                    (t * (0.5 / a2), k * (2.0 * a2) / t)
+                    let u = 1.0 / (t * a2);
+                    (0.5 * t * t * u, 2.0 * k * a2 * a2 * u)
                 } else {
+                    // q = 2N/t, I = K t/(2N).
                     let t = root - b;
-                    (2.0 * normal_load / t, k * t * (0.5 / normal_load))
+                    let u = 1.0 / (t * normal_load);
+                    (2.0 * normal_load * normal_load * u, 0.5 * k * t * t * u)
                 }
             }
             _ => {
@@ -327,7 +352,7 @@ impl ShearRheology {
         Ok(PressureClosure {
             pressure: q * q,
             friction: mu,
-            d_rate: -2.0 * q * dg_dk / dgdq * dk_drate,
+            d_rate: -2.0 * q * dg_dk / dgdq * self.inertia_scale(),
             d_normal_factor: -2.0 * q * dg_dc / dgdq,
             sqrt_pressure: q,
             inertia_number: i,

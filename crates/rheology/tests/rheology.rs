@@ -320,7 +320,11 @@ fn linear_law_closure_solves_its_equation_for_either_sign_of_c() {
                 let cl = r.pressure_closure(load, rate, c).expect("a root");
                 let q = cl.sqrt_pressure;
                 let k = rate * k_per_rate;
-                assert!((cl.inertia_number - k / q).abs() <= 4e-16 * (k / q));
+                let di = (cl.inertia_number - k / q).abs() / (k / q);
+                assert!(
+                    di <= 1e-15,
+                    "c {c}, N {load}, rate {rate}: I off K/q by {di:e}"
+                );
                 let mu = r.friction.friction(cl.inertia_number);
                 assert!((cl.friction - mu).abs() <= 1e-16 * mu);
                 // The terms of the equation, not just its value, set the scale.

@@ -260,6 +260,14 @@ impl Layout {
     }
 }
 
+/// MODEL.md Sec. 6: the regularised rate `|D|_ε = sqrt(v'²/2 + ε²)` and the
+/// direction `D̄_xy = v'/(2 |D|_ε)` of a face with shear `v'` (`eps2 = ε²`).
+#[inline(always)]
+fn rate_and_direction(shear: f64, eps2: f64) -> (f64, f64) {
+    let rate = (0.5 * shear * shear + eps2).sqrt();
+    (rate, 0.5 * shear / rate)
+}
+
 /// Values at one face.
 #[derive(Clone, Copy, Debug, Default)]
 pub(crate) struct Face {
@@ -287,6 +295,8 @@ struct Work {
     faces: Vec<Face>,
     shear: Vec<f64>,
     rate: Vec<f64>,
+    /// `D̄_xy` of each face.
+    dbar: Vec<f64>,
     residual: Vec<Sym6>,
     node_jac: Vec<NodeJacobian>,
 }
@@ -368,6 +378,7 @@ impl<'p> System<'p> {
             faces: vec![Face::default(); n],
             shear: vec![0.0; n],
             rate: vec![0.0; n],
+            dbar: vec![0.0; n],
             residual: vec![Sym6::zeros(); n + 1],
             node_jac: vec![NodeJacobian::default(); n + 1],
         };
@@ -419,11 +430,11 @@ impl<'p> System<'p> {
     /// The face's shear `v'`, regularised rate `|D|_ε` and direction `D̄_xy`.
     fn kinematics(&self, f: usize, v: &[f64]) -> Face {
         let s = (v[f + 1] - v[f]) * self.problem.grid().inverse_widths()[f];
-        let r = (0.5 * s * s + self.epsilon * self.epsilon).sqrt();
+        let (rate, dbar) = rate_and_direction(s, self.epsilon * self.epsilon);
         Face {
             shear: s,
-            rate: r,
-            dbar: 0.5 * s / r,
+            rate,
+            dbar,
             ..Face::default()
         }
     }
@@ -478,7 +489,8 @@ impl<'p> System<'p> {
         let (s_unit, ds_unit) = rheo.shear_factor(1.0, &af);
         let (c_unit, dc_unit) = rheo.normal_factor(1.0, &af);
         let c = dbar * c_unit;
-        let closure = rheo.pressure_closure(self.face_load[f], r, c)?;
+        let closure =
+            rheo.pressure_closure_of_inertia_rate(self.face_load[f], r * self.k_rate, c)?;
         let (pr, mu) = (closure.pressure, closure.friction);
         let shear_factor = dbar * s_unit;
         let stress = pr * mu * shear_factor;
@@ -542,16 +554,23 @@ impl<'p> System<'p> {
             return Ok(());
         }
         // The kinematics of every face first: a short loop of independent
-        // divisions and square roots, which the closure's chain of them
-        // would otherwise hold up face after face.
-        for f in 0..n {
-            let k = self.kinematics(f, &w.v);
-            w.shear[f] = k.shear;
-            w.rate[f] = k.rate;
-            w.faces[f].dbar = k.dbar;
+        // divisions and square roots (vectorised), which the closure's
+        // chain of them would otherwise hold up face after face.
+        let eps2 = self.epsilon * self.epsilon;
+        let inverse_widths = self.problem.grid().inverse_widths();
+        for ((((pair, inv_w), shear), rate), dbar) in
+            w.v.windows(2)
+                .zip(inverse_widths)
+                .zip(&mut w.shear)
+                .zip(&mut w.rate)
+                .zip(&mut w.dbar)
+        {
+            let s = (pair[1] - pair[0]) * inv_w;
+            *shear = s;
+            (*rate, *dbar) = rate_and_direction(s, eps2);
         }
         for f in 0..n {
-            let kinematics = (w.shear[f], w.rate[f], w.faces[f].dbar);
+            let kinematics = (w.shear[f], w.rate[f], w.dbar[f]);
             w.faces[f] = self
                 .face(f, kinematics, &w.a, derivatives)
                 .map_err(|diagnosis| LocatedDiagnosis {
