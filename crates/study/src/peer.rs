@@ -188,7 +188,7 @@ pub fn compare(
         let result = run_peer(scenario_path, scenario, config, &times, &out)?;
         let mut round = Vec::new();
         for _ in 0..config.rodflow_runs.max(1) {
-            let (snapshots, _, stats, _) = run_once(&problem, &options, 1e9)?;
+            let (snapshots, _, stats, _) = run_once(&problem, &options, f64::INFINITY)?;
             round.push(stats.wall_time.as_secs_f64());
             last = Some((snapshots, stats));
         }

@@ -280,7 +280,8 @@ pub fn transient_options(scenario: &Scenario, config: &StudyConfig, rtol: f64) -
 struct Collector {
     snapshots: Vec<Snapshot>,
     start: Instant,
-    budget: Duration,
+    /// `None`: no budget, so no per-step callback (its cost stays out of the timing).
+    budget: Option<Duration>,
     over_budget: bool,
 }
 
@@ -291,7 +292,7 @@ impl Observer for Collector {
     }
 
     fn step(&mut self, _: &StepState<'_>, _: &StepInfo) -> ControlFlow<()> {
-        if self.start.elapsed() > self.budget {
+        if self.budget.is_some_and(|b| self.start.elapsed() > b) {
             self.over_budget = true;
             return ControlFlow::Break(());
         }
@@ -299,13 +300,14 @@ impl Observer for Collector {
     }
 
     fn wants_steps(&self) -> bool {
-        true
+        self.budget.is_some()
     }
 }
 
 /// Run the transient once from rest, within a wall-time budget (s): all
 /// snapshots delivered (the final state last), the ending, the counters and
-/// whether the budget stopped the run.
+/// whether the budget stopped the run. An infinite budget asks for no
+/// per-step callback at all.
 pub fn run_once(
     problem: &Layer,
     options: &TransientOptions,
@@ -314,7 +316,9 @@ pub fn run_once(
     let mut observer = Collector {
         snapshots: Vec::new(),
         start: Instant::now(),
-        budget: Duration::from_secs_f64(budget_s),
+        budget: budget_s
+            .is_finite()
+            .then(|| Duration::from_secs_f64(budget_s)),
         over_budget: false,
     };
     let (_, ending, stats) =

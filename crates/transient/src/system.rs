@@ -115,6 +115,7 @@ impl Components {
     }
 
     /// The tensor of the unknowns `x` (its first [`Components::count`] entries).
+    #[inline]
     pub fn expand(self, x: &[f64]) -> Sym6 {
         match self {
             Components::Full => Sym6::from_column_slice(&x[..NCOMP]),
@@ -234,10 +235,20 @@ impl Layout {
 
     /// Node fields from a state vector (prescribed values filled in).
     pub fn unpack(&self, y: &[f64], v: &mut [f64], a: &mut [SymTensor]) {
+        // The component set chosen once, not at every node.
+        match self.components {
+            Components::Full => self.unpack_with(Components::Full, y, v, a),
+            Components::InPlane => self.unpack_with(Components::InPlane, y, v, a),
+        }
+    }
+
+    /// [`Layout::unpack`] with the component set as a constant after inlining.
+    #[inline(always)]
+    fn unpack_with(&self, components: Components, y: &[f64], v: &mut [f64], a: &mut [SymTensor]) {
         for i in 0..self.velocity.len() {
             v[i] = self.velocity_of(i, y);
             a[i] = match self.orientation[i] {
-                Some(k) => SymTensor(self.components.expand(&y[k..])),
+                Some(k) => SymTensor(components.expand(&y[k..])),
                 None => self.fixed[i].expect("a node is either free or fixed"),
             };
         }
@@ -642,13 +653,24 @@ impl<'p> System<'p> {
         }
         if self.evolve {
             let rows = self.layout.components.positions();
+            // The unknowns' components of `da` into `out[k..]`; inlined with
+            // the in-plane positions as constants in the common case.
+            #[inline(always)]
+            fn write(out: &mut [f64], k: usize, da: &Sym6, rows: &[usize]) {
+                for (m, &c) in rows.iter().enumerate() {
+                    out[k + m] = da[c];
+                }
+            }
+            let in_plane = self.layout.components == Components::InPlane;
             #[allow(clippy::needless_range_loop)]
             // i indexes nodes, faces i−1 and i, and the layout
             for i in 0..=n {
                 if let Some(k) = self.layout.orientation[i] {
                     let da = w.residual[i] * inv_vols[i];
-                    for (m, &c) in rows.iter().enumerate() {
-                        out[k + m] = da[c];
+                    if in_plane {
+                        write(out, k, &da, &IN_PLANE);
+                    } else {
+                        write(out, k, &da, rows);
                     }
                     if MONITOR {
                         // Relaxation rate of the node: D' (volume-weighted face rates, ≥ ε).
