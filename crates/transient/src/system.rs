@@ -409,7 +409,7 @@ impl<'p> System<'p> {
             inverse_density: 1.0 / problem.bulk_density,
             top_stress: problem.top_shear_stress().unwrap_or(0.0),
             accel: problem.acceleration_scale(),
-            k_rate: problem.rheology.diameter * problem.rheology.solid_density.sqrt(),
+            k_rate: problem.rheology.inertia_scale(),
             momentum: problem.solves_momentum(),
             evolve: problem.physics.orientation,
             feedback: problem.feedback(),
