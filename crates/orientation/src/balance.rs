@@ -129,8 +129,12 @@ impl OrientationBalance {
         debug_assert_eq!(a.len(), n + 1);
         debug_assert_eq!(shear.len(), n);
         debug_assert_eq!(rate.len(), n);
-        // Production at unit shear, built once: the node value scales with v'.
-        let unit = FlowProduction::new(&unit_simple_shear(), self.shape.lambda);
+        // The production's Jacobian at unit shear, built once and only for a
+        // Jacobian: the node value scales with v' (the residual takes the
+        // closed form, `simple_shear_production`).
+        let unit = jac
+            .is_some()
+            .then(|| FlowProduction::new(&unit_simple_shear(), self.shape.lambda));
         let iso = SymTensor::isotropic().0;
         let psi = self.shape.psi;
         // The wall conditions, looked up once rather than at every node.
@@ -161,7 +165,7 @@ impl OrientationBalance {
             let mut r = (flow * node_shear + random * node_rate) * vol;
             // The Jacobian's terms only when it is asked for (a right-hand
             // side alone would pay for several 6×6 updates per node).
-            let mut nj = jac.is_some().then(|| NodeJacobian {
+            let mut nj = unit.as_ref().map(|unit| NodeJacobian {
                 diag: (unit.jacobian(&a[i]) * node_shear - Jac6::identity() * (psi * node_rate))
                     * vol,
                 lower: 0.0,

@@ -280,21 +280,21 @@ impl ShearRheology {
                 inertia_number: f64::INFINITY,
             });
         }
-        let g = |q: f64| {
-            let i = k / q;
+        // g(q) = q²(1 − μ(I) c) − N with I = K/q (given, where it is known
+        // without the division), ∂g/∂q and μ(I).
+        let g = |q: f64, i: f64| {
             let mu = self.friction.friction(i);
             let val = q * q * (1.0 - mu * c) - normal_load;
             let dq = 2.0 * q * (1.0 - mu * c) + k * self.friction.friction_slope(i) * c;
-            (val, dq)
+            (val, dq, mu)
         };
         // The root q = sqrt(p) and I = K/q.
         let (q, i) = match self.friction {
             Friction::Power(law) if law.beta == 1.0 => {
                 // q²(1 − μ_s c) − μ_1 K c q − N = 0, in the form without
-                // cancellation for either sign of b = μ_1 K c, and I without
-                // a division waiting on q.
-                // One division for both q and I: the grid code evaluates
-                // this at every face, and divisions are the costly part.
+                // cancellation for either sign of b = μ_1 K c, with one
+                // division for both q and I (the grid code evaluates this at
+                // every face, and divisions are the costly part).
                 let a2 = 1.0 - mu_s * c;
                 let b = law.mu_1 * k * c;
                 let root = (b * b + 4.0 * a2 * normal_load).sqrt();
@@ -316,7 +316,7 @@ impl ShearRheology {
                 let mut q = (normal_load / (1.0 - mu_s * c)).sqrt();
                 let mut converged = false;
                 for _ in 0..100 {
-                    let (val, dq) = g(q);
+                    let (val, dq, _) = g(q, k / q);
                     if dq <= 0.0 || dq.is_nan() {
                         break;
                     }
@@ -337,17 +337,15 @@ impl ShearRheology {
                 (q, k / q)
             }
         };
-        let mu = self.friction.friction(i);
-        let slope = self.friction.friction_slope(i);
+        let (_, dgdq, mu) = g(q, i);
         let nd = 1.0 - mu * c;
-        let dgdq = 2.0 * q * nd + k * slope * c;
         if nd <= 0.0 || dgdq <= 0.0 || nd.is_nan() || dgdq.is_nan() {
             return Err(ShearDiagnosis::Runaway {
                 reason: RunawayReason::NormalDenominator(nd),
             });
         }
         // Implicit derivatives of g(q; K, c) = q²(1 − μ c) − N = 0.
-        let dg_dk = -q * slope * c;
+        let dg_dk = -q * self.friction.friction_slope(i) * c;
         let dg_dc = -q * q * mu;
         Ok(PressureClosure {
             pressure: q * q,

@@ -138,17 +138,11 @@ fn mat_mul<const P: usize, const R: usize>(a: &Block<P, R>, b: &Block<P, R>) -> 
 }
 
 /// Invert `a` in place: a block of four by its cofactors where that is
-/// accurate (see [`invert4_by_cofactors`]), others without row exchanges
-/// where the pivots allow (see [`PIVOT_THRESHOLD`]), else with partial
-/// pivoting ([`invert_pivoted`]).
+/// accurate (see [`invert4_by_cofactors`]), else with partial pivoting
+/// ([`invert_pivoted`]).
 #[inline(always)]
 fn invert_in_place<const P: usize, const R: usize>(a: &mut Block<P, R>) {
-    let done = if P == 4 {
-        invert4_by_cofactors(a)
-    } else {
-        invert_without_exchanges(a)
-    };
-    if !done {
+    if !(P == 4 && invert4_by_cofactors(a)) {
         invert_pivoted(a);
     }
 }
@@ -233,50 +227,6 @@ fn invert4_by_cofactors<const P: usize, const R: usize>(a: &mut Block<P, R>) -> 
     true
 }
 
-/// The pivot of an elimination step is kept in place if it is at least this
-/// fraction of the largest candidate in its column (threshold pivoting, as
-/// in sparse LU codes): the growth of the entries stays bounded by
-/// `(1 + 1/u)` a step, and the exchanges, whose data-dependent row moves
-/// cost more than the arithmetic of a small block, are skipped.
-const PIVOT_THRESHOLD: f64 = 0.5;
-
-/// Gauss–Jordan inversion of `a` without row exchanges (see
-/// [`invert_pivoted`] for the layout), if every pivot passes
-/// [`PIVOT_THRESHOLD`]; else `a` is left as it was and `false` returned.
-#[inline(always)]
-fn invert_without_exchanges<const P: usize, const R: usize>(a: &mut Block<P, R>) -> bool {
-    let mut b = *a;
-    for j in 0..P {
-        let pivot = b[j][j];
-        let mut big: f64 = 0.0;
-        for row in b.iter().skip(j + 1) {
-            big = big.max(row[j].abs());
-        }
-        // Also refuses a NaN pivot, so the pivoted path decides.
-        let kept = pivot.abs() >= PIVOT_THRESHOLD * big && pivot != 0.0;
-        if !kept {
-            return false;
-        }
-        let d = 1.0 / pivot;
-        b[j][j] = 1.0;
-        for x in b[j].iter_mut() {
-            *x *= d;
-        }
-        let pivot_row = b[j];
-        for (i, row) in b.iter_mut().enumerate() {
-            if i != j {
-                let f = row[j];
-                row[j] = 0.0;
-                for (x, p) in row.iter_mut().zip(&pivot_row) {
-                    *x -= f * p;
-                }
-            }
-        }
-    }
-    *a = b;
-    true
-}
-
 /// Invert `a` in place by Gauss–Jordan elimination with partial pivoting.
 ///
 /// The elimination runs on the transpose `aᵀ` (the stored columns of `a`
@@ -287,7 +237,6 @@ fn invert_without_exchanges<const P: usize, const R: usize>(a: &mut Block<P, R>)
 /// `(aᵀ)⁻¹` row by row, is `a⁻¹` column by column. A singular block gives
 /// non-finite entries, so the Newton iteration that uses it fails and the
 /// step is retried smaller.
-#[inline(never)]
 fn invert_pivoted<const P: usize, const R: usize>(a: &mut Block<P, R>) {
     let mut perm = [0usize; P];
     for j in 0..P {

@@ -123,6 +123,20 @@ impl Components {
         }
     }
 
+    /// The unknowns of the tensor (or tensor rate) `x` into `out[..count]`,
+    /// the inverse of [`Components::expand`] on admissible tensors.
+    #[inline]
+    pub fn restrict(self, x: &Sym6, out: &mut [f64]) {
+        match self {
+            Components::Full => out[..NCOMP].copy_from_slice(x.as_slice()),
+            Components::InPlane => {
+                for (o, &c) in out.iter_mut().zip(&IN_PLANE) {
+                    *o = x[c];
+                }
+            }
+        }
+    }
+
     /// The tensor perturbation of the unknowns' perturbations `dx`.
     pub fn expand_linear(self, dx: &[f64]) -> Sym6 {
         match self {
@@ -262,9 +276,7 @@ impl Layout {
                 y[k] = v[i];
             }
             if let Some(k) = self.orientation[i] {
-                for (m, &c) in self.components.positions().iter().enumerate() {
-                    y[k + m] = a[i].0[c];
-                }
+                self.components.restrict(&a[i].0, &mut y[k..]);
             }
         }
         y
@@ -275,8 +287,14 @@ impl Layout {
 /// direction `D̄_xy = v'/(2 |D|_ε)` of a face with shear `v'` (`eps2 = ε²`).
 #[inline(always)]
 fn rate_and_direction(shear: f64, eps2: f64) -> (f64, f64) {
-    let rate = (0.5 * shear * shear + eps2).sqrt();
+    let rate = regularised_rate(shear, eps2);
     (rate, 0.5 * shear / rate)
+}
+
+/// `|D|_ε = sqrt(v'²/2 + ε²)` of a face with shear `v'` (`eps2 = ε²`).
+#[inline(always)]
+fn regularised_rate(shear: f64, eps2: f64) -> f64 {
+    (0.5 * shear * shear + eps2).sqrt()
 }
 
 /// Values at one face.
@@ -500,14 +518,13 @@ impl<'p> System<'p> {
         let (s_unit, ds_unit) = rheo.shear_factor(1.0, &af);
         let (c_unit, dc_unit) = rheo.normal_factor(1.0, &af);
         let c = dbar * c_unit;
-        let closure =
-            rheo.pressure_closure_of_inertia_rate(self.face_load[f], r * self.k_rate, c)?;
+        let k_rate = self.k_rate;
+        let big_k = r * k_rate;
+        let closure = rheo.pressure_closure_of_inertia_rate(self.face_load[f], big_k, c)?;
         let (pr, mu) = (closure.pressure, closure.friction);
         let shear_factor = dbar * s_unit;
         let stress = pr * mu * shear_factor;
         let q = closure.sqrt_pressure;
-        let k_rate = self.k_rate;
-        let big_k = r * k_rate;
         let inertia = closure.inertia_number;
         let mut face = Face {
             shear: s,
@@ -652,26 +669,13 @@ impl<'p> System<'p> {
             }
         }
         if self.evolve {
-            let rows = self.layout.components.positions();
-            // The unknowns' components of `da` into `out[k..]`; inlined with
-            // the in-plane positions as constants in the common case.
-            #[inline(always)]
-            fn write(out: &mut [f64], k: usize, da: &Sym6, rows: &[usize]) {
-                for (m, &c) in rows.iter().enumerate() {
-                    out[k + m] = da[c];
-                }
-            }
-            let in_plane = self.layout.components == Components::InPlane;
+            let components = self.layout.components;
             #[allow(clippy::needless_range_loop)]
             // i indexes nodes, faces i−1 and i, and the layout
             for i in 0..=n {
                 if let Some(k) = self.layout.orientation[i] {
                     let da = w.residual[i] * inv_vols[i];
-                    if in_plane {
-                        write(out, k, &da, &IN_PLANE);
-                    } else {
-                        write(out, k, &da, rows);
-                    }
+                    components.restrict(&da, &mut out[k..]);
                     if MONITOR {
                         // Relaxation rate of the node: D' (volume-weighted face rates, ≥ ε).
                         let (wl, wr) = g.node_weights(i);
@@ -707,7 +711,7 @@ impl<'p> System<'p> {
                 let v_next = lay.velocity_of(i + 1, y);
                 let s = (v_next - v_prev) * inverse_widths[i];
                 v_prev = v_next;
-                (0.5 * s * s + eps2).sqrt()
+                regularised_rate(s, eps2)
             } else {
                 0.0
             };
@@ -822,10 +826,7 @@ impl<'p> System<'p> {
                         r += da(i + 1) * nj.upper;
                     }
                 }
-                let r = r / vols[i];
-                for (m, &c) in lay.components.positions().iter().enumerate() {
-                    out[k + m] = r[c];
-                }
+                lay.components.restrict(&(r / vols[i]), &mut out[k..]);
             }
         }
     }
