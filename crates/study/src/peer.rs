@@ -14,7 +14,7 @@
 //! over seconds; runs of the two side by side see the same machine, where
 //! all runs of one and then all of the other need not.
 
-use crate::study::{run_once, with_cells};
+use crate::study::{median_seconds, run_once, scenario_transient_options, with_cells};
 use orientation::SymTensor;
 use rodflow_io::scenario::Scenario;
 use serde::{Deserialize, Serialize};
@@ -172,12 +172,11 @@ pub fn compare(
     let options = TransientOptions {
         rtol: config.rtol,
         atol: config.atol,
-        regularisation: scenario.transient.regularisation_per_s,
         t_end: config.t_end,
         // No steady stop: integrate to t_end like the peer.
         steady_tolerance: f64::MIN_POSITIVE,
         snapshot_times: config.snapshot_times.clone(),
-        ..TransientOptions::default()
+        ..scenario_transient_options(scenario)
     };
     let mut peer_walls = Vec::new();
     let mut walls = Vec::new();
@@ -192,20 +191,14 @@ pub fn compare(
             round.push(stats.wall_time.as_secs_f64());
             last = Some((snapshots, stats));
         }
-        round.sort_by(f64::total_cmp);
-        round_ratios.push(result.wall_time_s / round[round.len() / 2]);
+        round_ratios.push(result.wall_time_s / median_seconds(&round));
         peer_walls.push(result.wall_time_s);
         walls.extend(round);
         peer = Some(result);
     }
-    let median = |v: &[f64]| {
-        let mut v = v.to_vec();
-        v.sort_by(f64::total_cmp);
-        v[v.len() / 2]
-    };
-    let peer_wall_s = median(&peer_walls);
-    let rodflow_wall_s = median(&walls);
-    let ratio = median(&round_ratios);
+    let peer_wall_s = median_seconds(&peer_walls);
+    let rodflow_wall_s = median_seconds(&walls);
+    let ratio = median_seconds(&round_ratios);
     let peer = peer.expect("the peer ran");
     let (snapshots, stats) = last.expect("ran at least once");
     let fin = snapshots.last().ok_or("no final state")?;

@@ -204,12 +204,17 @@ fn median(sample: &mut [Duration]) -> f64 {
     sample[sample.len() / 2].as_secs_f64()
 }
 
+/// The median of a sample of seconds (the upper one of an even count, as
+/// [`median`]).
+pub(crate) fn median_seconds(sample: &[f64]) -> f64 {
+    let mut sorted = sample.to_vec();
+    sorted.sort_by(f64::total_cmp);
+    sorted[sorted.len() / 2]
+}
+
 /// Solve the steady problem on each grid of the ladder.
 pub fn steady_ladder(scenario: &Scenario, config: &StudyConfig) -> Result<Vec<SteadyRun>, String> {
-    let options = steady::NewtonOptions {
-        tolerance: scenario.numerics.newton_tolerance,
-        max_iterations: scenario.numerics.max_newton_iterations,
-    };
+    let options = scenario_newton_options(scenario);
     config
         .steady_cells
         .iter()
@@ -264,15 +269,11 @@ pub fn scenario_newton_options(scenario: &Scenario) -> steady::NewtonOptions {
 /// The transient options of the scenario at tolerance `rtol`, with the
 /// study's snapshot times.
 pub fn transient_options(scenario: &Scenario, config: &StudyConfig, rtol: f64) -> TransientOptions {
-    let t = &scenario.transient;
     TransientOptions {
         rtol,
-        atol: t.atol.min(config.atol_per_rtol * rtol),
-        regularisation: t.regularisation_per_s,
-        t_end: t.t_end_s,
-        steady_tolerance: t.steady_tolerance,
+        atol: scenario.transient.atol.min(config.atol_per_rtol * rtol),
         snapshot_times: config.snapshot_times.clone(),
-        ..TransientOptions::default()
+        ..scenario_transient_options(scenario)
     }
 }
 
