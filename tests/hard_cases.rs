@@ -3,8 +3,8 @@
 //! diagnosis. Built from the shipped paper scenario with one field changed.
 
 use orientation::SymTensor;
+use rodflow::Scenario;
 use rodflow_acceptance::{load, try_solve, Solved, OTHER_FRICTION_LAWS};
-use rodflow_io::scenario::Scenario;
 use steady::SteadyError;
 
 fn paper() -> Scenario {
@@ -132,7 +132,7 @@ fn gentle_slopes_are_diagnosed_static_with_the_height() {
         }
         // Only the bed layer is static at 1.7°: the bulk orientation flows there.
         let derived = s.derived().unwrap();
-        let bulk = steady::bulk_orientation(&s.incline().unwrap()).unwrap();
+        let bulk = steady::bulk_orientation(&rodflow::problem::layer(&s).unwrap()).unwrap();
         let bulk_flows = derived
             .rheology
             .steady_friction(slope.to_radians().tan(), &bulk)
@@ -238,7 +238,7 @@ fn fine_grids_and_the_whole_density_range_converge() {
 /// (max over the grid's nodes) against a 6400-cell reference.
 #[test]
 fn resolution_threshold_is_where_the_order_reaches_two() {
-    use rodflow_io::resolution::{boundary_layer, MIN_LAYER_CELLS};
+    use model::measures::MIN_LAYER_CELLS;
     let mut needed = 0;
     for nu_bar in [0.0, 0.05] {
         let mut s = paper();
@@ -266,10 +266,7 @@ fn resolution_threshold_is_where_the_order_reaches_two() {
         );
         for n in [8, 10, 16, 20, 25, 32, 40, 50, 64, 80, 100, 200, 400] {
             let ladder = [solve_on(n), solve_on(2 * n), solve_on(4 * n)];
-            let layer = boundary_layer(
-                ladder[0].problem.grid().nodes(),
-                &ladder[0].solution.orientation,
-            );
+            let layer = ladder[0].problem.bed_layer(&ladder[0].solution.orientation);
             let order = (diff(&ladder[0], &ladder[1]) / diff(&ladder[1], &ladder[2])).log2();
             let err_a = diff(&ladder[0], &reference);
             let err_v = (ladder[0].surface_velocity() - reference.surface_velocity()).abs()

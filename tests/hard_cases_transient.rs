@@ -31,8 +31,8 @@
 //!   `crates/rodflow/tests/run.rs`.
 
 use orientation::{invariants, SymTensor};
+use rodflow::Scenario;
 use rodflow_acceptance::{load, transient_options, OTHER_FRICTION_LAWS};
-use rodflow_io::scenario::Scenario;
 use std::ops::ControlFlow;
 use transient::{Ending, Observer, RunStats, Snapshot, StepInfo, StepState};
 
@@ -117,7 +117,7 @@ struct Run {
 }
 
 fn run(s: &Scenario) -> Run {
-    let problem = s.incline().expect("valid scenario");
+    let problem = rodflow::problem::layer(&s).expect("valid scenario");
     let mut watch = Watch::default();
     let (fin, ending, stats) =
         transient::run(&problem, None, &transient_options(s), &mut watch).expect("the run ends");
@@ -150,7 +150,7 @@ impl Run {
         self.print(label);
         assert_eq!(self.ending, Ending::Steady, "{label}");
         self.watch.assert_admissible(label);
-        let problem = self.scenario.incline().unwrap();
+        let problem = rodflow::problem::layer(&self.scenario).unwrap();
         let st = steady::solve(&problem, &Default::default()).expect("steady solve");
         let vmax = st.velocity.iter().cloned().fold(0.0, f64::max);
         let dv = self
@@ -230,10 +230,9 @@ fn thin_layer_reaches_the_steady_solution_on_a_resolving_grid() {
     s.orientation.as_mut().unwrap().alpha_bar = Some(1e-4);
     let r = run(&s);
     r.assert_steady_solution("ᾱ = 1e-4, 100 cells");
-    let layer = rodflow_io::boundary_layer(
-        r.scenario.incline().unwrap().grid().nodes(),
-        &r.fin.orientation,
-    );
+    let layer = rodflow::problem::layer(&r.scenario)
+        .unwrap()
+        .bed_layer(&r.fin.orientation);
     println!("ᾱ = 1e-4, 100 cells: {layer:?}");
     assert!(!layer.under_resolved(), "{layer:?}");
 }
@@ -291,7 +290,7 @@ fn spheres_stay_isotropic_in_the_bulk() {
     let r = run(&s);
     r.assert_steady_solution("spheres (r_g = 0)");
     let h = s.derived().unwrap().height_m;
-    let nodes = s.incline().unwrap().grid().nodes().to_vec();
+    let nodes = rodflow::problem::layer(&s).unwrap().grid().nodes().to_vec();
     let mut worst: f64 = 0.0;
     for (y, a) in nodes.iter().zip(&r.fin.orientation) {
         if *y > 0.8 * h {

@@ -59,7 +59,7 @@ fn incline(cells: usize) -> Layer {
         TOL,
         "the shipped Newton tolerance"
     );
-    s.incline().expect("valid scenario")
+    rodflow::problem::layer(&s).expect("valid scenario")
 }
 
 fn newton() -> steady::NewtonOptions {

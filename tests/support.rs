@@ -3,7 +3,8 @@
 
 use model::Layer;
 use orientation::{invariants, Invariants, SymTensor};
-use rodflow_io::scenario::{FrictionSpec, Scenario};
+use rodflow::scenario::scenario::FrictionSpec;
+use rodflow::Scenario;
 use std::path::PathBuf;
 
 /// ᾱ values of the paper's sweep (MODEL.md Sec. 8).
@@ -39,27 +40,7 @@ pub struct Solved {
     pub invariants: Vec<Invariants>,
 }
 
-/// The Newton settings of a scenario's `numerics` section.
-pub fn newton_options(scenario: &Scenario) -> steady::NewtonOptions {
-    steady::NewtonOptions {
-        tolerance: scenario.numerics.newton_tolerance,
-        max_iterations: scenario.numerics.max_newton_iterations,
-    }
-}
-
-/// The transient driver's settings from a scenario's `transient` section.
-pub fn transient_options(scenario: &Scenario) -> transient::TransientOptions {
-    let t = &scenario.transient;
-    transient::TransientOptions {
-        rtol: t.rtol,
-        atol: t.atol,
-        regularisation: t.regularisation_per_s,
-        t_end: t.t_end_s,
-        steady_tolerance: t.steady_tolerance,
-        snapshot_times: t.snapshot_times_s.clone().unwrap_or_default(),
-        ..transient::TransientOptions::default()
-    }
-}
+pub use rodflow::settings::{newton_options, transient_options};
 
 /// Friction laws other than the paper's, for the hard cases of both solvers:
 /// `β = 1.5`, `β = 0.5` (Newton pressure closure) and the saturating Jop law.
@@ -83,7 +64,7 @@ pub const OTHER_FRICTION_LAWS: [FrictionSpec; 3] = [
 
 /// Solve a scenario on its own grid with its Newton settings.
 pub fn try_solve(scenario: &Scenario) -> Result<Solved, steady::SteadyError> {
-    let problem = scenario.incline().expect("valid scenario");
+    let problem = rodflow::problem::layer(&scenario).expect("valid scenario");
     let solution = steady::solve(&problem, &newton_options(scenario))?;
     let invariants = solution.orientation.iter().map(invariants).collect();
     Ok(Solved {
@@ -111,28 +92,16 @@ impl Solved {
     }
 
     /// Boundary-layer thickness `ȳ`: the largest height where `a_3` differs
-    /// from its bulk value by more than 1%.
+    /// from its bulk value by more than
+    /// [`model::measures::BOUNDARY_LAYER_DEVIATION`].
     pub fn layer_thickness(&self) -> f64 {
-        let bulk = self.bulk().nematic_order;
-        self.y_bar()
-            .iter()
-            .zip(&self.invariants)
-            .filter(|(_, i)| (i.nematic_order - bulk).abs() > 0.01 * bulk)
-            .map(|(y, _)| *y)
-            .fold(0.0, f64::max)
+        model::measures::boundary_layer_thickness(&self.y_bar(), &self.invariants)
     }
 
     /// Position `ȳ` and value (rad) of the maximum of `θ` (NaN entries skipped).
     pub fn theta_max(&self) -> (f64, f64) {
-        self.y_bar()
-            .iter()
-            .zip(&self.invariants)
-            .filter(|(_, i)| !i.theta.is_nan())
-            .map(|(y, i)| (*y, i.theta))
-            .fold(
-                (f64::NAN, f64::NEG_INFINITY),
-                |a, b| if b.1 > a.1 { b } else { a },
-            )
+        let (y_bar, theta_deg) = model::measures::theta_peak(&self.y_bar(), &self.invariants);
+        (y_bar, theta_deg.to_radians())
     }
 
     /// Index and value of the minimum of the ordering `ζ`.

@@ -22,6 +22,8 @@
 //! A Couette cell driven at a wall speed `U` has `τ` as one more unknown,
 //! fixed by `v(h) = U`.
 
+pub mod measures;
+
 use orientation::{GrainShape, Grid, OrientationBalance, SymTensor, WallCondition};
 use rheology::{Anisotropy, ShearDiagnosis, ShearRheology, SteadyShear};
 

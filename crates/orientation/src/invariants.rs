@@ -28,6 +28,18 @@ pub struct Invariants {
     pub ordering: f64,
 }
 
+impl Invariants {
+    /// NaN everywhere: the invariants of a scene without an orientation.
+    pub fn undefined() -> Invariants {
+        Invariants {
+            eigenvalues: [f64::NAN; 3],
+            theta: f64::NAN,
+            nematic_order: f64::NAN,
+            ordering: f64::NAN,
+        }
+    }
+}
+
 /// Eigen-decomposition of `A` and the derived measures of Sec. 4.
 ///
 /// `θ = atan((a_3·j)/(a_3·i))` is NaN where the two largest eigenvalues

@@ -7,12 +7,12 @@
 //! coupled incline measured in the same process. A simpler scene should
 //! cost less, roughly in proportion to its unknowns.
 
-use rodflow_io::scenario::Scene;
-use rodflow_io::Scenario;
+use rodflow::settings::{newton_options, transient_options};
+use rodflow::Problem;
+use rodflow::Scenario;
 use std::ops::ControlFlow;
 use std::path::Path;
 use std::time::{Duration, Instant};
-use study::study::{scenario_newton_options, scenario_transient_options};
 use transient::{Snapshot, StepInfo};
 
 /// Repetitions per scene (the median is reported).
@@ -49,13 +49,13 @@ struct Row {
 
 fn measure(name: &'static str, cells: usize) -> Row {
     let s = load(name, cells);
-    let o = scenario_transient_options(&s);
+    let o = transient_options(&s);
     let mut quiet = |_: &Snapshot, _: &StepInfo| ControlFlow::Continue(());
-    let newton = scenario_newton_options(&s);
+    let newton = newton_options(&s);
     let (mut times, mut steady_times) = (Vec::new(), Vec::new());
     let (unknowns, nonzeros, mut steps);
-    match s.scene().expect("valid") {
-        Scene::Layer(p) => {
+    match Problem::of(&s).expect("valid") {
+        Problem::Layer(p) => {
             let sys = transient::system::System::new(&p, o.regularisation);
             (unknowns, nonzeros) = (sys.len(), sys.jacobian_nonzeros());
             steps = 0;
@@ -70,7 +70,7 @@ fn measure(name: &'static str, cells: usize) -> Row {
                 steady_times.push(t.elapsed());
             }
         }
-        Scene::Homogeneous(h) => {
+        Problem::Homogeneous(h) => {
             let flow = orientation::HomogeneousFlow::new(h.velocity_gradient, h.shape).unwrap();
             (unknowns, nonzeros) = (6, 36);
             steps = 0;

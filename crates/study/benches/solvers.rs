@@ -8,12 +8,12 @@
 
 use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion};
 use model::Layer;
-use rodflow_io::scenario::Scenario;
+use rodflow::settings::{newton_options, transient_options};
+use rodflow::Scenario;
 use std::hint::black_box;
 use std::ops::ControlFlow;
 use std::path::Path;
 use std::time::Duration;
-use study::study::{scenario_newton_options, scenario_transient_options};
 use transient::system::System;
 use transient::{Snapshot, StepInfo};
 
@@ -25,13 +25,13 @@ fn paper(cells: usize) -> (Scenario, Layer) {
         Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenarios/paper/alpha-0.01_nu-0.05.json");
     let mut scenario = Scenario::from_path(&path).expect("the paper scenario");
     scenario.numerics.cells = cells;
-    let problem = scenario.incline().expect("valid");
+    let problem = rodflow::problem::layer(&scenario).expect("valid");
     (scenario, problem)
 }
 
 /// The steady state of the problem, packed as the transient's state vector.
 fn steady_state(scenario: &Scenario, problem: &Layer, sys: &System) -> Vec<f64> {
-    let s = steady::solve(problem, &scenario_newton_options(scenario)).expect("steady flow");
+    let s = steady::solve(problem, &newton_options(scenario)).expect("steady flow");
     sys.layout().pack(&s.velocity, &s.orientation)
 }
 
@@ -39,7 +39,7 @@ fn steady_solve(c: &mut Criterion) {
     let mut group = c.benchmark_group("study_steady_solve");
     for n in CELLS {
         let (scenario, problem) = paper(n);
-        let opts = scenario_newton_options(&scenario);
+        let opts = newton_options(&scenario);
         group.bench_with_input(BenchmarkId::from_parameter(n), &n, |b, _| {
             b.iter(|| steady::solve(black_box(&problem), &opts).expect("steady flow"))
         });
@@ -53,7 +53,7 @@ fn transient_run(c: &mut Criterion) {
     group.measurement_time(Duration::from_secs(10));
     for n in CELLS {
         let (scenario, problem) = paper(n);
-        let opts = scenario_transient_options(&scenario);
+        let opts = transient_options(&scenario);
         group.bench_with_input(BenchmarkId::from_parameter(n), &n, |b, _| {
             b.iter(|| {
                 transient::run(

@@ -2,7 +2,7 @@
 //! scenario (see `docs/accuracy.md`).
 
 use clap::{Parser, Subcommand};
-use rodflow_io::scenario::Scenario;
+use rodflow::Scenario;
 use std::path::PathBuf;
 use std::process::ExitCode;
 use std::time::Instant;

@@ -14,9 +14,10 @@
 //! over seconds; runs of the two side by side see the same machine, where
 //! all runs of one and then all of the other need not.
 
-use crate::study::{median_seconds, run_once, scenario_transient_options, with_cells};
+use crate::study::{median_seconds, run_once, with_cells};
 use orientation::SymTensor;
-use rodflow_io::scenario::Scenario;
+use rodflow::settings::transient_options;
+use rodflow::Scenario;
 use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
 use std::process::{Command, Stdio};
@@ -176,7 +177,7 @@ pub fn compare(
         // No steady stop: integrate to t_end like the peer.
         steady_tolerance: f64::MIN_POSITIVE,
         snapshot_times: config.snapshot_times.clone(),
-        ..scenario_transient_options(scenario)
+        ..transient_options(scenario)
     };
     let mut peer_walls = Vec::new();
     let mut walls = Vec::new();

@@ -1,7 +1,7 @@
 //! The scalar quantities a user reads off a profile, measured so that they
 //! converge at the order of the scheme.
 //!
-//! [`rodflow_io::transient_output::orientation_measures`] gives the node of
+//! [`rodflow::model::measures::profile_measures`] gives the node of
 //! the `θ` maximum and the last node of the boundary layer; on their own these
 //! move in jumps of one cell as the grid is refined (first order at best). The
 //! study refines both on the same profile: the `θ` maximum is the vertex of
@@ -12,7 +12,7 @@
 //! the cell size.
 
 use orientation::{invariants, Invariants, SymTensor};
-use rodflow_io::transient_output::{orientation_measures, BOUNDARY_LAYER_DEVIATION};
+use rodflow::model::measures::{profile_measures, BOUNDARY_LAYER_DEVIATION};
 
 /// Number of quantities in [`Quantities`].
 pub const COUNT: usize = 5;
@@ -54,7 +54,7 @@ impl Quantities {
     /// nodes, bed first).
     pub fn of(heights: &[f64], velocity: &[f64], orientation: &[SymTensor]) -> Self {
         let inv: Vec<Invariants> = orientation.iter().map(invariants).collect();
-        let nodal = orientation_measures(heights, orientation);
+        let nodal = profile_measures(heights, &inv);
         let (theta_max, theta_max_height) = refined_peak(heights, &inv, nodal.theta_max_height_m);
         Quantities {
             surface_velocity: velocity.last().copied().unwrap_or(f64::NAN),

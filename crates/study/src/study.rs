@@ -18,7 +18,7 @@
 
 use crate::quantities::{Quantities, COUNT, NAMES};
 use model::Layer;
-use rodflow_io::scenario::Scenario;
+use rodflow::Scenario;
 use serde::Serialize;
 use std::ops::ControlFlow;
 use std::time::{Duration, Instant};
@@ -195,7 +195,7 @@ pub fn loglog_slope(points: &[(f64, f64)]) -> f64 {
 pub fn with_cells(scenario: &Scenario, cells: usize) -> Result<Layer, String> {
     let mut s = scenario.clone();
     s.numerics.cells = cells;
-    s.incline().map_err(|e| e.to_string())
+    rodflow::problem::layer(&s).map_err(|e| e.to_string())
 }
 
 /// Median of a sample (sorted in place).
@@ -214,7 +214,7 @@ pub(crate) fn median_seconds(sample: &[f64]) -> f64 {
 
 /// Solve the steady problem on each grid of the ladder.
 pub fn steady_ladder(scenario: &Scenario, config: &StudyConfig) -> Result<Vec<SteadyRun>, String> {
-    let options = scenario_newton_options(scenario);
+    let options = rodflow::settings::newton_options(scenario);
     config
         .steady_cells
         .iter()
@@ -243,29 +243,6 @@ pub fn steady_ladder(scenario: &Scenario, config: &StudyConfig) -> Result<Vec<St
         .collect()
 }
 
-/// The transient driver's options of the scenario's `transient` section, as
-/// given (its snapshot times, default when absent).
-pub fn scenario_transient_options(scenario: &Scenario) -> TransientOptions {
-    let t = &scenario.transient;
-    TransientOptions {
-        rtol: t.rtol,
-        atol: t.atol,
-        regularisation: t.regularisation_per_s,
-        t_end: t.t_end_s,
-        steady_tolerance: t.steady_tolerance,
-        snapshot_times: t.snapshot_times_s.clone().unwrap_or_default(),
-        ..TransientOptions::default()
-    }
-}
-
-/// The steady solver's options of the scenario's `numerics` section.
-pub fn scenario_newton_options(scenario: &Scenario) -> steady::NewtonOptions {
-    steady::NewtonOptions {
-        tolerance: scenario.numerics.newton_tolerance,
-        max_iterations: scenario.numerics.max_newton_iterations,
-    }
-}
-
 /// The transient options of the scenario at tolerance `rtol`, with the
 /// study's snapshot times.
 pub fn transient_options(scenario: &Scenario, config: &StudyConfig, rtol: f64) -> TransientOptions {
@@ -273,7 +250,7 @@ pub fn transient_options(scenario: &Scenario, config: &StudyConfig, rtol: f64) -
         rtol,
         atol: scenario.transient.atol.min(config.atol_per_rtol * rtol),
         snapshot_times: config.snapshot_times.clone(),
-        ..scenario_transient_options(scenario)
+        ..rodflow::settings::transient_options(scenario)
     }
 }
 

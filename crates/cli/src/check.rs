@@ -1,0 +1,163 @@
+//! `rodflow check`: validate a scenario and print the numbers derived from it,
+//! the bulk orientation and the window of slopes where a steady flow exists.
+
+use rodflow::check::{flow_window, regime, transient_size, Regime};
+use rodflow::load;
+use rodflow::orientation::WallCondition;
+use rodflow::orientation::{invariants, SymTensor};
+use rodflow::scenario::scenario::{Derived, Effects, HomogeneousScene};
+use rodflow::{Failure, Problem};
+use std::path::Path;
+
+/// Run `rodflow check` on a scenario file.
+pub fn run(path: &Path) -> Result<(), Failure> {
+    let scenario = load(path)?;
+    let input = |e| Failure::scenario(path, e);
+    let scene = Problem::of(&scenario).map_err(input)?;
+    println!("scenario {} is valid", path.display());
+    if let Some(name) = &scenario.name {
+        println!("  name: {name}");
+    }
+    let problem = match scene {
+        Problem::Homogeneous(h) => {
+            print_homogeneous(&h);
+            return Ok(());
+        }
+        Problem::Layer(l) => l,
+    };
+    let d = scenario.derived().map_err(input)?;
+    print_derived(&d, scenario.geometry.slope_deg);
+    let (unknowns, nonzeros) = transient_size(&problem, &scenario);
+    println!(
+        "  physics: {}; transient unknowns: {unknowns}, Jacobian non-zeros: {nonzeros}",
+        describe_effects(&d.effects),
+    );
+    if !d.effects.orientation {
+        return Ok(());
+    }
+    let bulk = rodflow::bulk_orientation(&problem).map_err(|e| Failure::Other(e.to_string()))?;
+    let inv = invariants(&bulk);
+    println!(
+        "  bulk orientation (homogeneous equilibrium): theta = {:.4} deg, a_3 = {:.6}, zeta = {:.6}",
+        inv.theta.to_degrees(),
+        inv.nematic_order,
+        inv.ordering
+    );
+    // The slope as given (the radians of `Derived` would print 29.999999999999996).
+    if let Some(slope_deg) = scenario.geometry.slope_deg {
+        print_window(&d, slope_deg, &bulk);
+    }
+    Ok(())
+}
+
+/// The effects in words.
+fn describe_effects(e: &Effects) -> String {
+    let mut parts = vec![if e.orientation {
+        "orientation evolves".to_owned()
+    } else {
+        "no orientation".to_owned()
+    }];
+    if e.orientation {
+        parts.push(match e.wall_condition {
+            Some(w) => format!("diffusion with {w:?} walls"),
+            None => "no diffusion".to_owned(),
+        });
+    }
+    parts.push(match e.stress {
+        Some(s) => format!("{s:?} stress, velocity from momentum"),
+        None => "prescribed velocity".to_owned(),
+    });
+    parts.join(", ").to_lowercase()
+}
+
+fn print_homogeneous(h: &HomogeneousScene) {
+    println!("  homogeneous scene (no space): the orientation law alone");
+    let l = &h.velocity_gradient;
+    for i in 0..3 {
+        println!(
+            "  L[{i}] = [{:e}, {:e}, {:e}] 1/s",
+            l[(i, 0)],
+            l[(i, 1)],
+            l[(i, 2)]
+        );
+    }
+    if let Some(r_g) = h.shape_factor {
+        println!("  r_g = {r_g:.6} (shape factor (l - d)/(l + d))");
+    }
+    println!("  lambda = {:.6}, psi = {:.6}", h.shape.lambda, h.shape.psi);
+    let inv = invariants(&h.initial_orientation);
+    println!(
+        "  initial orientation: a_3 = {:.6}, zeta = {:.6}; `rodflow steady` integrates to the \
+         equilibrium, `rodflow run` records the history",
+        inv.nematic_order, inv.ordering
+    );
+}
+
+fn print_derived(d: &Derived, slope_deg: Option<f64>) {
+    let geometry = match slope_deg {
+        Some(slope) => format!("incline, slope = {slope} deg"),
+        None => "couette".to_owned(),
+    };
+    println!(
+        "  {geometry}: h = {:.6e} m ({:.6} grain diameters), g = {} m/s^2",
+        d.height_m,
+        d.height_m / d.diameter_m,
+        d.gravity_m_s2
+    );
+    if let Some(r_g) = d.shape_factor {
+        println!("  r_g = {r_g:.6} (shape factor (l - d)/(l + d))");
+    }
+    println!("  lambda = {:.6}, psi = {:.6}", d.shape.lambda, d.shape.psi);
+    println!(
+        "  alpha = {:.6e} m^2 (alpha/h^2 = {:.6})",
+        d.alpha_m2,
+        d.alpha_m2 / (d.height_m * d.height_m),
+    );
+    for (name, wall) in [("bed", &d.bed), ("top", &d.top)] {
+        println!("  {name}: {}", describe_wall(wall, d.height_m));
+    }
+}
+
+fn describe_wall(wall: &WallCondition, h: f64) -> String {
+    let tensor = |a: &SymTensor| {
+        let c = &a.0;
+        format!(
+            "xx = {}, yy = {}, zz = {}, xy = {}, xz = {}, yz = {}",
+            c[0], c[1], c[2], c[3], c[4], c[5]
+        )
+    };
+    match wall {
+        WallCondition::Fixed(a) => format!("A = A_s (Dirichlet), A_s: {}", tensor(a)),
+        WallCondition::Jump { nu, wall } => format!(
+            "jump condition, nu = {nu:.6e} m s (nu/h = {:.6} s), A_s: {}",
+            nu / h,
+            tensor(wall)
+        ),
+        WallCondition::ZeroFlux => "zero orientational flux".to_owned(),
+    }
+}
+
+fn print_window(d: &Derived, slope_deg: f64, bulk: &SymTensor) {
+    let here = regime(&d.rheology, slope_deg.to_radians(), bulk);
+    let verdict = match here {
+        Regime::Flowing => "flows",
+        Regime::Static => "static (too gentle)",
+        Regime::Runaway => "runaway (too steep)",
+    };
+    match flow_window(&d.rheology, bulk) {
+        Some((lo, hi)) => println!(
+            "  flow window (bulk orientation): {:.4} deg < slope < {:.4} deg; \
+             at {slope_deg} deg the bulk {verdict}",
+            lo.to_degrees(),
+            hi.to_degrees(),
+        ),
+        None => println!(
+            "  flow window (bulk orientation): none, no slope gives a steady flow; \
+             at {slope_deg} deg the bulk is {verdict}"
+        ),
+    }
+    println!(
+        "  (the window is for the bulk orientation; the orientation near the bed differs \
+         and can narrow it)"
+    );
+}

@@ -1,0 +1,169 @@
+//! `rodflow`: command-line simulator for dense flows of rod-like grains down
+//! an incline.
+//!
+//! Exit codes: 0 success, 2 invalid input (scenario or command line),
+//! 3 no steady flow exists for the scenario (static or runaway layer),
+//! 1 anything else; `rodflow run` stopped by SIGINT 130, by SIGTERM 143.
+//! Errors go to stderr, prefixed `rodflow: error:`.
+
+mod check;
+mod run;
+mod steady;
+mod sweep;
+
+use clap::{Parser, Subcommand};
+use rodflow::Failure;
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+/// Simulate dense flows of rod-like grains down an incline.
+#[derive(Debug, Parser)]
+#[command(name = "rodflow", version, about, long_about = None)]
+struct Cli {
+    /// What to do.
+    #[command(subcommand)]
+    command: Command,
+}
+
+/// The subcommands.
+#[derive(Debug, Subcommand)]
+enum Command {
+    /// Solve for the steady flow of a scenario and write an HDF5 file.
+    Steady {
+        /// Scenario file (JSON, see docs/scenarios.md).
+        scenario: PathBuf,
+        /// Output file [default: the scenario's output.path, else <scenario stem>.h5 here].
+        #[arg(short, long, value_name = "OUT.h5")]
+        output: Option<PathBuf>,
+        /// Overwrite the output file if it exists.
+        #[arg(long)]
+        force: bool,
+        /// Print nothing on success.
+        #[arg(short, long)]
+        quiet: bool,
+    },
+    /// Run the cases of a sweep file in parallel: one HDF5 file per case and
+    /// an index (see docs/figures.md).
+    Sweep {
+        /// Sweep file (JSON: a base scenario and lists of values to vary).
+        #[arg(required_unless_present = "merge")]
+        sweep: Option<PathBuf>,
+        /// Output directory [default: the sweep file's stem, here].
+        #[arg(short, long, value_name = "OUTDIR")]
+        output: Option<PathBuf>,
+        /// Overwrite existing case files and indexes.
+        #[arg(long)]
+        force: bool,
+        /// No progress bar and no summary line.
+        #[arg(short, long)]
+        quiet: bool,
+        /// Run only the cases with index = i-1 (mod n), e.g. for a Slurm job array.
+        #[arg(long, value_name = "i/n")]
+        shard: Option<rodflow::scenario::sweep::Shard>,
+        /// Merge the shard indexes in OUTDIR into index.csv/json instead of running.
+        #[arg(long, value_name = "OUTDIR", conflicts_with_all = ["sweep", "shard", "output"])]
+        merge: Option<PathBuf>,
+    },
+    /// Integrate a scenario in time (from rest to steady state, t_end, a
+    /// diagnosis or a signal), writing its history to an HDF5 file as it goes.
+    Run {
+        /// Scenario file (JSON, see docs/scenarios.md).
+        scenario: PathBuf,
+        /// Output file [default: the scenario's output.path, else <scenario stem>.h5 here].
+        #[arg(short, long, value_name = "OUT.h5", conflicts_with = "resume")]
+        output: Option<PathBuf>,
+        /// Overwrite the output file if it exists.
+        #[arg(long, conflicts_with = "resume")]
+        force: bool,
+        /// No progress bar and no summary line.
+        #[arg(short, long)]
+        quiet: bool,
+        /// Continue the (interrupted or killed) run in OUT.h5 from its last snapshot.
+        #[arg(long, value_name = "OUT.h5")]
+        resume: Option<PathBuf>,
+    },
+    /// Validate a scenario and print the numbers derived from it.
+    Check {
+        /// Scenario file (JSON, see docs/scenarios.md).
+        scenario: PathBuf,
+    },
+}
+
+/// The exit code of a failure: 2 invalid input, 3 a physical diagnosis,
+/// 1 anything else.
+fn exit_code(failure: &Failure) -> u8 {
+    match failure {
+        Failure::Input(_) => 2,
+        Failure::Diagnosis(_) => 3,
+        Failure::Other(_) => 1,
+    }
+}
+
+fn main() -> ExitCode {
+    // Usage errors exit with clap's code 2; --help and --version with 0.
+    let cli = Cli::parse();
+    catch_file_size_limit();
+    let result = match cli.command {
+        Command::Steady {
+            scenario,
+            output,
+            force,
+            quiet,
+        } => steady::run(&scenario, output, force, quiet),
+        Command::Sweep {
+            sweep,
+            output,
+            force,
+            quiet,
+            shard,
+            merge,
+        } => sweep::run(sweep::Args {
+            sweep,
+            output,
+            force,
+            quiet,
+            shard,
+            merge,
+        }),
+        Command::Run {
+            scenario,
+            output,
+            force,
+            quiet,
+            resume,
+        } => match run::run(run::Args {
+            scenario,
+            output,
+            force,
+            quiet,
+            resume,
+        }) {
+            // 0, or 130/143 after a signal (the run reported it).
+            Ok(code) => return code,
+            Err(failure) => Err(failure),
+        },
+        Command::Check { scenario } => check::run(&scenario),
+    };
+    match result {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(failure) => {
+            eprintln!("rodflow: error: {}", failure.message());
+            ExitCode::from(exit_code(&failure))
+        }
+    }
+}
+
+/// A write past the file-size limit (`ulimit -f`) raises SIGXFSZ, whose
+/// default action kills the process before it can say why or mark its file.
+/// With the signal caught (by a handler that does nothing) the write fails
+/// with EFBIG instead, and the failure is reported like any I/O error: a
+/// message, exit code 1, a steady file never published, a transient file
+/// keeping the snapshots flushed before the fault (crates/cli/tests/faults.rs).
+fn catch_file_size_limit() {
+    let caught = std::sync::Arc::new(std::sync::atomic::AtomicBool::new(false));
+    if let Err(e) = signal_hook::flag::register(signal_hook::consts::SIGXFSZ, caught) {
+        eprintln!(
+            "rodflow: warning: cannot catch SIGXFSZ ({e}); a file-size limit will kill the run"
+        );
+    }
+}

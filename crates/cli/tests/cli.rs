@@ -1,0 +1,487 @@
+//! End-to-end tests of the `rodflow` binary: output file layout, `--force`,
+//! exit codes and messages for invalid input and for scenarios without a
+//! steady flow, and `rodflow check`.
+
+use hdf5::types::VarLenUnicode;
+use serde_json::{json, Value};
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+mod common;
+use common::temp_dir;
+
+const BIN: &str = env!("CARGO_BIN_EXE_rodflow");
+
+fn repo() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("../..")
+}
+
+fn paper(name: &str) -> PathBuf {
+    repo().join("scenarios/paper").join(name)
+}
+
+fn run(args: &[&str], cwd: &Path) -> Output {
+    Command::new(BIN)
+        .args(args)
+        .current_dir(cwd)
+        .output()
+        .expect("rodflow runs")
+}
+
+fn stderr(out: &Output) -> String {
+    String::from_utf8_lossy(&out.stderr).into_owned()
+}
+
+fn stdout(out: &Output) -> String {
+    String::from_utf8_lossy(&out.stdout).into_owned()
+}
+
+fn paper_value() -> Value {
+    let text = std::fs::read_to_string(paper("alpha-0.01_nu-0.05.json")).unwrap();
+    serde_json::from_str(&text).unwrap()
+}
+
+/// Write `text` as a scenario file `name` in `dir`.
+fn scenario_file(dir: &Path, name: &str, text: &str) -> PathBuf {
+    let path = dir.join(name);
+    std::fs::write(&path, text).unwrap();
+    path
+}
+
+/// The paper scenario with `pointer` set to `value`, written to `dir`.
+fn edited(dir: &Path, pointer: &str, value: Value) -> PathBuf {
+    let mut v = paper_value();
+    *v.pointer_mut(pointer).expect("field exists") = value;
+    scenario_file(dir, "edited.json", &v.to_string())
+}
+
+fn string_attr(loc: &hdf5::Location, name: &str) -> String {
+    let v: VarLenUnicode = loc.attr(name).unwrap().read_scalar().unwrap();
+    v.as_str().to_owned()
+}
+
+#[test]
+fn steady_writes_the_documented_layout() {
+    let dir = temp_dir("layout");
+    let out_path = dir.join("paper.h5");
+    let scenario = paper("alpha-0.01_nu-0.json");
+    let out = run(
+        &[
+            "steady",
+            scenario.to_str().unwrap(),
+            "-o",
+            out_path.to_str().unwrap(),
+        ],
+        &dir,
+    );
+    assert_eq!(out.status.code(), Some(0), "{}", stderr(&out));
+    let summary = stdout(&out);
+    for word in [
+        "surface velocity",
+        "m/s",
+        "bulk theta",
+        "a_3",
+        "zeta",
+        "Newton iterations",
+        "ms",
+        "paper.h5",
+    ] {
+        assert!(summary.contains(word), "summary lacks {word}: {summary}");
+    }
+    assert_eq!(summary.lines().count(), 1, "{summary}");
+
+    let file = hdf5::File::open(&out_path).unwrap();
+    assert_eq!(string_attr(&file, "status"), "steady");
+    assert!(!string_attr(&file, "rodflow_version").is_empty());
+    let stored = rodflow::Scenario::from_json_str(&string_attr(&file, "scenario")).unwrap();
+    assert_eq!(stored, rodflow::Scenario::from_path(&scenario).unwrap());
+
+    let g = file.group("steady").unwrap();
+    let n = 401;
+    for (name, shape, units) in [
+        ("y", vec![n], "m"),
+        ("y_bar", vec![n], "1"),
+        ("v", vec![n], "m/s"),
+        ("p", vec![n], "Pa"),
+        ("A", vec![n, 3, 3], "1"),
+        ("theta", vec![n], "degree"),
+        ("nematic_order", vec![n], "1"),
+        ("ordering", vec![n], "1"),
+        ("eigenvalues", vec![n, 3], "1"),
+    ] {
+        let ds = g.dataset(name).unwrap();
+        assert_eq!(ds.shape(), shape, "{name}");
+        assert_eq!(string_attr(&ds, "units"), units, "{name}");
+        assert_eq!(string_attr(&ds, "coordinates"), "y", "{name}");
+        assert!(!string_attr(&ds, "long_name").is_empty(), "{name}");
+    }
+    let read = |name: &str| -> Vec<f64> { g.dataset(name).unwrap().read_raw().unwrap() };
+    let (y, y_bar, v, p) = (read("y"), read("y_bar"), read("v"), read("p"));
+    assert_eq!((y[0], y_bar[0], y_bar[n - 1]), (0.0, 0.0, 1.0));
+    assert!((y[n - 1] - 0.19).abs() < 1e-12);
+    assert_eq!(v[0], 0.0, "no slip");
+    assert!(
+        v.windows(2).all(|w| w[1] > w[0]),
+        "velocity increases upward"
+    );
+    assert!(p[0] > 0.0 && p[n - 1].abs() < 1e-12);
+    // ν̄ = 0: the bed takes the flat tensor, whose two largest eigenvalues
+    // coincide, so θ is NaN there and finite in the flow.
+    let (theta, a) = (read("theta"), read("A"));
+    assert!(theta[0].is_nan() && theta[n / 2].is_finite());
+    assert_eq!(&a[..9], &[0.5, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.5]);
+    for node in a.chunks(9) {
+        assert!(
+            (node[0] + node[4] + node[8] - 1.0).abs() < 1e-12,
+            "unit trace"
+        );
+    }
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
+fn force_quiet_and_default_output_path() {
+    let dir = temp_dir("force");
+    let scenario = paper("alpha-0.01_nu-0.05.json");
+    let s = scenario.to_str().unwrap();
+    // Default output: <scenario stem>.h5 in the working directory.
+    let first = run(&["steady", s, "--quiet"], &dir);
+    assert_eq!(first.status.code(), Some(0), "{}", stderr(&first));
+    assert!(first.stdout.is_empty(), "--quiet prints nothing");
+    let out_path = dir.join("alpha-0.01_nu-0.05.h5");
+    assert!(out_path.exists());
+    std::fs::write(&out_path, b"not overwritten").unwrap();
+
+    let again = run(&["steady", s], &dir);
+    assert_eq!(again.status.code(), Some(1), "{}", stderr(&again));
+    let msg = stderr(&again);
+    assert!(
+        msg.starts_with("rodflow: error:") && msg.contains("exists") && msg.contains("--force"),
+        "{msg}"
+    );
+    assert_eq!(std::fs::read(&out_path).unwrap(), b"not overwritten");
+
+    let forced = run(&["steady", s, "--force"], &dir);
+    assert_eq!(forced.status.code(), Some(0), "{}", stderr(&forced));
+    hdf5::File::open(&out_path)
+        .unwrap()
+        .group("steady")
+        .unwrap();
+    let leftovers: Vec<_> = std::fs::read_dir(&dir)
+        .unwrap()
+        .map(|e| e.unwrap().file_name())
+        .filter(|n| n.to_string_lossy().ends_with(".tmp"))
+        .collect();
+    assert!(leftovers.is_empty(), "{leftovers:?}");
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+/// Run `rodflow steady` on `scenario`, expect exit 2, no output file, and a
+/// message naming `field`; return the message.
+fn expect_invalid(dir: &Path, scenario: &Path, field: &str) -> String {
+    let out_path = dir.join("never.h5");
+    let out = run(
+        &[
+            "steady",
+            scenario.to_str().unwrap(),
+            "-o",
+            out_path.to_str().unwrap(),
+        ],
+        dir,
+    );
+    let msg = stderr(&out);
+    assert_eq!(out.status.code(), Some(2), "{msg}");
+    assert!(msg.starts_with("rodflow: error:"), "{msg}");
+    assert!(msg.contains(field), "message should name {field}: {msg}");
+    assert!(!out_path.exists());
+    msg
+}
+
+#[test]
+fn invalid_input_exits_2_naming_the_field() {
+    let dir = temp_dir("invalid");
+    let text = std::fs::read_to_string(paper("alpha-0.01_nu-0.05.json")).unwrap();
+
+    let malformed = scenario_file(&dir, "malformed.json", &text[..text.len() / 2]);
+    let msg = expect_invalid(&dir, &malformed, "line");
+    assert!(msg.contains("malformed") && msg.contains("column"), "{msg}");
+
+    let mut v = paper_value();
+    v["orientation"]["alpha_typo"] = json!(0.01);
+    let unknown = scenario_file(&dir, "unknown.json", &v.to_string());
+    let msg = expect_invalid(&dir, &unknown, "orientation.alpha_typo");
+    assert!(msg.contains("unknown field"), "{msg}");
+
+    let msg = expect_invalid(
+        &dir,
+        &edited(&dir, "/grains/diameter_m", json!(-0.0019)),
+        "grains.diameter_m",
+    );
+    assert!(msg.contains("-0.0019") && msg.contains("> 0"), "{msg}");
+
+    let nan = scenario_file(
+        &dir,
+        "nan.json",
+        &text.replace("\"slope_deg\": 30", "\"slope_deg\": \"NaN\""),
+    );
+    expect_invalid(&dir, &nan, "geometry.slope_deg");
+    let inf = scenario_file(
+        &dir,
+        "inf.json",
+        &text.replace("\"slope_deg\": 30", "\"slope_deg\": 1e999"),
+    );
+    expect_invalid(&dir, &inf, "geometry.slope_deg");
+
+    let msg = expect_invalid(
+        &dir,
+        &edited(&dir, "/orientation/nu_bar_s", json!(-0.05)),
+        "orientation.nu_bar_s",
+    );
+    assert!(msg.contains(">= 0"), "{msg}");
+    let msg = expect_invalid(
+        &dir,
+        &edited(&dir, "/orientation/alpha_bar", json!(-0.01)),
+        "orientation.alpha_bar",
+    );
+    assert!(
+        msg.contains("orientation.alpha_bar = -0.01: must be >= 0"),
+        "{msg}"
+    );
+    expect_invalid(
+        &dir,
+        &edited(&dir, "/geometry/height_diameters", json!(0)),
+        "geometry.height_diameters",
+    );
+    expect_invalid(
+        &dir,
+        &dir.join("does-not-exist.json"),
+        "does-not-exist.json",
+    );
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
+fn usage_errors_exit_2() {
+    let dir = temp_dir("usage");
+    for args in [
+        &[][..],
+        &["steady"][..],
+        &["frobnicate"][..],
+        &["steady", "x.json", "--bogus"][..],
+    ] {
+        let out = run(args, &dir);
+        assert_eq!(out.status.code(), Some(2), "{args:?}: {}", stderr(&out));
+    }
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+/// Run a slope with no steady flow: exit 3, no file, the height named.
+fn expect_no_flow(slope_deg: f64, word: &str) {
+    let dir = temp_dir("noflow");
+    let scenario = edited(&dir, "/geometry/slope_deg", json!(slope_deg));
+    let out_path = dir.join("noflow.h5");
+    let out = run(
+        &[
+            "steady",
+            scenario.to_str().unwrap(),
+            "-o",
+            out_path.to_str().unwrap(),
+        ],
+        &dir,
+    );
+    let msg = stderr(&out);
+    assert_eq!(out.status.code(), Some(3), "{msg}");
+    assert!(
+        msg.starts_with("rodflow: error: no steady flow: at y = "),
+        "{msg}"
+    );
+    assert!(msg.contains(" m (y/h = "), "{msg}");
+    assert!(msg.contains(word), "{msg}");
+    assert!(!out_path.exists());
+    let entries = std::fs::read_dir(&dir).unwrap().count();
+    assert_eq!(entries, 1, "only the scenario file is left");
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
+fn gentle_slope_is_static_exit_3() {
+    // The paper's grains flow down to about 1° in the bulk and 2.2° at a flat
+    // bed (`rodflow check`), so 3° still flows; 0.5° is static everywhere.
+    expect_no_flow(0.5, "static");
+}
+
+#[test]
+fn steep_slope_runs_away_exit_3() {
+    expect_no_flow(80.0, "accelerates");
+}
+
+#[test]
+fn check_prints_shape_coefficients_and_window() {
+    let dir = temp_dir("check");
+    let out = run(
+        &["check", paper("alpha-0.01_nu-0.05.json").to_str().unwrap()],
+        &dir,
+    );
+    assert_eq!(out.status.code(), Some(0), "{}", stderr(&out));
+    let text = stdout(&out);
+    for word in [
+        "lambda = 0.8",
+        "psi = 0.25",
+        "alpha = 3.61",
+        "m^2",
+        "nu = 9.5",
+        "h = 1.9",
+        "theta =",
+        "a_3 =",
+        "zeta =",
+        "flow window",
+    ] {
+        assert!(text.contains(word), "check output lacks {word}: {text}");
+    }
+    assert!(!text.contains("r_g"), "no length given, no r_g: {text}");
+    // The window brackets 30° and the bulk runaway found by `steady` at 80°.
+    let window = text.lines().find(|l| l.contains("flow window")).unwrap();
+    let numbers: Vec<f64> = window
+        .split_whitespace()
+        .filter_map(|w| w.parse().ok())
+        .collect();
+    assert!(
+        numbers.len() >= 2 && numbers[0] < 3.0 && numbers[1] > 30.0 && numbers[1] < 80.0,
+        "{window}"
+    );
+
+    let mut v = paper_value();
+    let grains = v["grains"].as_object_mut().unwrap();
+    grains.remove("lambda");
+    grains.remove("psi");
+    grains.insert("length_m".into(), json!(3.5 * 0.0019));
+    let rods = scenario_file(&dir, "rods.json", &v.to_string());
+    let out = run(&["check", rods.to_str().unwrap()], &dir);
+    assert_eq!(out.status.code(), Some(0), "{}", stderr(&out));
+    let text = stdout(&out);
+    assert!(
+        text.contains("r_g = 0.555556") && text.contains("lambda = 0.798646"),
+        "{text}"
+    );
+    let bad = edited(&dir, "/orientation/alpha_bar", json!(-1));
+    assert_eq!(
+        run(&["check", bad.to_str().unwrap()], &dir).status.code(),
+        Some(2)
+    );
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
+fn bagnold_scenario_matches_the_exact_profile() {
+    let dir = temp_dir("bagnold");
+    let scenario = repo().join("scenarios/bagnold.json");
+    let out_path = dir.join("bagnold.h5");
+    let out = run(
+        &[
+            "steady",
+            scenario.to_str().unwrap(),
+            "-o",
+            out_path.to_str().unwrap(),
+            "--quiet",
+        ],
+        &dir,
+    );
+    assert_eq!(out.status.code(), Some(0), "{}", stderr(&out));
+    let s = rodflow::Scenario::from_path(&scenario).unwrap();
+    let d = s.derived().unwrap();
+    let rodflow::rheology::Friction::Power(law) = d.rheology.friction else {
+        panic!("power law");
+    };
+    let (g, gamma, rho, rho_s, dia, h) = (
+        d.gravity_m_s2,
+        d.slope_rad,
+        d.bulk_density_kg_m3,
+        d.rheology.solid_density,
+        d.rheology.diameter,
+        d.height_m,
+    );
+    // MODEL.md Sec. 5.
+    let i0 = (std::f64::consts::SQRT_2 * gamma.unwrap().tan() - law.mu_s) / law.mu_1;
+    let k =
+        2.0 / 3.0 * std::f64::consts::SQRT_2 * i0 * (rho * g * gamma.unwrap().cos() / rho_s).sqrt()
+            / dia;
+    let exact = |y: f64| k * (h.powf(1.5) - (h - y).powf(1.5));
+    let file = hdf5::File::open(&out_path).unwrap();
+    let group = file.group("steady").unwrap();
+    let y: Vec<f64> = group.dataset("y").unwrap().read_raw().unwrap();
+    let v: Vec<f64> = group.dataset("v").unwrap().read_raw().unwrap();
+    let surface = exact(h);
+    let worst = y
+        .iter()
+        .zip(&v)
+        .map(|(&y, &v)| (v - exact(y)).abs() / surface)
+        .fold(0.0, f64::max);
+    assert!(
+        worst < 1e-4,
+        "largest error {worst:.3e} of the surface velocity"
+    );
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+/// The rest of the bad-input list of the hard-cases issue, through the CLI:
+/// wrong types, missing fields, out-of-range angles, and an explicit bed
+/// tensor that is not unit-trace or not positive semi-definite. The bed
+/// tensor is given by its six components (xx, yy, zz, xy, xz, yz), so it is
+/// symmetric by construction; a 3×3 nested array is not a form rodflow
+/// reads and is refused as a mistyped field.
+#[test]
+fn more_invalid_input_exits_2_naming_the_field() {
+    let dir = temp_dir("invalid-more");
+    let msg = expect_invalid(
+        &dir,
+        &edited(&dir, "/geometry/slope_deg", json!("thirty")),
+        "geometry.slope_deg",
+    );
+    assert!(msg.contains("invalid type"), "{msg}");
+    let mut v = paper_value();
+    v["grains"].as_object_mut().unwrap().remove("diameter_m");
+    let missing = scenario_file(&dir, "missing.json", &v.to_string());
+    let msg = expect_invalid(&dir, &missing, "grains.diameter_m");
+    assert!(
+        msg.contains("missing") && msg.contains("needs the grain diameter"),
+        "{msg}"
+    );
+    for slope in [-5.0, 90.0, 120.0] {
+        let msg = expect_invalid(
+            &dir,
+            &edited(&dir, "/geometry/slope_deg", json!(slope)),
+            "geometry.slope_deg",
+        );
+        assert!(msg.contains(&format!("{slope}")), "{msg}");
+    }
+    let msg = expect_invalid(
+        &dir,
+        &edited(
+            &dir,
+            "/orientation/bed",
+            json!({"xx": 0.5, "yy": 0.5, "zz": 0.5}),
+        ),
+        "orientation.bed",
+    );
+    assert!(msg.contains("trace"), "{msg}");
+    let msg = expect_invalid(
+        &dir,
+        &edited(
+            &dir,
+            "/orientation/bed",
+            json!({"xx": 0.5, "yy": 0.5, "zz": 0.0, "xy": 0.6}),
+        ),
+        "orientation.bed",
+    );
+    assert!(msg.contains("eigenvalue"), "{msg}");
+    expect_invalid(
+        &dir,
+        &edited(
+            &dir,
+            "/orientation/bed",
+            json!([[0.6, 0.1, 0.0], [0.0, 0.2, 0.0], [0.0, 0.0, 0.2]]),
+        ),
+        "orientation.bed",
+    );
+    std::fs::remove_dir_all(&dir).unwrap();
+}

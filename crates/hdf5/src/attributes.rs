@@ -1,0 +1,132 @@
+//! The attributes and names every rodflow file shares: CF-style `units`,
+//! `long_name` and `coordinates` on every dataset, the root attributes, and
+//! the boundary layer's resolution (docs/output.md).
+
+use hdf5::types::VarLenUnicode;
+use hdf5::{Dataset, Group, Location};
+use model::measures::BoundaryLayer;
+use orientation::invariants::{EIGENVALUE_GAP_TOL, IN_PLANE_TOL};
+use orientation::SymTensor;
+
+/// Version of rodflow written into every file.
+pub const RODFLOW_VERSION: &str = env!("CARGO_PKG_VERSION");
+
+/// Why `theta` is NaN where it is (written as its `comment` attribute).
+pub fn theta_nan_note() -> String {
+    format!(
+        "NaN where theta is undefined: where the two largest eigenvalues of A coincide \
+         (gap < {EIGENVALUE_GAP_TOL:e}), so a_3 is not determined, or where a_3 points \
+         across the slope (a_3 parallel to k, in-plane part < {IN_PLANE_TOL:e}), as next to \
+         a flat bed; theta = atan((a_3.j)/(a_3.i)) in (-90, 90] degrees elsewhere"
+    )
+}
+
+/// The `long_name` of `y` (and the `coordinates` attribute of the group) of a
+/// homogeneous scene.
+pub const SINGLE_POINT: &str =
+    "a single material point: a homogeneous scene has no space (y = 0 by convention)";
+/// The `long_name` of the velocity datasets.
+pub const VELOCITY_LONG_NAME: &str =
+    "velocity along x (down-slope on an incline, along the walls in a Couette cell)";
+
+/// Name, units and meaning of one dataset: its CF-style attributes.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Quantity<'a> {
+    /// Dataset name.
+    pub name: &'a str,
+    /// `units` attribute (UDUNITS spelling; `"1"` for dimensionless).
+    pub units: &'a str,
+    /// `long_name` attribute.
+    pub long_name: &'a str,
+    /// `coordinates` attribute: the dataset holding this one's heights.
+    pub coordinates: &'a str,
+}
+
+/// Write a string attribute (variable-length UTF-8) on a file, group or dataset.
+pub fn string_attr(location: &Location, name: &str, value: &str) -> hdf5::Result<()> {
+    let value: VarLenUnicode = value
+        .parse()
+        .map_err(|e| hdf5::Error::from(format!("attribute {name}: {e}")))?;
+    location
+        .new_attr::<VarLenUnicode>()
+        .create(name)?
+        .write_scalar(&value)
+}
+
+/// Write a numeric scalar attribute.
+pub fn number_attr<T: hdf5::H5Type>(location: &Location, name: &str, value: T) -> hdf5::Result<()> {
+    location.new_attr::<T>().create(name)?.write_scalar(&value)
+}
+
+/// Attach the CF-style attributes of `quantity` to a dataset (for fixed and
+/// extendable datasets alike).
+pub fn annotate(dataset: &Dataset, quantity: &Quantity) -> hdf5::Result<()> {
+    string_attr(dataset, "units", quantity.units)?;
+    string_attr(dataset, "long_name", quantity.long_name)?;
+    string_attr(dataset, "coordinates", quantity.coordinates)
+}
+
+/// A fixed-size `f64` dataset of the given shape (row-major `data`) with its
+/// CF-style attributes.
+pub fn dataset_with_units(
+    group: &Group,
+    quantity: &Quantity,
+    data: &[f64],
+    shape: &[usize],
+) -> hdf5::Result<Dataset> {
+    let dataset = group
+        .new_dataset::<f64>()
+        .shape(shape)
+        .create(quantity.name)?;
+    dataset.write_raw(data)?;
+    annotate(&dataset, quantity)?;
+    Ok(dataset)
+}
+
+/// Root attributes shared by every kind of run.
+pub fn root_attributes(file: &hdf5::File, scenario_json: &str, status: &str) -> hdf5::Result<()> {
+    string_attr(file, "scenario", scenario_json)?;
+    string_attr(file, "rodflow_version", RODFLOW_VERSION)?;
+    string_attr(file, "status", status)
+}
+
+/// The tensors as full 3×3 matrices, row-major, one after the other (the
+/// layout of the `A` datasets).
+pub fn row_major_matrices(orientation: &[SymTensor]) -> Vec<f64> {
+    orientation
+        .iter()
+        .flat_map(|a| {
+            // nalgebra iterates column-major: the transpose's columns are rows.
+            a.to_matrix()
+                .transpose()
+                .iter()
+                .copied()
+                .collect::<Vec<_>>()
+        })
+        .collect()
+}
+
+/// Write the root attributes `boundary_layer_thickness_m`,
+/// `boundary_layer_cells` and `under_resolved` (0/1), replacing earlier ones.
+pub fn write_boundary_layer(file: &hdf5::File, layer: &BoundaryLayer) -> hdf5::Result<()> {
+    let existing = file.attr_names()?;
+    for name in BOUNDARY_LAYER_ATTRIBUTES {
+        if existing.iter().any(|a| a == name) {
+            file.delete_attr(name)?;
+        }
+    }
+    number_attr(file, BOUNDARY_LAYER_ATTRIBUTES[0], layer.thickness_m)?;
+    number_attr(file, BOUNDARY_LAYER_ATTRIBUTES[1], layer.cells as u64)?;
+    number_attr(
+        file,
+        BOUNDARY_LAYER_ATTRIBUTES[2],
+        u8::from(layer.under_resolved()),
+    )
+}
+
+/// Names of the root attributes written by [`write_boundary_layer`].
+pub const BOUNDARY_LAYER_ATTRIBUTES: [&str; 3] = [
+    "boundary_layer_thickness_m",
+    "boundary_layer_cells",
+    "under_resolved",
+];

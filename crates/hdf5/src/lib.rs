@@ -1,0 +1,16 @@
+//! rodflow's result files in HDF5 (layout: docs/output.md). The writer knows
+//! nothing of the solvers: callers hand it plain profiles and records.
+
+#![warn(missing_docs)]
+
+pub mod attributes;
+mod error;
+pub mod steady;
+pub mod transient_output;
+
+pub use error::OutputError;
+pub use steady::{write_steady, SteadyProfiles};
+pub use transient_output::{
+    Fields, ResumeError, RunStatistics, RunStatus, SnapshotFields, StepRecord, StoredSnapshot,
+    TransientFile,
+};

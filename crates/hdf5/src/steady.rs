@@ -1,0 +1,333 @@
+//! Steady result files: the `/steady` group (layout: docs/output.md).
+//!
+//! A steady file is written under a temporary name in the target directory
+//! and renamed into place only when complete, so a failed run never leaves a
+//! (partial) result file; an existing file is kept unless `force` is set.
+
+use crate::attributes::*;
+use crate::OutputError;
+use model::measures::BoundaryLayer;
+use orientation::{invariants, SymTensor};
+use std::path::{Path, PathBuf};
+
+/// A steady solution, in plain arrays, as written to `/steady`.
+///
+/// A field a scene does not have is an empty array and its datasets are not
+/// written: no orientation when `physics.orientation` is off; only the
+/// orientation (at a single point, `y = [0]`) for a homogeneous scene.
+#[derive(Clone, Debug, PartialEq)]
+pub struct SteadyProfiles {
+    /// `incline`, `couette` or `homogeneous` (the `/steady` attribute `geometry`).
+    pub geometry: String,
+    /// Node heights `y` above the bed (m), from 0 to `h`; `[0]` for a homogeneous scene.
+    pub heights_m: Vec<f64>,
+    /// Velocity `v` at the nodes (m/s).
+    pub velocity_m_s: Vec<f64>,
+    /// Pressure `p` at the nodes (Pa).
+    pub pressure_pa: Vec<f64>,
+    /// Orientation tensor `A` at the nodes.
+    pub orientation: Vec<SymTensor>,
+    /// Face heights, halfway between nodes (m).
+    pub face_heights_m: Vec<f64>,
+    /// Shear rate `v' = ∂v/∂y` at the faces (1/s).
+    pub shear_rate_per_s: Vec<f64>,
+    /// Inertia number `I` at the faces.
+    pub inertia_number: Vec<f64>,
+    /// Shear stress on the top of the layer (Pa), where the momentum balance
+    /// was solved (the `/steady` attribute `top_shear_stress_pa`).
+    pub top_shear_stress_pa: Option<f64>,
+    /// Newton iterations taken.
+    pub iterations: usize,
+    /// Largest Newton update of the last iteration.
+    pub last_update: f64,
+}
+
+/// Write a steady result to `path`: the root attributes (`scenario_json`,
+/// the version, `status = "steady"`, and the boundary layer's resolution if
+/// given) and the `/steady` group. The file appears only when complete; an
+/// existing file is an error unless `force`.
+pub fn write_steady(
+    path: &Path,
+    scenario_json: &str,
+    profiles: &SteadyProfiles,
+    layer: Option<&BoundaryLayer>,
+    force: bool,
+) -> Result<(), OutputError> {
+    profiles.check()?;
+    write_atomically(path, force, |file| {
+        root_attributes(file, scenario_json, "steady")?;
+        if let Some(layer) = layer {
+            write_boundary_layer(file, layer)?;
+        }
+        profiles.write_group(file)
+    })
+}
+/// Write the `/steady` group of `profiles` into an open file (used by
+/// [`write_steady`], and by the transient writer after a steady ending so
+/// that the steady solver's result sits beside the time history).
+pub fn write_steady_group(file: &hdf5::File, profiles: &SteadyProfiles) -> Result<(), OutputError> {
+    profiles.check()?;
+    profiles
+        .write_group(file)
+        .map_err(|source| OutputError::Hdf5 {
+            path: PathBuf::from(file.filename()),
+            source,
+        })
+}
+
+const HEIGHTS: &str = "y";
+const FACE_HEIGHTS: &str = "y_face";
+
+impl SteadyProfiles {
+    /// Node count, after checking that all arrays fit together.
+    fn check(&self) -> Result<usize, OutputError> {
+        let n = self.heights_m.len();
+        let node_arrays = [
+            ("velocity_m_s", self.velocity_m_s.len()),
+            ("pressure_pa", self.pressure_pa.len()),
+            ("orientation", self.orientation.len()),
+        ];
+        let face_arrays = [
+            ("face_heights_m", self.face_heights_m.len()),
+            ("shear_rate_per_s", self.shear_rate_per_s.len()),
+            ("inertia_number", self.inertia_number.len()),
+        ];
+        let single_point = n == 1 && self.orientation.len() == 1;
+        if n < 2 && !single_point {
+            return Err(OutputError::Shape(format!(
+                "{n} heights, need at least 2 (or a single point with an orientation)"
+            )));
+        }
+        // An absent field is an empty array.
+        let expect = |arrays: &[(&str, usize)], len: usize| {
+            arrays.iter().try_for_each(|&(name, l)| {
+                if l == len || l == 0 {
+                    Ok(())
+                } else {
+                    Err(OutputError::Shape(format!(
+                        "{name} has {l} entries, expected {len}"
+                    )))
+                }
+            })
+        };
+        expect(&node_arrays, n)?;
+        expect(&face_arrays, n - 1)?;
+        Ok(n)
+    }
+
+    /// Create `/steady` in `file` and fill it (after [`Self::check`]).
+    fn write_group(&self, file: &hdf5::File) -> hdf5::Result<()> {
+        let group = &file.create_group("steady")?;
+        let n = self.heights_m.len();
+        let h = self.heights_m[n - 1];
+        string_attr(group, "geometry", &self.geometry)?;
+        if n > 1 {
+            number_attr(group, "height_m", h)?;
+        } else {
+            string_attr(group, "coordinates", SINGLE_POINT)?;
+        }
+        if let Some(tau) = self.top_shear_stress_pa {
+            number_attr(group, "top_shear_stress_pa", tau)?;
+        }
+        number_attr(group, "newton_iterations", self.iterations as u64)?;
+        number_attr(group, "newton_last_update", self.last_update)?;
+        let node = |name, units, long_name| Quantity {
+            name,
+            units,
+            long_name,
+            coordinates: HEIGHTS,
+        };
+        let face = |name, units, long_name| Quantity {
+            name,
+            units,
+            long_name,
+            coordinates: FACE_HEIGHTS,
+        };
+        let y_bar: Vec<f64> = self.heights_m.iter().map(|y| y / h).collect();
+
+        let one = [n];
+        if n == 1 {
+            dataset_with_units(group, &node("y", "m", SINGLE_POINT), &self.heights_m, &one)?;
+        } else {
+            dataset_with_units(
+                group,
+                &node("y", "m", "height above the bed"),
+                &self.heights_m,
+                &one,
+            )?;
+            dataset_with_units(
+                group,
+                &node("y_bar", "1", "height over layer height, y/h"),
+                &y_bar,
+                &one,
+            )?;
+        }
+        if !self.velocity_m_s.is_empty() {
+            dataset_with_units(
+                group,
+                &node("v", "m/s", VELOCITY_LONG_NAME),
+                &self.velocity_m_s,
+                &one,
+            )?;
+        }
+        if !self.pressure_pa.is_empty() {
+            dataset_with_units(group, &node("p", "Pa", "pressure"), &self.pressure_pa, &one)?;
+        }
+        if !self.orientation.is_empty() {
+            self.write_orientation(group, n)?;
+        }
+        if self.shear_rate_per_s.is_empty() {
+            return Ok(());
+        }
+        let faces = [n - 1];
+        dataset_with_units(
+            group,
+            &face("y_face", "m", "height above the bed of the cell faces"),
+            &self.face_heights_m,
+            &faces,
+        )?;
+        dataset_with_units(
+            group,
+            &face("shear_rate", "1/s", "shear rate dv/dy at the faces"),
+            &self.shear_rate_per_s,
+            &faces,
+        )?;
+        dataset_with_units(
+            group,
+            &face("inertia_number", "1", "inertia number I at the faces"),
+            &self.inertia_number,
+            &faces,
+        )?;
+        Ok(())
+    }
+
+    /// The orientation datasets of `/steady`.
+    fn write_orientation(&self, group: &hdf5::Group, n: usize) -> hdf5::Result<()> {
+        let node = |name, units, long_name| Quantity {
+            name,
+            units,
+            long_name,
+            coordinates: HEIGHTS,
+        };
+        let inv: Vec<_> = self.orientation.iter().map(invariants).collect();
+        let matrices = row_major_matrices(&self.orientation);
+        let theta: Vec<f64> = inv.iter().map(|i| i.theta.to_degrees()).collect();
+        let nematic: Vec<f64> = inv.iter().map(|i| i.nematic_order).collect();
+        let ordering: Vec<f64> = inv.iter().map(|i| i.ordering).collect();
+        let eigen: Vec<f64> = inv.iter().flat_map(|i| i.eigenvalues).collect();
+        let one = [n];
+        dataset_with_units(
+            group,
+            &node("A", "1", "orientation tensor"),
+            &matrices,
+            &[n, 3, 3],
+        )?;
+        let theta_ds = dataset_with_units(
+            group,
+            &node(
+                "theta",
+                "degree",
+                "angle of the principal direction a_3 to the incline",
+            ),
+            &theta,
+            &one,
+        )?;
+        string_attr(&theta_ds, "comment", &theta_nan_note())?;
+        dataset_with_units(
+            group,
+            &node(
+                "nematic_order",
+                "1",
+                "nematic order a_3 (largest eigenvalue of A)",
+            ),
+            &nematic,
+            &one,
+        )?;
+        dataset_with_units(
+            group,
+            &node("ordering", "1", "ordering zeta"),
+            &ordering,
+            &one,
+        )?;
+        dataset_with_units(
+            group,
+            &node("eigenvalues", "1", "eigenvalues of A, ascending"),
+            &eigen,
+            &[n, 3],
+        )?;
+        Ok(())
+    }
+}
+
+/// Create `path` through a temporary file filled by `fill`; publish it only
+/// if `fill` succeeded.
+fn write_atomically(
+    path: &Path,
+    force: bool,
+    fill: impl FnOnce(&hdf5::File) -> hdf5::Result<()>,
+) -> Result<(), OutputError> {
+    if !force && path.exists() {
+        return Err(OutputError::Exists(path.to_owned()));
+    }
+    let dir = match path.parent() {
+        Some(d) if !d.as_os_str().is_empty() => d.to_owned(),
+        _ => PathBuf::from("."),
+    };
+    if !dir.is_dir() {
+        return Err(OutputError::NoDirectory(dir));
+    }
+    let hdf5_error = |source| OutputError::Hdf5 {
+        path: path.to_owned(),
+        source,
+    };
+    let (tmp, file) = create_temporary(path).map_err(hdf5_error)?;
+    let filled = fill(&file).and_then(|()| file.close());
+    let published = filled
+        .map_err(hdf5_error)
+        .and_then(|()| publish(&tmp, path, force));
+    if published.is_err() {
+        // Best effort: the temporary file is ours and incomplete.
+        let _ = std::fs::remove_file(&tmp);
+    }
+    published
+}
+
+/// A new file next to `path`: `<path>.tmp`, or `<path>.<pid>.<k>.tmp` if
+/// that name is taken (e.g. by a concurrent run).
+fn create_temporary(path: &Path) -> hdf5::Result<(PathBuf, hdf5::File)> {
+    let base = path.as_os_str().to_owned();
+    let candidates = std::iter::once(".tmp".to_owned())
+        .chain((0..100).map(|k| format!(".{}.{k}.tmp", std::process::id())));
+    let mut last = None;
+    for suffix in candidates {
+        let mut name = base.clone();
+        name.push(&suffix);
+        let tmp = PathBuf::from(name);
+        match hdf5::File::create_excl(&tmp) {
+            Ok(file) => return Ok((tmp, file)),
+            Err(e) => last = Some(e),
+        }
+    }
+    Err(last.unwrap_or_else(|| hdf5::Error::from("no temporary file name available")))
+}
+
+/// Move the finished temporary file to `path`: without `force` through a
+/// hard link, which fails atomically if `path` appeared meanwhile.
+fn publish(tmp: &Path, path: &Path, force: bool) -> Result<(), OutputError> {
+    let io_error = |source| OutputError::Io {
+        path: path.to_owned(),
+        source,
+    };
+    if force {
+        return std::fs::rename(tmp, path).map_err(io_error);
+    }
+    match std::fs::hard_link(tmp, path) {
+        Ok(()) => std::fs::remove_file(tmp).map_err(io_error),
+        Err(e) if e.kind() == std::io::ErrorKind::AlreadyExists => {
+            Err(OutputError::Exists(path.to_owned()))
+        }
+        // No hard links on this file system: check, then rename.
+        Err(_) if path.exists() => Err(OutputError::Exists(path.to_owned())),
+        Err(_) => std::fs::rename(tmp, path).map_err(io_error),
+    }
+}

@@ -1,0 +1,324 @@
+//! The transient writer: layout and attributes of `/transient`, appends,
+//! status changes, and resuming (including the refusals).
+
+use hdf5::types::VarLenUnicode;
+use model::measures::profile_measures;
+use orientation::invariants;
+use orientation::SymTensor;
+use rodflow_hdf5::{
+    OutputError, ResumeError, RunStatistics, RunStatus, SnapshotFields, StepRecord, TransientFile,
+};
+use std::path::{Path, PathBuf};
+
+fn temp_path(tag: &str) -> PathBuf {
+    let nanos = std::time::SystemTime::now()
+        .duration_since(std::time::UNIX_EPOCH)
+        .map(|d| d.as_nanos())
+        .unwrap_or(0);
+    std::env::temp_dir().join(format!(
+        "rodflow-io-transient-{tag}-{}-{nanos}.h5",
+        std::process::id()
+    ))
+}
+
+const SCENARIO: &str = r#"{"name": "test", "transient": {"t_end_s": 10}}"#;
+const N: usize = 5;
+
+fn heights() -> Vec<f64> {
+    (0..N).map(|i| 0.2 * i as f64 / (N - 1) as f64).collect()
+}
+
+/// A state at time `t`: velocity `t y`, an orientation that varies with height.
+struct State {
+    time: f64,
+    v: Vec<f64>,
+    p: Vec<f64>,
+    a: Vec<SymTensor>,
+}
+
+fn state(t: f64) -> State {
+    let y = heights();
+    State {
+        time: t,
+        v: y.iter().map(|y| t * y).collect(),
+        p: y.iter().map(|y| 1.0 - y).collect(),
+        a: y.iter()
+            .map(|y| SymTensor::from_components([0.4 + y, 0.4 - y, 0.2, 0.05, 0.0, 0.0]))
+            .collect(),
+    }
+}
+
+impl State {
+    fn fields(&self) -> SnapshotFields<'_> {
+        SnapshotFields {
+            time_s: self.time,
+            velocity_m_s: &self.v,
+            pressure_pa: &self.p,
+            orientation: &self.a,
+        }
+    }
+
+    fn step(&self) -> StepRecord {
+        StepRecord {
+            time_s: self.time,
+            step_size_s: 0.1,
+            residual: 1.0 / (1.0 + self.time),
+            surface_velocity_m_s: *self.v.last().unwrap(),
+            orientation: profile_measures(
+                &heights(),
+                &self.a.iter().map(invariants).collect::<Vec<_>>(),
+            ),
+        }
+    }
+}
+
+fn string_attr(loc: &hdf5::Location, name: &str) -> String {
+    let v: VarLenUnicode = loc.attr(name).unwrap().read_scalar().unwrap();
+    v.as_str().to_owned()
+}
+
+/// Write `snapshots` snapshots (at t = 1, 2, ...) with `steps_per` steps
+/// before each.
+fn write(path: &Path, snapshots: usize, steps_per: usize) -> TransientFile {
+    let mut f = TransientFile::create(path, SCENARIO, &heights(), false).unwrap();
+    for k in 0..snapshots {
+        for j in 1..=steps_per {
+            let t = k as f64 + j as f64 / steps_per as f64;
+            f.push_step(state(t).step()).unwrap();
+        }
+        f.append_snapshot(&state((k + 1) as f64).fields()).unwrap();
+    }
+    f
+}
+
+#[test]
+fn layout_units_and_coordinates() {
+    let path = temp_path("layout");
+    let f = write(&path, 3, 60);
+    // Complete while the writer still holds the file (flushed after each
+    // snapshot; the CLI tests read a running file from another process).
+    {
+        let reader = hdf5::File::open(&path).unwrap();
+        assert_eq!(string_attr(&reader, "status"), "running");
+        assert_eq!(reader.dataset("transient/time").unwrap().shape(), [3]);
+    }
+    f.close().unwrap();
+
+    let file = hdf5::File::open(&path).unwrap();
+    assert_eq!(string_attr(&file, "scenario"), SCENARIO);
+    assert!(!string_attr(&file, "rodflow_version").is_empty());
+    let g = file.group("transient").unwrap();
+    for (name, shape, units, coordinates) in [
+        ("y", vec![N], "m", "y"),
+        ("y_bar", vec![N], "1", "y"),
+        ("time", vec![3], "s", "time"),
+        ("v", vec![3, N], "m/s", "time y"),
+        ("p", vec![3, N], "Pa", "time y"),
+        ("A", vec![3, N, 3, 3], "1", "time y"),
+        ("theta", vec![3, N], "degree", "time y"),
+        ("nematic_order", vec![3, N], "1", "time y"),
+        ("ordering", vec![3, N], "1", "time y"),
+    ] {
+        let ds = g.dataset(name).unwrap();
+        assert_eq!(ds.shape(), shape, "{name}");
+        assert_eq!(string_attr(&ds, "units"), units, "{name}");
+        assert_eq!(string_attr(&ds, "coordinates"), coordinates, "{name}");
+        assert!(!string_attr(&ds, "long_name").is_empty(), "{name}");
+        if name != "y" && name != "y_bar" {
+            // Extendable along time, one snapshot per chunk.
+            assert_eq!(ds.chunk().unwrap()[0], 1, "{name}");
+            assert!(ds.is_resizable(), "{name}");
+        }
+    }
+    assert!(string_attr(&g.dataset("theta").unwrap(), "comment").contains("NaN"));
+    let time: Vec<f64> = g.dataset("time").unwrap().read_raw().unwrap();
+    assert_eq!(time, [1.0, 2.0, 3.0]);
+    let v: Vec<f64> = g.dataset("v").unwrap().read_raw().unwrap();
+    assert_eq!(&v[2 * N..], &state(3.0).v[..]);
+    let a: Vec<f64> = g.dataset("A").unwrap().read_raw().unwrap();
+    let last = &a[2 * N * 9..];
+    // Node 1 of the last snapshot, row-major: exactly the tensor given.
+    assert_eq!(
+        last[9..18],
+        *state(3.0).a[1].to_matrix().transpose().as_slice()
+    );
+    assert_eq!(last[9..12], [0.45, 0.05, 0.0]);
+
+    let steps = g.group("steps").unwrap();
+    for (name, units) in [
+        ("time", "s"),
+        ("step_size", "s"),
+        ("residual", "1"),
+        ("surface_velocity", "m/s"),
+        ("boundary_layer_thickness", "m"),
+        ("theta_max_height", "m"),
+        ("theta_max", "degree"),
+    ] {
+        let ds = steps.dataset(name).unwrap();
+        assert_eq!(ds.shape(), [180], "{name}");
+        assert_eq!(string_attr(&ds, "units"), units, "{name}");
+        assert_eq!(string_attr(&ds, "coordinates"), "time", "{name}");
+        assert!(!string_attr(&ds, "long_name").is_empty(), "{name}");
+    }
+    let t: Vec<f64> = steps.dataset("time").unwrap().read_raw().unwrap();
+    assert!(t.windows(2).all(|w| w[1] > w[0]));
+    let blt: Vec<f64> = steps
+        .dataset("boundary_layer_thickness")
+        .unwrap()
+        .read_raw()
+        .unwrap();
+    assert!(blt.iter().all(|&b| b > 0.0 && b < 0.2), "{blt:?}");
+    std::fs::remove_file(&path).unwrap();
+}
+
+#[test]
+fn status_messages_and_statistics() {
+    let path = temp_path("status");
+    let mut f = write(&path, 1, 3);
+    f.set_status(&RunStatus::Diagnosis("no steady flow: at y = 0 m".into()))
+        .unwrap();
+    f.write_statistics(&RunStatistics {
+        steps: 3,
+        jacobian_evaluations: 2,
+        factorisations: 1,
+        wall_time_s: 0.5,
+    })
+    .unwrap();
+    f.close().unwrap();
+    let file = hdf5::File::open(&path).unwrap();
+    assert_eq!(string_attr(&file, "status"), "diagnosis");
+    assert_eq!(
+        string_attr(&file, "diagnosis"),
+        "no steady flow: at y = 0 m"
+    );
+    let steps: u64 = file.attr("steps").unwrap().read_scalar().unwrap();
+    let wall: f64 = file.attr("wall_time_s").unwrap().read_scalar().unwrap();
+    assert_eq!((steps, wall), (3, 0.5));
+    drop(file);
+
+    // A diagnosed run is over; a failed one can be resumed, and its message
+    // goes when it runs again.
+    let e = TransientFile::resume(&path, SCENARIO, &heights()).unwrap_err();
+    assert!(matches!(e, ResumeError::Finished { .. }), "{e}");
+    assert!(e.to_string().contains("status diagnosis"), "{e}");
+    let file = hdf5::File::open_rw(&path).unwrap();
+    let status: VarLenUnicode = "failed".parse().unwrap();
+    file.attr("status").unwrap().write_scalar(&status).unwrap();
+    drop(file);
+    let (f, last) = TransientFile::resume(&path, SCENARIO, &heights()).unwrap();
+    assert_eq!(last.unwrap().time_s, 1.0);
+    drop(f);
+    let file = hdf5::File::open(&path).unwrap();
+    assert_eq!(string_attr(&file, "status"), "running");
+    let names = file.attr_names().unwrap();
+    for gone in ["diagnosis", "error", "steps", "wall_time_s"] {
+        assert!(!names.iter().any(|n| n == gone), "{gone} in {names:?}");
+    }
+    std::fs::remove_file(&path).unwrap();
+}
+
+#[test]
+fn resume_returns_the_last_snapshot_and_appends() {
+    let path = temp_path("resume");
+    let mut f = write(&path, 2, 10);
+    // Steps after the last snapshot, as a killed run leaves them.
+    for k in 1..=60 {
+        f.push_step(state(2.0 + k as f64 * 0.01).step()).unwrap();
+    }
+    f.set_status(&RunStatus::Interrupted).unwrap();
+    f.close().unwrap();
+
+    let (mut f, last) = TransientFile::resume(&path, SCENARIO, &heights()).unwrap();
+    let last = last.unwrap();
+    let expected = state(2.0);
+    assert_eq!(last.time_s, 2.0);
+    assert_eq!(last.velocity_m_s, expected.v);
+    assert_eq!(last.pressure_pa, expected.p);
+    assert_eq!(last.orientation, expected.a);
+    assert_eq!(f.snapshots(), 2);
+    f.push_step(state(2.5).step()).unwrap();
+    f.append_snapshot(&state(3.0).fields()).unwrap();
+    f.set_status(&RunStatus::TEnd).unwrap();
+    f.close().unwrap();
+
+    let file = hdf5::File::open(&path).unwrap();
+    assert_eq!(string_attr(&file, "status"), "t_end");
+    let time: Vec<f64> = file.dataset("transient/time").unwrap().read_raw().unwrap();
+    assert_eq!(time, [1.0, 2.0, 3.0]);
+    let steps: Vec<f64> = file
+        .dataset("transient/steps/time")
+        .unwrap()
+        .read_raw()
+        .unwrap();
+    // The 60 steps past t = 2 were dropped on resume.
+    assert_eq!(steps.len(), 21);
+    assert_eq!(*steps.last().unwrap(), 2.5);
+    assert!(steps.windows(2).all(|w| w[1] > w[0]));
+    std::fs::remove_file(&path).unwrap();
+}
+
+#[test]
+fn unequal_series_are_cut_to_the_complete_snapshots() {
+    let path = temp_path("cut");
+    write(&path, 3, 1).close().unwrap();
+    // As if killed between the appends of `v` and `time`: `v` has a 4th row.
+    {
+        let file = hdf5::File::open_rw(&path).unwrap();
+        file.dataset("transient/v").unwrap().resize([4, N]).unwrap();
+    }
+    let (f, last) = TransientFile::resume(&path, SCENARIO, &heights()).unwrap();
+    assert_eq!((f.snapshots(), last.unwrap().time_s), (3, 3.0));
+    drop(f);
+    let file = hdf5::File::open(&path).unwrap();
+    assert_eq!(file.dataset("transient/v").unwrap().shape(), [3, N]);
+    std::fs::remove_file(&path).unwrap();
+}
+
+#[test]
+fn a_run_killed_before_its_first_snapshot_resumes_from_rest() {
+    let path = temp_path("empty");
+    drop(TransientFile::create(&path, SCENARIO, &heights(), false).unwrap());
+    let (f, last) = TransientFile::resume(&path, SCENARIO, &heights()).unwrap();
+    assert_eq!((f.snapshots(), last), (0, None));
+    drop(f);
+    std::fs::remove_file(&path).unwrap();
+}
+
+#[test]
+fn refusals_are_clear() {
+    // Existing file without force.
+    let path = temp_path("refuse");
+    write(&path, 1, 1).close().unwrap();
+    let e = TransientFile::create(&path, SCENARIO, &heights(), false).unwrap_err();
+    assert!(matches!(e, OutputError::Exists(_)), "{e}");
+    // Another scenario.
+    let other = r#"{"name": "test", "transient": {"t_end_s": 20}}"#;
+    let e = TransientFile::resume(&path, other, &heights()).unwrap_err();
+    assert!(matches!(e, ResumeError::ScenarioMismatch { .. }), "{e}");
+    assert!(
+        e.to_string()
+            .contains("transient.t_end_s: 10 in the file, 20 in the scenario"),
+        "{e}"
+    );
+    // Another grid.
+    let e = TransientFile::resume(&path, SCENARIO, &heights()[..4]).unwrap_err();
+    assert!(matches!(e, ResumeError::NotTransient { .. }), "{e}");
+    std::fs::remove_file(&path).unwrap();
+
+    // Missing, random bytes, and a foreign HDF5 file.
+    let e = TransientFile::resume(&path, SCENARIO, &heights()).unwrap_err();
+    assert!(matches!(e, ResumeError::Missing(_)), "{e}");
+    std::fs::write(&path, b"\x89HDF\r\n\x1a\n but then random bytes").unwrap();
+    let e = TransientFile::resume(&path, SCENARIO, &heights()).unwrap_err();
+    assert!(matches!(e, ResumeError::Unreadable { .. }), "{e}");
+    assert!(e.to_string().contains("not a readable HDF5 file"), "{e}");
+    std::fs::remove_file(&path).unwrap();
+    {
+        let file = hdf5::File::create(&path).unwrap();
+        file.new_dataset::<f64>().shape([3]).create("data").unwrap();
+    }
+    let e = TransientFile::resume(&path, SCENARIO, &heights()).unwrap_err();
+    assert!(matches!(e, ResumeError::NotTransient { .. }), "{e}");
+    assert!(e.to_string().contains("rodflow run"), "{e}");
+    std::fs::remove_file(&path).unwrap();
+}

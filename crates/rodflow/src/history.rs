@@ -1,0 +1,327 @@
+//! A transient run of a scenario with its history recorded in `/transient`
+//! as it goes: from rest, or from the last snapshot of a file (resume).
+//!
+//! The recorder appends every snapshot and step record to the file and stops
+//! the run on a write error or when the caller's [`Monitor`] asks; the
+//! outcome says how the run ended, and the file says so too.
+
+use crate::failure::diagnosis_sentence;
+use crate::problem::Problem;
+use crate::settings::transient_options;
+use crate::solution::{output_path, resolution_warning};
+use crate::Failure;
+use model::measures::profile_measures;
+use orientation::{invariants, HomogeneousFlow, Invariants, SymTensor};
+use rodflow_hdf5::{
+    Fields, OutputError, ResumeError, RunStatistics, RunStatus, SnapshotFields, StepRecord,
+    TransientFile,
+};
+use rodflow_scenario::Scenario;
+use std::ops::ControlFlow;
+use std::path::{Path, PathBuf};
+use transient::homogeneous::run_homogeneous;
+use transient::{Ending, RunStats, Snapshot, StepInfo, StepState, TransientError};
+
+/// What to run and where to write it.
+#[derive(Clone, Debug, Default)]
+pub struct RunRequest {
+    /// Output file [default: the scenario's `output.path`, else
+    /// `<scenario stem>.h5` in the working directory]; not with `resume`.
+    pub output: Option<PathBuf>,
+    /// Overwrite an existing output file.
+    pub force: bool,
+    /// Continue the run in this file from its last snapshot instead of
+    /// starting from rest.
+    pub resume: Option<PathBuf>,
+    /// Stop (as if asked by the monitor) once this many snapshots were
+    /// written: a reproducible interruption for tests.
+    pub stop_after_snapshots: Option<usize>,
+}
+
+/// The caller's view of a run while it goes.
+pub trait Monitor {
+    /// Called once before the integration starts, with its initial and end
+    /// times (s).
+    fn start(&mut self, _t_start: f64, _t_end: f64) {}
+    /// Called after every accepted step.
+    fn step(&mut self, _info: &StepInfo) {}
+    /// Whether the run should stop at the next step (e.g. a signal arrived).
+    fn stop_requested(&self) -> bool {
+        false
+    }
+}
+
+/// A monitor that watches nothing and never stops the run.
+impl Monitor for () {}
+
+/// How a run ended.
+#[derive(Clone, Debug)]
+pub struct RunOutcome {
+    /// Steady, at `t_end`, interrupted, or a diagnosis.
+    pub ending: Ending,
+    /// The final state.
+    pub fin: Snapshot,
+    /// The driver's work counters.
+    pub stats: RunStats,
+    /// The file written.
+    pub path: PathBuf,
+    /// The fields the scene has.
+    pub fields: Fields,
+    /// The diagnosis in words, with the height, after a diagnosis.
+    pub diagnosis: Option<String>,
+    /// Warnings for the user (an under-resolved boundary layer, a failed
+    /// steady solve after a steady ending).
+    pub warnings: Vec<String>,
+}
+
+/// Run `scenario` (read from `scenario_path`) in time as `request` says,
+/// recording the history. A run that ended, however, is `Ok`; `Err` is a run
+/// that could not start, or failed (the file then says `status = failed`).
+pub fn run(
+    scenario: &Scenario,
+    problem: &Problem,
+    scenario_path: &Path,
+    request: &RunRequest,
+    monitor: &mut dyn Monitor,
+) -> Result<RunOutcome, Failure> {
+    let heights = problem.heights_m();
+    let fields = match problem {
+        Problem::Layer(p) => Fields {
+            velocity: true,
+            orientation: p.physics.orientation,
+        },
+        Problem::Homogeneous(_) => Fields {
+            velocity: false,
+            orientation: true,
+        },
+    };
+    let json = scenario.to_json();
+    let (mut file, initial) = match &request.resume {
+        Some(path) => {
+            let (file, last) = TransientFile::resume_with(path, &json, &heights, fields)
+                .map_err(resume_failure)?;
+            let initial = last.map(|s| Snapshot {
+                time: s.time_s,
+                velocity: s.velocity_m_s,
+                pressure: s.pressure_pa,
+                // Without the orientation, the isotropic A the driver ignores.
+                orientation: if fields.orientation {
+                    s.orientation
+                } else {
+                    vec![SymTensor::isotropic(); heights.len()]
+                },
+            });
+            (file, initial)
+        }
+        None => {
+            let out = output_path(scenario_path, request.output.clone(), scenario);
+            let file = TransientFile::create_with(&out, &json, &heights, fields, request.force)
+                .map_err(|e| Failure::Other(e.to_string()))?;
+            (file, None)
+        }
+    };
+    let options = transient_options(scenario);
+    monitor.start(initial.as_ref().map_or(0.0, |s| s.time), options.t_end);
+    let mut recorder = Recorder {
+        file: &mut file,
+        fields,
+        heights: &heights,
+        monitor,
+        stop_after: request.stop_after_snapshots,
+        snapshots_seen: 0,
+        error: None,
+    };
+    let result = match problem {
+        Problem::Layer(layer) => transient::run(layer, initial, &options, &mut recorder),
+        Problem::Homogeneous(h) => {
+            let flow = HomogeneousFlow::new(h.velocity_gradient, h.shape)
+                .map_err(|e| Failure::Input(format!("{}: {e}", scenario_path.display())))?;
+            let start =
+                initial.map_or((0.0, h.initial_orientation), |s| (s.time, s.orientation[0]));
+            run_homogeneous(&flow, Some(start), &options, &mut recorder)
+        }
+    };
+    let outcome = match (result, recorder.error.take()) {
+        (_, Some(e)) => Err(Failure::Other(e.to_string())),
+        (Err(e), None) => Err(solver_failure(&e)),
+        (Ok(done), None) => Ok(done),
+    };
+    let (fin, ending, stats) = match outcome {
+        Ok(done) => done,
+        Err(failure) => {
+            // Never leave `running` behind for a run that is over; if even
+            // that write fails, the failure's message is all there is.
+            let _ = file.set_status(&RunStatus::Failed(failure.message().to_owned()));
+            let _ = file.close();
+            return Err(failure);
+        }
+    };
+    let ended = finish(
+        &mut file,
+        problem.layer(),
+        scenario,
+        fin,
+        ending,
+        stats,
+        fields,
+    );
+    let closed = file.close().map_err(|e| Failure::Other(e.to_string()));
+    ended.and_then(|outcome| closed.map(|()| outcome))
+}
+
+/// Record how the run ended: the work counters, the final state's boundary
+/// layer, `/steady` after a steady ending, and the status.
+fn finish(
+    file: &mut TransientFile,
+    problem: Option<&model::Layer>,
+    scenario: &Scenario,
+    fin: Snapshot,
+    ending: Ending,
+    stats: RunStats,
+    fields: Fields,
+) -> Result<RunOutcome, Failure> {
+    let write_failure = |e: OutputError| Failure::Other(e.to_string());
+    file.write_statistics(&RunStatistics {
+        steps: stats.steps as u64,
+        jacobian_evaluations: stats.jacobian_evaluations as u64,
+        factorisations: stats.factorisations as u64,
+        wall_time_s: stats.wall_time.as_secs_f64(),
+    })
+    .map_err(write_failure)?;
+    let mut warnings = Vec::new();
+    // The final state's boundary layer: recorded always, warned about when
+    // the run produced a profile to use (not after a diagnosis).
+    if let Some(problem) = problem.filter(|p| p.physics.orientation) {
+        let layer = problem.bed_layer(&fin.orientation);
+        file.write_resolution(&layer).map_err(write_failure)?;
+        if !matches!(ending, Ending::Diagnosis(_)) {
+            warnings.extend(resolution_warning(&layer));
+        }
+    }
+    let mut diagnosis = None;
+    let status = match &ending {
+        Ending::Steady => {
+            // The steady solver's own solution beside the history; a failure
+            // there does not undo the transient result. (A homogeneous run's
+            // end state is its equilibrium: there is no separate solver.)
+            if let Some(problem) = problem {
+                match crate::solution::solve(problem, scenario) {
+                    Ok(solved) => file.write_steady(&solved.profiles).map_err(write_failure)?,
+                    Err(e) => warnings.push(format!(
+                        "/steady not written: the steady solver failed: {}",
+                        e.message()
+                    )),
+                }
+            }
+            RunStatus::Steady
+        }
+        Ending::TEnd => RunStatus::TEnd,
+        Ending::Interrupted => RunStatus::Interrupted,
+        Ending::Diagnosis(located) => {
+            let sentence = match problem {
+                Some(problem) => diagnosis_sentence(located, problem),
+                None => located.to_string(),
+            };
+            diagnosis = Some(sentence.clone());
+            RunStatus::Diagnosis(sentence)
+        }
+    };
+    file.set_status(&status).map_err(write_failure)?;
+    Ok(RunOutcome {
+        ending,
+        fin,
+        stats,
+        path: file.path().to_owned(),
+        fields,
+        diagnosis,
+        warnings,
+    })
+}
+
+/// A file that cannot be resumed is invalid input, except when preparing
+/// it for appending failed.
+fn resume_failure(e: ResumeError) -> Failure {
+    match e {
+        ResumeError::Output(_) => Failure::Other(e.to_string()),
+        _ => Failure::Input(e.to_string()),
+    }
+}
+
+/// The driver's error as a failure: bad options or a bad initial state come
+/// from the input (scenario or resumed file), anything else is the solver's.
+fn solver_failure(e: &TransientError) -> Failure {
+    match e {
+        TransientError::Solver { .. } => Failure::Other(format!("transient run failed: {e}")),
+        _ => Failure::Input(format!("transient run refused: {e}")),
+    }
+}
+
+/// The observer: appends snapshots and step records to the file, and stops
+/// the run when the monitor asks, after `stop_after` snapshots, or on a
+/// write error.
+struct Recorder<'a> {
+    file: &'a mut TransientFile,
+    fields: Fields,
+    heights: &'a [f64],
+    monitor: &'a mut dyn Monitor,
+    stop_after: Option<usize>,
+    snapshots_seen: usize,
+    /// The first write error; the run is stopped and reported as failed.
+    error: Option<OutputError>,
+}
+
+impl transient::Observer for Recorder<'_> {
+    fn snapshot(&mut self, snapshot: &Snapshot, _info: &StepInfo) -> ControlFlow<()> {
+        if self.error.is_some() {
+            return ControlFlow::Break(());
+        }
+        // Only the fields the scene has (the driver fills in the others).
+        let (v, p): (&[f64], &[f64]) = if self.fields.velocity {
+            (&snapshot.velocity, &snapshot.pressure)
+        } else {
+            (&[], &[])
+        };
+        let fields = SnapshotFields {
+            time_s: snapshot.time,
+            velocity_m_s: v,
+            pressure_pa: p,
+            orientation: if self.fields.orientation {
+                &snapshot.orientation
+            } else {
+                &[]
+            },
+        };
+        if let Err(e) = self.file.append_snapshot(&fields) {
+            self.error = Some(e);
+            return ControlFlow::Break(());
+        }
+        self.snapshots_seen += 1;
+        ControlFlow::Continue(())
+    }
+
+    fn step(&mut self, state: &StepState<'_>, info: &StepInfo) -> ControlFlow<()> {
+        let nodes: Vec<Invariants> = state.orientation.iter().map(invariants).collect();
+        let record = StepRecord {
+            time_s: info.time,
+            step_size_s: info.step_size,
+            residual: info.residual,
+            surface_velocity_m_s: info.surface_velocity,
+            orientation: profile_measures(self.heights, &nodes),
+        };
+        if let Err(e) = self.file.push_step(record) {
+            self.error = Some(e);
+            return ControlFlow::Break(());
+        }
+        self.monitor.step(info);
+        let hook = self.stop_after.is_some_and(|k| self.snapshots_seen >= k);
+        if hook || self.monitor.stop_requested() {
+            ControlFlow::Break(())
+        } else {
+            ControlFlow::Continue(())
+        }
+    }
+
+    fn wants_steps(&self) -> bool {
+        true
+    }
+}

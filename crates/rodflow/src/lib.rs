@@ -1,0 +1,48 @@
+//! rodflow as a library: the one path from a scenario to its results, shared
+//! by the command line, the study, the benchmarks and the tests.
+//!
+//! scenario ([`load`]) → problem ([`Problem::of`]) → settings ([`settings`])
+//! → solve ([`solution::solve`], [`history::run`]) → result (summary numbers
+//! and HDF5 files).
+//!
+//! ```no_run
+//! let path = std::path::Path::new("scenarios/paper/alpha-0.01_nu-0.05.json");
+//! let scenario = rodflow::load(path)?;
+//! let layer = rodflow::problem::layer(&scenario)?;
+//! let solved = rodflow::solution::solve(&layer, &scenario)?;
+//! println!("surface velocity {} m/s", solved.summary.surface_velocity_m_s);
+//! # Ok::<(), Box<dyn std::error::Error>>(())
+//! ```
+//!
+//! The physics crates are re-exported, so that one dependency on `rodflow`
+//! reaches every type its functions take.
+
+#![warn(missing_docs)]
+
+pub mod check;
+mod failure;
+pub mod history;
+pub mod problem;
+pub mod settings;
+pub mod solution;
+pub mod sweep;
+
+pub use failure::{diagnosis_sentence, significant, Failure};
+pub use problem::Problem;
+
+pub use model;
+pub use orientation;
+pub use rheology;
+pub use rodflow_hdf5 as hdf5;
+pub use rodflow_scenario as scenario;
+pub use steady as steady_solver;
+pub use transient;
+
+pub use rodflow_scenario::Scenario;
+pub use steady::bulk_orientation;
+
+/// Read and validate a scenario file; errors are invalid input and name the
+/// file and the field.
+pub fn load(path: &std::path::Path) -> Result<Scenario, Failure> {
+    Scenario::from_path(path).map_err(|e| Failure::scenario(path, e))
+}

@@ -1,0 +1,141 @@
+//! Scenario → problem: the layer (an incline or a Couette cell on its grid)
+//! or the homogeneous scene a scenario describes, in SI units.
+
+use model::{Layer, Physics, VelocityField};
+use orientation::Grid;
+use rodflow_scenario::scenario::{
+    Derived, GeometryKind, HomogeneousScene, Scenario, ScenarioError, VelocitySource,
+};
+
+/// The problem a scenario describes.
+#[derive(Clone, Debug)]
+pub enum Problem {
+    /// An incline or a Couette cell on a grid (boxed: it holds the grid).
+    Layer(Box<Layer>),
+    /// The orientation law at one material point.
+    Homogeneous(HomogeneousScene),
+}
+
+impl Problem {
+    /// The problem of a validated scenario.
+    pub fn of(scenario: &Scenario) -> Result<Problem, ScenarioError> {
+        match scenario.geometry.kind {
+            GeometryKind::Homogeneous => scenario.homogeneous().map(Problem::Homogeneous),
+            _ => layer(scenario).map(|l| Problem::Layer(Box::new(l))),
+        }
+    }
+
+    /// The layer, if the problem has space.
+    pub fn layer(&self) -> Option<&Layer> {
+        match self {
+            Problem::Layer(l) => Some(l),
+            Problem::Homogeneous(_) => None,
+        }
+    }
+
+    /// The node heights (m): the grid's, or `[0]` for a homogeneous scene.
+    pub fn heights_m(&self) -> Vec<f64> {
+        match self {
+            Problem::Layer(l) => l.grid().nodes().to_vec(),
+            Problem::Homogeneous(_) => vec![0.0],
+        }
+    }
+}
+
+/// The layer problem (incline or Couette) of a scenario in SI units, on the
+/// grid of its `numerics` section.
+pub fn layer(scenario: &Scenario) -> Result<Layer, ScenarioError> {
+    let d = scenario.derived()?;
+    let numerics = &scenario.numerics;
+    let grid = Grid::clustered(d.height_m, numerics.cells, numerics.clustering)
+        .map_err(|e| ScenarioError::invalid("numerics", format!("{numerics:?}"), e.to_string()))?;
+    let layer = on_grid(&d, grid);
+    let velocity = prescribed_velocity(&scenario.physics.velocity, &layer)?;
+    layer
+        .with_physics(Physics {
+            orientation: d.effects.orientation,
+            velocity,
+        })
+        .map_err(|e| {
+            ScenarioError::invalid("physics", format!("{:?}", scenario.physics), e.to_string())
+        })
+}
+
+/// The layer of the derived numbers on `grid`.
+fn on_grid(d: &Derived, grid: Grid) -> Layer {
+    match d.couette {
+        Some((normal_stress, drive)) => Layer::couette(
+            grid,
+            normal_stress,
+            drive,
+            d.bulk_density_kg_m3,
+            d.slip_m_per_pa_s,
+            d.shape,
+            d.rheology,
+            d.alpha_m2,
+            d.bed,
+            d.top,
+        ),
+        None => {
+            let mut l = Layer::incline(
+                grid,
+                d.slope_rad.expect("an incline has a slope"),
+                d.gravity_m_s2,
+                d.bulk_density_kg_m3,
+                d.slip_m_per_pa_s,
+                d.shape,
+                d.rheology,
+                d.alpha_m2,
+                d.bed,
+            );
+            l.orientation.top = d.top;
+            l
+        }
+    }
+}
+
+/// The node velocities of `physics.velocity` on the layer's grid (the
+/// scenario has checked the rate and the table).
+fn prescribed_velocity(
+    source: &VelocitySource,
+    layer: &Layer,
+) -> Result<VelocityField, ScenarioError> {
+    let nodes = layer.grid().nodes();
+    let v = match source {
+        VelocitySource::Momentum => return Ok(VelocityField::Momentum),
+        VelocitySource::UniformShear { shear_rate_per_s } => {
+            nodes.iter().map(|y| shear_rate_per_s * y).collect()
+        }
+        VelocitySource::Bagnold => {
+            let tau = layer.top_shear_stress().ok_or_else(|| {
+                ScenarioError::invalid(
+                    "physics.velocity.from",
+                    "\"bagnold\"",
+                    "a Couette cell driven at a wall speed has no stress to invert: \
+                     use \"uniform_shear\" (its isotropic steady profile)",
+                )
+            })?;
+            layer.isotropic_velocity(tau).map_err(|d| {
+                ScenarioError::invalid(
+                    "physics.velocity.from",
+                    "\"bagnold\"",
+                    format!("the isotropic rheology has no steady flow here: {d}"),
+                )
+            })?
+        }
+        VelocitySource::Table { y_m, v_m_s } => interpolate(y_m, v_m_s, nodes),
+    };
+    Ok(VelocityField::Prescribed(v))
+}
+
+/// Node velocities from a table `v(y)`, linear between the points.
+fn interpolate(y: &[f64], v: &[f64], nodes: &[f64]) -> Vec<f64> {
+    nodes
+        .iter()
+        .map(|&x| {
+            let k = y.partition_point(|&yk| yk <= x).clamp(1, y.len() - 1);
+            let t = (x - y[k - 1]) / (y[k] - y[k - 1]);
+            v[k - 1] + t * (v[k] - v[k - 1])
+        })
+        .collect()
+}
