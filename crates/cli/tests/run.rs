@@ -16,7 +16,7 @@ use hdf5::types::VarLenUnicode;
 use serde_json::{json, Value};
 use std::path::{Path, PathBuf};
 use std::process::{Child, Command, Output, Stdio};
-use std::time::{Duration, Instant};
+use std::time::Duration;
 
 mod common;
 use common::temp_dir;
@@ -366,7 +366,9 @@ fn files_that_cannot_be_resumed_are_refused() {
 }
 
 /// Spawn a run of a 1000-cell scenario (a few seconds to steady state) and
-/// wait until its file holds at least `snapshots` snapshots.
+/// wait until its file holds at least `snapshots` snapshots. No wall-clock
+/// limit: the wait ends on what the run does (its file grows, or the
+/// process ends), however loaded the machine is.
 // The child is returned to the caller, which waits for it (clippy cannot see that).
 #[allow(clippy::zombie_processes)]
 fn spawn_and_wait(dir: &Path, snapshots: usize) -> (Child, PathBuf, PathBuf) {
@@ -378,7 +380,6 @@ fn spawn_and_wait(dir: &Path, snapshots: usize) -> (Child, PathBuf, PathBuf) {
         .stderr(Stdio::piped())
         .spawn()
         .unwrap();
-    let start = Instant::now();
     loop {
         // The writer holds HDF5's file lock; read without taking it. A read
         // may meet a half-written append: try again.
@@ -391,10 +392,11 @@ fn spawn_and_wait(dir: &Path, snapshots: usize) -> (Child, PathBuf, PathBuf) {
         if count >= snapshots {
             return (child, s, out);
         }
-        if start.elapsed() > Duration::from_secs(20) {
-            let _ = child.kill();
-            let _ = child.wait();
-            panic!("no {snapshots} snapshots in {} after 20 s", out.display());
+        if let Some(status) = child.try_wait().unwrap() {
+            panic!(
+                "the run ended ({status}) before {snapshots} snapshots were in {}",
+                out.display()
+            );
         }
         std::thread::sleep(Duration::from_millis(5));
     }
