@@ -6,11 +6,11 @@
 pub mod attributes;
 mod error;
 pub mod steady;
-pub mod transient_output;
+pub mod transient;
 
 pub use error::OutputError;
 pub use steady::{write_steady, SteadyProfiles};
-pub use transient_output::{
+pub use transient::{
     Fields, ResumeError, RunStatistics, RunStatus, SnapshotFields, StepRecord, StoredSnapshot,
     TransientFile,
 };

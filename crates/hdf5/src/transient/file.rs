@@ -1,0 +1,364 @@
+//! The growing transient file: created under its final name with an empty
+//! layout, then appended to snapshot by snapshot and flushed each time, with
+//! its disk space reserved ahead of the data so that a failed write cannot
+//! leave it unreadable.
+//!
+//! Per-step records are buffered and appended every [`STEP_BATCH`] steps and
+//! at every snapshot, which keeps the I/O per step negligible.
+
+use super::layout::{
+    append_rows, create_layout, recorded_series, remove_attr, set_string_attr, STEPS_GROUP,
+    STEP_COLUMNS, TIME, TRANSIENT_GROUP,
+};
+use super::records::{Fields, RunStatistics, RunStatus, SnapshotFields, StepRecord};
+use crate::attributes::{number_attr, write_boundary_layer};
+use crate::steady::{write_steady_group, SteadyProfiles};
+use crate::OutputError;
+use model::measures::BoundaryLayer;
+use orientation::{invariants, Invariants};
+use std::path::{Path, PathBuf};
+
+/// Step records are appended to the file in batches of this many (and at
+/// every snapshot).
+pub const STEP_BATCH: usize = 50;
+
+/// Disk space kept allocated past the end of the HDF5 data for the writes
+/// that end a run (status, statistics, the last step records, `/steady`
+/// of a small grid), on top of two snapshots' worth; see
+/// [`TransientFile`].
+pub const END_RESERVE_BYTES: u64 = 64 * 1024;
+
+/// An open transient result file, positioned to append.
+///
+/// # Faults
+///
+/// A write that fails half-way (a file-size limit, a full disk) can leave
+/// HDF5's superblock pointing past the end of the file, which no reader can
+/// open. The writer therefore keeps the file's disk space allocated ahead
+/// of its data: after every flush it extends the file with zeros to two
+/// snapshots plus [`END_RESERVE_BYTES`] past the data's end (HDF5 ignores
+/// bytes past its end of allocation), so every write lands in space that
+/// is already there. When that extension fails, the writer stops growing:
+/// [`TransientFile::append_snapshot`] returns [`OutputError::NoSpace`], the
+/// file keeps every snapshot flushed before, and the small final writes
+/// (status, statistics) still fit in the reserve.
+#[derive(Debug)]
+pub struct TransientFile {
+    /// The open HDF5 file.
+    pub(super) file: hdf5::File,
+    /// The node fields the run records.
+    pub(super) fields: Fields,
+    /// Where the file is, for errors and the disk-space reservation.
+    pub(super) path: PathBuf,
+    /// Nodes per snapshot.
+    pub(super) nodes: usize,
+    /// Snapshots in the file.
+    pub(super) snapshots: usize,
+    /// Step records in the file.
+    pub(super) steps_written: usize,
+    /// Step records not yet written.
+    pub(super) pending: Vec<StepRecord>,
+    /// Why the file cannot grow any more, once a reservation failed.
+    pub(super) full: Option<String>,
+}
+
+impl TransientFile {
+    /// Create `path` with the root attributes (`status = running`) and the
+    /// empty `/transient` layout for the node heights `heights_m`. An
+    /// existing file is an error unless `force`.
+    pub fn create(
+        path: &Path,
+        scenario_json: &str,
+        heights_m: &[f64],
+        force: bool,
+    ) -> Result<TransientFile, OutputError> {
+        Self::create_with(path, scenario_json, heights_m, Fields::default(), force)
+    }
+
+    /// [`TransientFile::create`] for a run with the node fields `fields`; a
+    /// single point (`heights_m = [0]`) for a homogeneous scene, without velocity.
+    pub fn create_with(
+        path: &Path,
+        scenario_json: &str,
+        heights_m: &[f64],
+        fields: Fields,
+        force: bool,
+    ) -> Result<TransientFile, OutputError> {
+        let single_point = heights_m.len() == 1 && !fields.velocity && fields.orientation;
+        if heights_m.len() < 2 && !single_point {
+            return Err(OutputError::Shape(format!(
+                "{} heights, need at least 2 (or one point with only the orientation)",
+                heights_m.len()
+            )));
+        }
+        if !force && path.exists() {
+            return Err(OutputError::Exists(path.to_owned()));
+        }
+        let dir = match path.parent() {
+            Some(d) if !d.as_os_str().is_empty() => d,
+            _ => Path::new("."),
+        };
+        if !dir.is_dir() {
+            return Err(OutputError::NoDirectory(dir.to_owned()));
+        }
+        let hdf5_error = |source| OutputError::Hdf5 {
+            path: path.to_owned(),
+            source,
+        };
+        // Without force, create_excl fails if the file appeared meanwhile.
+        let file = if force {
+            hdf5::File::create(path)
+        } else {
+            hdf5::File::create_excl(path)
+        }
+        .map_err(|e| {
+            if !force && path.exists() {
+                OutputError::Exists(path.to_owned())
+            } else {
+                hdf5_error(e)
+            }
+        })?;
+        create_layout(&file, scenario_json, heights_m, fields)
+            .and_then(|()| file.flush())
+            .map_err(hdf5_error)?;
+        let mut created = TransientFile {
+            file,
+            fields,
+            path: path.to_owned(),
+            nodes: heights_m.len(),
+            snapshots: 0,
+            steps_written: 0,
+            pending: Vec::new(),
+            full: None,
+        };
+        if let Err(e) = created.reserve() {
+            // Not even room for the layout and one snapshot: leave nothing.
+            drop(created);
+            let _ = std::fs::remove_file(path);
+            return Err(match e {
+                OutputError::NoSpace { path, source } => OutputError::Io { path, source },
+                other => other,
+            });
+        }
+        Ok(created)
+    }
+
+    /// The file's path.
+    pub fn path(&self) -> &Path {
+        &self.path
+    }
+
+    /// Snapshots in the file.
+    pub fn snapshots(&self) -> usize {
+        self.snapshots
+    }
+
+    /// Append a snapshot (and the buffered step records) and flush the file.
+    pub fn append_snapshot(&mut self, s: &SnapshotFields) -> Result<(), OutputError> {
+        self.check_room()?;
+        let n = self.nodes;
+        let f = self.fields;
+        for (name, len, present) in [
+            ("velocity", s.velocity_m_s.len(), f.velocity),
+            ("pressure", s.pressure_pa.len(), f.velocity),
+            ("orientation", s.orientation.len(), f.orientation),
+        ] {
+            if len != if present { n } else { 0 } {
+                return Err(OutputError::Shape(format!(
+                    "snapshot {name} has {len} entries, expected {n}"
+                )));
+            }
+        }
+        let inv: Vec<Invariants> = s.orientation.iter().map(invariants).collect();
+        let k = self.snapshots;
+        let result = (|| {
+            let group = self.file.group(TRANSIENT_GROUP)?;
+            for series in recorded_series(f) {
+                let ds = group.dataset(series.quantity.name)?;
+                let tail: Vec<usize> = std::iter::once(n)
+                    .chain(series.tail.iter().copied())
+                    .collect();
+                append_rows(&ds, k, &(series.row)(s, &inv), &tail)?;
+            }
+            // `time` last: a reader (and resume) takes the shortest series as
+            // the number of complete snapshots.
+            append_rows(&group.dataset(TIME.name)?, k, &[s.time_s], &[])?;
+            Ok(())
+        })();
+        result.map_err(|e| self.hdf5_error(e))?;
+        self.snapshots += 1;
+        self.write_pending()?;
+        self.flush()
+    }
+
+    /// Record a step; the records reach the file every [`STEP_BATCH`] steps,
+    /// with every snapshot and when the status changes.
+    pub fn push_step(&mut self, record: StepRecord) -> Result<(), OutputError> {
+        self.pending.push(record);
+        if self.pending.len() >= STEP_BATCH {
+            self.write_pending()?;
+            self.flush()?;
+        }
+        Ok(())
+    }
+
+    /// Set the root `status` (and the `diagnosis` or `error` message
+    /// attribute that goes with it, removing a stale one); writes the
+    /// buffered step records and flushes.
+    pub fn set_status(&mut self, status: &RunStatus) -> Result<(), OutputError> {
+        self.write_pending()?;
+        let result = (|| {
+            set_string_attr(&self.file, "status", status.name())?;
+            for name in ["diagnosis", "error"] {
+                remove_attr(&self.file, name)?;
+            }
+            if let Some((name, message)) = status.message() {
+                set_string_attr(&self.file, name, message)?;
+            }
+            Ok(())
+        })();
+        result.map_err(|e| self.hdf5_error(e))?;
+        self.flush()
+    }
+
+    /// Write the run statistics as root attributes (replacing those of an
+    /// earlier session).
+    pub fn write_statistics(&mut self, stats: &RunStatistics) -> Result<(), OutputError> {
+        let result = (|| {
+            for (name, value) in [
+                ("steps", stats.steps),
+                ("jacobian_evaluations", stats.jacobian_evaluations),
+                ("factorisations", stats.factorisations),
+            ] {
+                remove_attr(&self.file, name)?;
+                number_attr(&self.file, name, value)?;
+            }
+            remove_attr(&self.file, "wall_time_s")?;
+            number_attr(&self.file, "wall_time_s", stats.wall_time_s)
+        })();
+        result.map_err(|e| self.hdf5_error(e))?;
+        self.flush()
+    }
+
+    /// Write the root attributes of the final state's boundary layer
+    /// ([`write_boundary_layer`]).
+    pub fn write_resolution(&mut self, layer: &BoundaryLayer) -> Result<(), OutputError> {
+        let written = write_boundary_layer(&self.file, layer);
+        written.map_err(|e| self.hdf5_error(e))?;
+        self.flush()
+    }
+
+    /// Write `/steady` (the steady solver's result) beside `/transient`.
+    pub fn write_steady(&mut self, profiles: &SteadyProfiles) -> Result<(), OutputError> {
+        self.check_room()?;
+        if self.file.link_exists("steady") {
+            let unlinked = self.file.unlink("steady");
+            unlinked.map_err(|e| self.hdf5_error(e))?;
+        }
+        write_steady_group(&self.file, profiles)?;
+        self.flush()
+    }
+
+    /// Write the buffered step records, flush and close the file.
+    pub fn close(mut self) -> Result<(), OutputError> {
+        self.write_pending()?;
+        self.flush()
+    }
+
+    /// Flush, then keep the disk space reserved ahead of the data (see
+    /// [`TransientFile`]).
+    fn flush(&mut self) -> Result<(), OutputError> {
+        self.file.flush().map_err(|e| self.hdf5_error(e))?;
+        if self.full.is_none() {
+            self.reserve()?;
+        }
+        Ok(())
+    }
+
+    /// An error if the file can no longer grow.
+    fn check_room(&self) -> Result<(), OutputError> {
+        match &self.full {
+            Some(reason) => Err(OutputError::NoSpace {
+                path: self.path.clone(),
+                source: std::io::Error::other(reason.clone()),
+            }),
+            None => Ok(()),
+        }
+    }
+
+    /// Extend the file with zeros to two snapshots plus
+    /// [`END_RESERVE_BYTES`] past the end of HDF5's data; on failure mark
+    /// the file full.
+    fn reserve(&mut self) -> Result<(), OutputError> {
+        use std::os::unix::fs::FileExt;
+        // 16 numbers per node and snapshot (v, p, A, θ, a_3, ζ and slack for
+        // chunk-index nodes), twice.
+        let snapshot = 2 * 16 * 8 * self.nodes as u64;
+        let want = self.file.size() + snapshot + END_RESERVE_BYTES;
+        let extended = (|| {
+            let physical = std::fs::metadata(&self.path)?.len();
+            if physical >= want {
+                return Ok(());
+            }
+            let f = std::fs::OpenOptions::new().write(true).open(&self.path)?;
+            let zeros = vec![0u8; 64 * 1024];
+            let mut at = physical;
+            while at < want {
+                let len = (want - at).min(zeros.len() as u64) as usize;
+                f.write_all_at(&zeros[..len], at)?;
+                at += len as u64;
+            }
+            Ok(())
+        })();
+        extended.map_err(|source: std::io::Error| {
+            self.full = Some(source.to_string());
+            OutputError::NoSpace {
+                path: self.path.clone(),
+                source,
+            }
+        })
+    }
+
+    /// `source` as the error of writing this file.
+    pub(super) fn hdf5_error(&self, source: hdf5::Error) -> OutputError {
+        OutputError::Hdf5 {
+            path: self.path.clone(),
+            source,
+        }
+    }
+
+    /// Append the buffered step records (without flushing). A full file
+    /// takes at most one batch more, from its end reserve.
+    fn write_pending(&mut self) -> Result<(), OutputError> {
+        if self.pending.is_empty() {
+            return Ok(());
+        }
+        if self.full.is_some() && self.pending.len() > STEP_BATCH {
+            self.pending.clear();
+            return self.check_room();
+        }
+        let k = self.steps_written;
+        let result = (|| {
+            let steps = self.file.group(TRANSIENT_GROUP)?.group(STEPS_GROUP)?;
+            for column in &STEP_COLUMNS {
+                let values: Vec<f64> = self.pending.iter().map(column.value).collect();
+                append_rows(&steps.dataset(column.quantity.name)?, k, &values, &[])?;
+            }
+            Ok(())
+        })();
+        result.map_err(|e| self.hdf5_error(e))?;
+        self.steps_written += self.pending.len();
+        self.pending.clear();
+        Ok(())
+    }
+}
+
+impl Drop for TransientFile {
+    fn drop(&mut self) {
+        // Best effort for a writer dropped without close (e.g. on an error
+        // path): keep the buffered step records.
+        if self.write_pending().is_ok() {
+            let _ = self.file.flush();
+        }
+    }
+}

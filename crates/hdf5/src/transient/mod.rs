@@ -1,0 +1,40 @@
+//! The time history of a transient run: the `/transient` group, written
+//! while the run goes (layout: `docs/output.md`).
+//!
+//! A steady file appears only when complete; a transient file is created
+//! under its final name and grows instead. Every snapshot is appended to
+//! extendable datasets (one chunk per snapshot) and the file is flushed, so
+//! a run that is killed leaves a readable file holding every snapshot so far
+//! (the root `status` then still says `running`), from which
+//! [`TransientFile::resume`] continues. Per-step diagnostics are buffered and
+//! appended every [`STEP_BATCH`] steps and at every snapshot, which keeps the
+//! I/O per step negligible.
+//!
+//! The writer knows nothing of the solver: the caller hands it node fields
+//! and step data in the plain structs of this module.
+//!
+//! # Modules
+//!
+//! - `records`: the plain records written and read back.
+//! - `layout`: the datasets of `/transient`: created, appended, read back.
+//! - `file`: [`TransientFile`], the growing file and its disk-space reserve.
+//! - `resume`: reopening a file to continue its run, and [`ResumeError`].
+//!
+//! Each uses only those before it, never one after:
+//!
+//! ```text
+//! records ← layout ← file ← resume
+//! ```
+//!
+//! `resume` adds [`TransientFile::resume`] to the type `file` defines, so
+//! the file's writing never depends on how a file is reopened.
+
+mod file;
+mod layout;
+mod records;
+mod resume;
+
+pub use file::{TransientFile, END_RESERVE_BYTES, STEP_BATCH};
+pub use layout::{STEPS_GROUP, TRANSIENT_GROUP};
+pub use records::{Fields, RunStatistics, RunStatus, SnapshotFields, StepRecord, StoredSnapshot};
+pub use resume::ResumeError;
