@@ -230,7 +230,7 @@ fn fine_grids_and_the_whole_density_range_converge() {
     }
 }
 
-/// The resolution threshold of `rodflow_io::resolution::MIN_LAYER_CELLS`:
+/// The resolution threshold of `model::measures::MIN_LAYER_CELLS`:
 /// ᾱ = 1e-5 (the thinnest layer of the thin-layer test) on 8 … 400 cells,
 /// with the Dirichlet bed (ν̄ = 0) and the jump condition (ν̄ = 0.05 s). For
 /// each grid: the cells below δ, the observed order on the ladder
