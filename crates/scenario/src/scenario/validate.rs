@@ -268,6 +268,22 @@ pub(crate) fn exactly_one<T: Display>(
     }
 }
 
+/// Refuse a field that does not apply (`Some`) with the reason.
+pub(crate) fn absent<T: std::fmt::Debug>(
+    field: &str,
+    value: &Option<T>,
+    reason: &str,
+) -> Check<()> {
+    match value {
+        None => Ok(()),
+        Some(v) => Err(invalid(
+            field,
+            format!("{v:?}"),
+            format!("not used: {reason}"),
+        )),
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -1,0 +1,261 @@
+//! The `geometry` section: what shears the grains (an incline, a plane
+//! Couette cell or a homogeneous flow), and the checks of its fields: the
+//! fields of the other kinds refused, the layer's height, an incline's
+//! slope, a Couette cell's top wall, a homogeneous flow's velocity gradient
+//! and start.
+
+use super::orientation_spec::Bed;
+use super::validate::{absent, exactly_one, finite, in_open, invalid, positive, Check, Either};
+use model::CouetteDrive;
+use nalgebra::Matrix3;
+use orientation::SymTensor;
+use serde::{Deserialize, Serialize};
+
+/// `geometry`: what shears the grains. The fields that apply depend on `kind`;
+/// the others must be absent.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Geometry {
+    /// `incline` (default), `couette` or `homogeneous`.
+    #[serde(default)]
+    pub kind: GeometryKind,
+    /// Layer height `h` (m): an incline's depth, a Couette cell's gap (alias
+    /// `gap_m`); exactly one of this and `height_diameters`.
+    #[serde(default, alias = "gap_m", skip_serializing_if = "Option::is_none")]
+    pub height_m: Option<f64>,
+    /// Layer height in grain diameters, `h/d` (alias `gap_diameters`).
+    #[serde(
+        default,
+        alias = "gap_diameters",
+        skip_serializing_if = "Option::is_none"
+    )]
+    pub height_diameters: Option<f64>,
+    /// Incline: slope angle `γ` (degrees), `0 < γ < 90`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub slope_deg: Option<f64>,
+    /// Couette: normal stress `P` on the top wall (Pa), `> 0`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub normal_stress_pa: Option<f64>,
+    /// Couette: speed of the top wall `U` (m/s), `> 0`; exactly one of this
+    /// and `top_wall_shear_stress_pa`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub top_wall_speed_m_s: Option<f64>,
+    /// Couette: shear stress on the top wall `τ` (Pa), `> 0`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub top_wall_shear_stress_pa: Option<f64>,
+    /// Homogeneous: a named flow (with `rate_per_s`); exactly one of this and
+    /// `velocity_gradient_per_s`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub flow: Option<NamedFlowSpec>,
+    /// Homogeneous: the rate of the named flow (1/s), `> 0`: `L_xy` of the
+    /// simple shear, the stretching rate `∂v_x/∂x` of the extensions.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub rate_per_s: Option<f64>,
+    /// Homogeneous: the velocity gradient `L_ij = ∂v_i/∂x_j` (1/s), rows `i`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub velocity_gradient_per_s: Option<[[f64; 3]; 3]>,
+    /// Homogeneous: the orientation at `t = 0` (default `"isotropic"`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub initial_orientation: Option<Bed>,
+}
+
+/// `geometry.kind`.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum GeometryKind {
+    /// Gravity down a slope, a free surface on top (Sec. 4 of the paper).
+    #[default]
+    Incline,
+    /// Plane shear between a fixed bottom wall and a moving top wall, gravity off.
+    Couette,
+    /// No space: the orientation law alone in a constant velocity gradient.
+    Homogeneous,
+}
+
+impl GeometryKind {
+    /// The name used in scenario files.
+    pub fn name(self) -> &'static str {
+        match self {
+            GeometryKind::Incline => "incline",
+            GeometryKind::Couette => "couette",
+            GeometryKind::Homogeneous => "homogeneous",
+        }
+    }
+}
+
+/// `geometry.flow`: a named homogeneous flow (stretching along `x`).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum NamedFlowSpec {
+    /// `L = γ̇ i⊗j` (`v = γ̇ y i`).
+    SimpleShear,
+    /// `L = ε̇ diag(1, −1, 0)`.
+    PlanarExtension,
+    /// `L = ε̇ diag(1, −1/2, −1/2)`.
+    UniaxialExtension,
+}
+
+impl NamedFlowSpec {
+    /// The velocity gradient at `rate` (1/s).
+    pub fn velocity_gradient(self, rate: f64) -> Matrix3<f64> {
+        match self {
+            NamedFlowSpec::SimpleShear => orientation::unit_simple_shear() * rate,
+            NamedFlowSpec::PlanarExtension => Matrix3::from_diagonal(&[rate, -rate, 0.0].into()),
+            NamedFlowSpec::UniaxialExtension => {
+                Matrix3::from_diagonal(&[rate, -0.5 * rate, -0.5 * rate].into())
+            }
+        }
+    }
+}
+
+impl Geometry {
+    /// A Couette cell's top wall: its normal stress (Pa) and its drive.
+    pub(super) fn couette_loads(&self) -> Check<(f64, CouetteDrive)> {
+        let p = positive(
+            "geometry.normal_stress_pa",
+            self.normal_stress_pa.ok_or_else(|| {
+                invalid(
+                    "geometry.normal_stress_pa",
+                    "missing",
+                    "a Couette cell needs the normal stress on its top wall, > 0",
+                )
+            })?,
+        )?;
+        let drive = match exactly_one(
+            ("geometry.top_wall_speed_m_s", self.top_wall_speed_m_s),
+            (
+                "geometry.top_wall_shear_stress_pa",
+                self.top_wall_shear_stress_pa,
+            ),
+        )? {
+            Either::First(u) => CouetteDrive::Speed(positive("geometry.top_wall_speed_m_s", u)?),
+            Either::Second(t) => {
+                CouetteDrive::ShearStress(positive("geometry.top_wall_shear_stress_pa", t)?)
+            }
+        };
+        Ok((p, drive))
+    }
+
+    /// The layer height `h` (m), given in metres or in grain diameters
+    /// `diameter` (m).
+    pub(super) fn height(&self, diameter: f64) -> Check<f64> {
+        let given = exactly_one(
+            ("geometry.height_m", self.height_m),
+            ("geometry.height_diameters", self.height_diameters),
+        )?;
+        match given {
+            Either::First(h) => positive("geometry.height_m", h),
+            Either::Second(n) => Ok(positive("geometry.height_diameters", n)? * diameter),
+        }
+    }
+
+    /// Refuse the fields of the other kinds.
+    pub(super) fn check_fields(&self, kind: GeometryKind) -> Check<()> {
+        let why = format!("not a field of a {} geometry", kind.name());
+        if kind != GeometryKind::Incline {
+            absent("geometry.slope_deg", &self.slope_deg, &why)?;
+        }
+        if kind != GeometryKind::Couette {
+            absent("geometry.normal_stress_pa", &self.normal_stress_pa, &why)?;
+            absent(
+                "geometry.top_wall_speed_m_s",
+                &self.top_wall_speed_m_s,
+                &why,
+            )?;
+            absent(
+                "geometry.top_wall_shear_stress_pa",
+                &self.top_wall_shear_stress_pa,
+                &why,
+            )?;
+        }
+        if kind != GeometryKind::Homogeneous {
+            absent("geometry.flow", &self.flow, &why)?;
+            absent("geometry.rate_per_s", &self.rate_per_s, &why)?;
+            absent(
+                "geometry.velocity_gradient_per_s",
+                &self.velocity_gradient_per_s,
+                &why,
+            )?;
+            absent(
+                "geometry.initial_orientation",
+                &self.initial_orientation,
+                &why,
+            )?;
+        } else {
+            absent("geometry.height_m", &self.height_m, &why)?;
+            absent("geometry.height_diameters", &self.height_diameters, &why)?;
+        }
+        Ok(())
+    }
+
+    /// An incline's slope `γ` (rad), given in degrees in `(0, 90)`.
+    pub(super) fn slope_rad(&self) -> Check<f64> {
+        let slope = self.slope_deg.ok_or_else(|| {
+            invalid(
+                "geometry.slope_deg",
+                "missing",
+                "an incline needs its slope, in (0, 90)",
+            )
+        })?;
+        Ok(in_open("geometry.slope_deg", slope, 0.0, 90.0)?.to_radians())
+    }
+
+    /// A homogeneous flow's velocity gradient `L` (1/s): a named flow at its
+    /// rate, or `L` in full, finite, traceless (the flow is incompressible)
+    /// and not zero.
+    pub(super) fn velocity_gradient(&self) -> Check<Matrix3<f64>> {
+        match (self.flow, self.velocity_gradient_per_s) {
+            (Some(flow), None) => {
+                let rate = self.rate_per_s.ok_or_else(|| {
+                    invalid("geometry.rate_per_s", "missing", "a named flow needs its rate, > 0")
+                })?;
+                Ok(flow.velocity_gradient(positive("geometry.rate_per_s", rate)?))
+            }
+            (None, Some(m)) => {
+                absent("geometry.rate_per_s", &self.rate_per_s, "the velocity gradient is given in full")?;
+                for (i, row) in m.iter().enumerate() {
+                    for (j, &x) in row.iter().enumerate() {
+                        finite(&format!("geometry.velocity_gradient_per_s[{i}][{j}]"), x)?;
+                    }
+                }
+                let l = Matrix3::from_fn(|i, j| m[i][j]);
+                if l.trace().abs() > 1e-9 * l.amax().max(f64::MIN_POSITIVE) {
+                    return Err(invalid(
+                        "geometry.velocity_gradient_per_s",
+                        format!("{m:?}"),
+                        format!(
+                            "must be traceless (the flow is incompressible), but tr L = {:e} 1/s",
+                            l.trace()
+                        ),
+                    ));
+                }
+                if l.amax() == 0.0 {
+                    return Err(invalid(
+                        "geometry.velocity_gradient_per_s",
+                        format!("{m:?}"),
+                        "must not be zero: nothing would move",
+                    ));
+                }
+                Ok(l)
+            }
+            (None, None) => Err(invalid(
+                "geometry.flow",
+                "missing",
+                "give exactly one of geometry.flow (with rate_per_s) or geometry.velocity_gradient_per_s",
+            )),
+            (Some(f), Some(_)) => Err(invalid(
+                "geometry.velocity_gradient_per_s",
+                format!("{f:?}"),
+                "geometry.flow is also given: give exactly one",
+            )),
+        }
+    }
+
+    /// A homogeneous flow's orientation at `t = 0` (isotropic when absent).
+    pub(super) fn initial_tensor(&self) -> Check<SymTensor> {
+        match &self.initial_orientation {
+            Some(b) => b.checked_at("geometry.initial_orientation"),
+            None => Ok(SymTensor::isotropic()),
+        }
+    }
+}
