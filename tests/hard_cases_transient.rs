@@ -117,7 +117,7 @@ struct Run {
 }
 
 fn run(s: &Scenario) -> Run {
-    let problem = rodflow::problem::layer(&s).expect("valid scenario");
+    let problem = rodflow::problem::layer(s).expect("valid scenario");
     let mut watch = Watch::default();
     let (fin, ending, stats) =
         transient::run(&problem, None, &transient_options(s), &mut watch).expect("the run ends");

@@ -64,7 +64,7 @@ pub const OTHER_FRICTION_LAWS: [FrictionSpec; 3] = [
 
 /// Solve a scenario on its own grid with its Newton settings.
 pub fn try_solve(scenario: &Scenario) -> Result<Solved, steady::SteadyError> {
-    let problem = rodflow::problem::layer(&scenario).expect("valid scenario");
+    let problem = rodflow::problem::layer(scenario).expect("valid scenario");
     let solution = steady::solve(&problem, &newton_options(scenario))?;
     let invariants = solution.orientation.iter().map(invariants).collect();
     Ok(Solved {

@@ -1,8 +1,6 @@
 //! rodflow's result files in HDF5 (layout: docs/output.md). The writer knows
 //! nothing of the solvers: callers hand it plain profiles and records.
 
-#![warn(missing_docs)]
-
 pub mod attributes;
 mod error;
 pub mod steady;

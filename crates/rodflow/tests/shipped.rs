@@ -63,7 +63,7 @@ fn check_paper_case(abar: f64, nubar: f64, s: &Scenario, density: f64) {
         })
     );
     assert_eq!(d.slip_m_per_pa_s, 0.0);
-    assert_eq!(layer(&s).unwrap().grid().cells(), 400);
+    assert_eq!(layer(s).unwrap().grid().cells(), 400);
 }
 
 #[test]

@@ -3,8 +3,6 @@
 //! and the values to vary), with the sweep's index. Nothing here knows of
 //! grids, solvers or HDF5.
 
-#![warn(missing_docs)]
-
 pub mod scenario;
 pub mod sweep;
 
