@@ -77,6 +77,36 @@ pub struct RunOutcome {
 /// Run `scenario` (read from `scenario_path`) in time as `request` says,
 /// recording the history. A run that ended, however, is `Ok`; `Err` is a run
 /// that could not start, or failed (the file then says `status = failed`).
+///
+/// ```no_run
+/// use rodflow::history::{self, Monitor, RunRequest};
+/// use rodflow::transient::StepInfo;
+/// use std::path::Path;
+///
+/// /// Prints the surface velocity every 100 steps.
+/// struct Progress;
+///
+/// impl Monitor for Progress {
+///     fn step(&mut self, info: &StepInfo) {
+///         if info.steps % 100 == 0 {
+///             println!("t = {:.3e} s, v_s = {:.4e} m/s", info.time, info.surface_velocity);
+///         }
+///     }
+/// }
+///
+/// let path = Path::new("scenarios/paper/alpha-0.01_nu-0.05.json");
+/// let scenario = rodflow::load(path)?;
+/// let problem = rodflow::Problem::of(&scenario)?;
+/// let request = RunRequest {
+///     output: Some("history.h5".into()),
+///     force: true,
+///     ..RunRequest::default()
+/// };
+/// // `&mut ()` is the monitor that watches nothing.
+/// let outcome = history::run(&scenario, &problem, path, &request, &mut Progress)?;
+/// println!("{:?} at t = {} s, written to {}", outcome.ending, outcome.fin.time, outcome.path.display());
+/// # Ok::<(), Box<dyn std::error::Error>>(())
+/// ```
 pub fn run(
     scenario: &Scenario,
     problem: &Problem,

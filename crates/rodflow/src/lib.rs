@@ -16,8 +16,12 @@
 //!
 //! The physics crates are re-exported, so that one dependency on `rodflow`
 //! reaches every type its functions take.
-
-#![warn(missing_docs)]
+//!
+//! Three runnable programs in `crates/rodflow/examples/` use the library:
+//! `steady` (a scenario file to its steady summary), `transient_observer` (a
+//! run from rest watched by an observer) and `homogeneous` (a scenario built
+//! in code, the orientation law to its equilibrium). Run one with
+//! `cargo run --release -p rodflow --example steady`.
 
 pub mod check;
 mod failure;
@@ -43,6 +47,19 @@ pub use steady::bulk_orientation;
 
 /// Read and validate a scenario file; errors are invalid input and name the
 /// file and the field.
+///
+/// ```
+/// use std::path::Path;
+/// # std::env::set_current_dir(concat!(env!("CARGO_MANIFEST_DIR"), "/../.."))?;
+/// // From the workspace root:
+/// let scenario = rodflow::load(Path::new("scenarios/paper/alpha-0.01_nu-0.05.json"))?;
+/// assert_eq!(scenario.numerics.cells, 400); // the default grid
+///
+/// // A missing file, bad JSON or a field out of range is invalid input.
+/// let missing = rodflow::load(Path::new("scenarios/no-such-file.json"));
+/// assert!(matches!(missing, Err(rodflow::Failure::Input(_))));
+/// # Ok::<(), Box<dyn std::error::Error>>(())
+/// ```
 pub fn load(path: &std::path::Path) -> Result<Scenario, Failure> {
     Scenario::from_path(path).map_err(|e| Failure::scenario(path, e))
 }

@@ -18,6 +18,24 @@ pub enum Problem {
 
 impl Problem {
     /// The problem of a validated scenario.
+    ///
+    /// ```
+    /// use rodflow::{Problem, Scenario};
+    ///
+    /// // A homogeneous scene has no space: one material point.
+    /// let shear = Scenario::from_json_str(r#"{
+    ///     "geometry": { "kind": "homogeneous", "flow": "simple_shear", "rate_per_s": 1.0 },
+    ///     "grains":   { "lambda": 0.8, "psi": 0.25 }
+    /// }"#)?;
+    /// let problem = Problem::of(&shear)?;
+    /// assert!(matches!(problem, Problem::Homogeneous(_)));
+    /// assert!(problem.layer().is_none());
+    /// assert_eq!(problem.heights_m(), [0.0]);
+    /// # Ok::<(), Box<dyn std::error::Error>>(())
+    /// ```
+    ///
+    /// An incline or a Couette cell is a [`Problem::Layer`] on its grid (see
+    /// [`layer`]).
     pub fn of(scenario: &Scenario) -> Result<Problem, ScenarioError> {
         match scenario.geometry.kind {
             GeometryKind::Homogeneous => scenario.homogeneous().map(Problem::Homogeneous),
@@ -44,6 +62,23 @@ impl Problem {
 
 /// The layer problem (incline or Couette) of a scenario in SI units, on the
 /// grid of its `numerics` section.
+///
+/// ```
+/// let scenario = rodflow::Scenario::from_json_str(r#"{
+///     "geometry":    { "height_diameters": 100, "slope_deg": 30 },
+///     "grains":      { "diameter_m": 0.0019, "lambda": 0.8, "psi": 0.25 },
+///     "rheology":    { "friction": { "law": "power", "mu_s": 0.1, "mu_1": 100, "beta": 1 },
+///                      "phi": 1, "eta": -0.9,
+///                      "solid_density_kg_m3": 2500, "bulk_density_kg_m3": 0.1 },
+///     "orientation": { "alpha_bar": 0.01, "nu_bar_s": 0.05, "bed": "flat" },
+///     "numerics":    { "cells": 50 }
+/// }"#)?;
+/// let layer = rodflow::problem::layer(&scenario)?;
+/// assert_eq!(layer.grid().cells(), 50);
+/// assert!((layer.height() - 0.19).abs() < 1e-12); // 100 diameters (m)
+/// assert!(layer.physics.orientation); // A is an unknown
+/// # Ok::<(), Box<dyn std::error::Error>>(())
+/// ```
 pub fn layer(scenario: &Scenario) -> Result<Layer, ScenarioError> {
     let d = scenario.derived()?;
     let numerics = &scenario.numerics;

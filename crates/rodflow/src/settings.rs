@@ -6,6 +6,27 @@ use steady::NewtonOptions;
 use transient::TransientOptions;
 
 /// The steady solver's Newton settings from the scenario's `numerics`.
+///
+/// ```
+/// let scenario = rodflow::Scenario::from_json_str(r#"{
+///     "geometry":    { "height_diameters": 100, "slope_deg": 30 },
+///     "grains":      { "diameter_m": 0.0019, "lambda": 0.8, "psi": 0.25 },
+///     "rheology":    { "friction": { "law": "power", "mu_s": 0.1, "mu_1": 100, "beta": 1 },
+///                      "phi": 1, "eta": -0.9,
+///                      "solid_density_kg_m3": 2500, "bulk_density_kg_m3": 0.1 },
+///     "orientation": { "alpha_bar": 0.01, "nu_bar_s": 0.05, "bed": "flat" },
+///     "numerics":    { "newton_tolerance": 1e-8 }
+/// }"#)?;
+/// let options = rodflow::settings::newton_options(&scenario);
+/// assert_eq!(options.tolerance, 1e-8);
+/// assert_eq!(options.max_iterations, 60); // the default
+///
+/// // Straight to the solver, without the summary of `solution::solve`:
+/// let layer = rodflow::problem::layer(&scenario)?;
+/// let solution = rodflow::steady_solver::solve(&layer, &options)?;
+/// assert!(solution.iterations <= options.max_iterations);
+/// # Ok::<(), Box<dyn std::error::Error>>(())
+/// ```
 pub fn newton_options(scenario: &Scenario) -> NewtonOptions {
     NewtonOptions {
         tolerance: scenario.numerics.newton_tolerance,

@@ -61,6 +61,44 @@ pub struct Summary {
 /// Solve the steady layer problem with the scenario's settings: the profiles
 /// and summary numbers, or the failure (`Failure::Diagnosis` when no steady
 /// flow exists).
+///
+/// ```
+/// use rodflow::{problem, solution, Failure, Scenario};
+///
+/// let text = r#"{
+///     "geometry":    { "height_diameters": 100, "slope_deg": 30 },
+///     "grains":      { "diameter_m": 0.0019, "lambda": 0.8, "psi": 0.25 },
+///     "rheology":    { "friction": { "law": "power", "mu_s": 0.1, "mu_1": 100, "beta": 1 },
+///                      "phi": 1, "eta": -0.9,
+///                      "solid_density_kg_m3": 2500, "bulk_density_kg_m3": 0.1 },
+///     "orientation": { "alpha_bar": 0.01, "nu_bar_s": 0.05, "bed": "flat" },
+///     "numerics":    { "cells": 50 }
+/// }"#;
+/// let scenario = Scenario::from_json_str(text)?;
+/// let layer = problem::layer(&scenario)?;
+/// let solved = solution::solve(&layer, &scenario)?;
+/// let s = &solved.summary;
+/// println!("surface velocity {:.4} m/s, bulk θ {:.2}°", s.surface_velocity_m_s, s.bulk_theta_deg);
+/// assert!(s.surface_velocity_m_s > 0.0);
+/// assert_eq!(solved.profiles.velocity_m_s.len(), 51); // at the nodes
+///
+/// // At 0.5° the slope does not beat the static friction: a diagnosis.
+/// let mut gentle = scenario.clone();
+/// gentle.geometry.slope_deg = Some(0.5);
+/// let layer = problem::layer(&gentle)?;
+/// assert!(matches!(solution::solve(&layer, &gentle), Err(Failure::Diagnosis(_))));
+/// # Ok::<(), Box<dyn std::error::Error>>(())
+/// ```
+///
+/// [`write`] puts the result in an HDF5 file:
+///
+/// ```no_run
+/// # let scenario = rodflow::load(std::path::Path::new("scenarios/paper/alpha-0.01_nu-0.05.json"))?;
+/// # let layer = rodflow::problem::layer(&scenario)?;
+/// let solved = rodflow::solution::solve(&layer, &scenario)?;
+/// rodflow::solution::write("out.h5".as_ref(), &scenario, &solved, false)?;
+/// # Ok::<(), Box<dyn std::error::Error>>(())
+/// ```
 pub fn solve(problem: &Layer, scenario: &Scenario) -> Result<Solved, Failure> {
     let start = Instant::now();
     let solution = steady::solve(problem, &newton_options(scenario))
