@@ -1,0 +1,228 @@
+//! Where the unknowns sit: which orientation components are unknowns
+//! ([`Components`]) and the place of each node's unknowns in the state
+//! vector ([`Layout`]), with the packing and unpacking of node fields.
+
+use model::{Layer, VelocityField};
+use orientation::{Sym6, SymTensor, WallCondition, NCOMP};
+
+/// Which orientation components are unknowns.
+///
+/// In the layer's shear `L = v' i⊗j` the in-plane components
+/// `(A_xx, A_yy, A_zz, A_xy)` never feel `A_xz, A_yz`, and the out-of-plane
+/// ones obey a linear homogeneous law: from a start and walls without them
+/// (`A_xz = A_yz = 0`, every named wall tensor and the isotropic start) they
+/// stay exactly zero (MODEL.md Sec. 1). The trace is conserved, so
+/// `A_zz = 1 − A_xx − A_yy`. [`Components::InPlane`] keeps only
+/// `(A_xx, A_yy, A_xy)` as unknowns: the same solution, with the trace held
+/// by construction and four unknowns per node instead of seven.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Components {
+    /// All six components `[xx, yy, zz, xy, xz, yz]`.
+    Full,
+    /// `[xx, yy, xy]`; `A_zz = 1 − A_xx − A_yy`, `A_xz = A_yz = 0`.
+    InPlane,
+}
+
+/// Positions in [`Sym6`] of the unknowns of [`Components::InPlane`].
+const IN_PLANE: [usize; 3] = [0, 1, 3];
+/// Positions in [`Sym6`] of the unknowns of [`Components::Full`].
+const ALL: [usize; NCOMP] = [0, 1, 2, 3, 4, 5];
+
+impl Components {
+    /// The smallest set for a problem and a start: in-plane when no wall
+    /// tensor and no starting tensor has an out-of-plane component.
+    pub fn for_problem(problem: &Layer, start: &[SymTensor]) -> Self {
+        let in_plane = |a: &SymTensor| a.0[4] == 0.0 && a.0[5] == 0.0;
+        let walls = [&problem.orientation.bed, &problem.orientation.top];
+        let walls_ok = walls.iter().all(|w| match w {
+            WallCondition::Fixed(a) | WallCondition::Jump { wall: a, .. } => in_plane(a),
+            WallCondition::ZeroFlux => true,
+        });
+        if walls_ok && start.iter().all(in_plane) {
+            Components::InPlane
+        } else {
+            Components::Full
+        }
+    }
+
+    /// Where the unknowns sit in [`Sym6`] (the rows kept of a full residual).
+    pub fn positions(self) -> &'static [usize] {
+        match self {
+            Components::Full => &ALL,
+            Components::InPlane => &IN_PLANE,
+        }
+    }
+
+    /// Number of orientation unknowns per node.
+    pub fn count(self) -> usize {
+        self.positions().len()
+    }
+
+    /// The tensor of the unknowns `x` (its first [`Components::count`] entries).
+    #[inline]
+    pub fn expand(self, x: &[f64]) -> Sym6 {
+        match self {
+            Components::Full => Sym6::from_column_slice(&x[..NCOMP]),
+            Components::InPlane => Sym6::new(x[0], x[1], 1.0 - x[0] - x[1], x[2], 0.0, 0.0),
+        }
+    }
+
+    /// The unknowns of the tensor (or tensor rate) `x` into `out[..count]`,
+    /// the inverse of [`Components::expand`] on admissible tensors.
+    #[inline]
+    pub fn restrict(self, x: &Sym6, out: &mut [f64]) {
+        match self {
+            Components::Full => out[..NCOMP].copy_from_slice(x.as_slice()),
+            Components::InPlane => {
+                for (o, &c) in out.iter_mut().zip(&IN_PLANE) {
+                    *o = x[c];
+                }
+            }
+        }
+    }
+
+    /// The tensor perturbation of the unknowns' perturbations `dx`.
+    pub fn expand_linear(self, dx: &[f64]) -> Sym6 {
+        match self {
+            Components::Full => Sym6::from_column_slice(&dx[..NCOMP]),
+            Components::InPlane => Sym6::new(dx[0], dx[1], -dx[0] - dx[1], dx[2], 0.0, 0.0),
+        }
+    }
+
+    /// The change of the tensor per unit change of unknown `m`, `∂A/∂x_m`.
+    pub fn direction(self, m: usize) -> Sym6 {
+        let mut unit = [0.0; NCOMP];
+        unit[m] = 1.0;
+        self.expand_linear(&unit)
+    }
+}
+
+/// Where each node's unknowns sit in the state vector.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Layout {
+    /// Index of `v_i` in the state, `None` if `v_i` is prescribed.
+    pub velocity: Vec<Option<usize>>,
+    /// The velocity of each node that is not an unknown (m/s; 0 elsewhere).
+    pub fixed_velocity: Vec<f64>,
+    /// Index of the first orientation unknown of node `i`, `None` if fixed.
+    pub orientation: Vec<Option<usize>>,
+    /// Which components are unknowns.
+    pub components: Components,
+    /// The fixed orientation of each node, where there is one.
+    pub fixed: Vec<Option<SymTensor>>,
+    /// Length of the state vector.
+    pub len: usize,
+}
+
+impl Layout {
+    /// The layout of a problem started from rest: see the module documentation.
+    pub fn new(problem: &Layer) -> Self {
+        let rest = [SymTensor::isotropic()];
+        Self::with_components(problem, Components::for_problem(problem, &rest))
+    }
+
+    /// The layout of a problem with the orientation unknowns `components`.
+    pub fn with_components(problem: &Layer, components: Components) -> Self {
+        let nc = components.count();
+        let n = problem.grid().cells();
+        let mut velocity = Vec::with_capacity(n + 1);
+        let mut fixed_velocity = vec![0.0; n + 1];
+        let mut orientation = Vec::with_capacity(n + 1);
+        let mut fixed = Vec::with_capacity(n + 1);
+        let mut len = 0;
+        let prescribed = match &problem.physics.velocity {
+            VelocityField::Prescribed(v) => Some(v),
+            VelocityField::Momentum => None,
+        };
+        for i in 0..=n {
+            let top_wall = if i == n { problem.top_speed() } else { None };
+            match (prescribed, top_wall) {
+                (Some(v), _) => {
+                    velocity.push(None);
+                    fixed_velocity[i] = v[i];
+                }
+                (None, Some(u)) => {
+                    velocity.push(None);
+                    fixed_velocity[i] = u;
+                }
+                (None, None) if i > 0 || problem.slip > 0.0 => {
+                    velocity.push(Some(len));
+                    len += 1;
+                }
+                (None, None) => velocity.push(None),
+            }
+            // Without orientation, the isotropic A stands in (η = 0: unused).
+            let f = if problem.physics.orientation {
+                problem.orientation.fixed_value(i)
+            } else {
+                Some(SymTensor::isotropic())
+            };
+            fixed.push(f);
+            if f.is_none() {
+                orientation.push(Some(len));
+                len += nc;
+            } else {
+                orientation.push(None);
+            }
+        }
+        Self {
+            velocity,
+            fixed_velocity,
+            orientation,
+            components,
+            fixed,
+            len,
+        }
+    }
+
+    /// The largest number of unknowns of one node.
+    pub fn node_unknowns(&self) -> usize {
+        (0..self.velocity.len())
+            .map(|i| {
+                usize::from(self.velocity[i].is_some())
+                    + self.orientation[i].map_or(0, |_| self.components.count())
+            })
+            .max()
+            .unwrap_or(0)
+    }
+
+    /// The velocity of node `i` (m/s) in state `y`.
+    pub fn velocity_of(&self, i: usize, y: &[f64]) -> f64 {
+        self.velocity[i].map_or(self.fixed_velocity[i], |k| y[k])
+    }
+
+    /// Node fields from a state vector (prescribed values filled in).
+    pub fn unpack(&self, y: &[f64], v: &mut [f64], a: &mut [SymTensor]) {
+        // The component set chosen once, not at every node.
+        match self.components {
+            Components::Full => self.unpack_with(Components::Full, y, v, a),
+            Components::InPlane => self.unpack_with(Components::InPlane, y, v, a),
+        }
+    }
+
+    /// [`Layout::unpack`] with the component set as a constant after inlining.
+    #[inline(always)]
+    fn unpack_with(&self, components: Components, y: &[f64], v: &mut [f64], a: &mut [SymTensor]) {
+        for i in 0..self.velocity.len() {
+            v[i] = self.velocity_of(i, y);
+            a[i] = match self.orientation[i] {
+                Some(k) => SymTensor(components.expand(&y[k..])),
+                None => self.fixed[i].expect("a node is either free or fixed"),
+            };
+        }
+    }
+
+    /// The state vector of node fields (prescribed entries are dropped).
+    pub fn pack(&self, v: &[f64], a: &[SymTensor]) -> Vec<f64> {
+        let mut y = vec![0.0; self.len];
+        for i in 0..self.velocity.len() {
+            if let Some(k) = self.velocity[i] {
+                y[k] = v[i];
+            }
+            if let Some(k) = self.orientation[i] {
+                self.components.restrict(&a[i].0, &mut y[k..]);
+            }
+        }
+        y
+    }
+}
