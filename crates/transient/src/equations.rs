@@ -13,6 +13,7 @@ use crate::system::System;
 use diffsol::{
     op::OpStatistics, ConstantOp, FaerContext, FaerSparseMat, FaerVec, Matrix, NonLinearOp,
     NonLinearOpJacobian, OdeEquations, OdeEquationsRef, Op, ParameterisedOp, UnitCallable, Vector,
+    VectorCommon,
 };
 use faer::sparse::SymbolicSparseColMat;
 use std::cell::RefCell;
@@ -214,4 +215,13 @@ impl OdeEquations for Equations<'_, '_> {
     fn get_params(&self, _p: &mut FaerVec<f64>) {
         // The system has no parameters.
     }
+}
+
+/// The slice of a (single-batch) diffsol vector.
+pub(crate) fn slice_of(v: &FaerVec<f64>) -> &[f64] {
+    v.inner()
+        .col(0)
+        .try_as_col_major()
+        .expect("a vector is contiguous")
+        .as_slice()
 }

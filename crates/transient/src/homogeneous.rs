@@ -9,9 +9,12 @@
 //! [`orientation::HomogeneousFlow::jacobian`] written directly into the
 //! matrix (module-private `OdeEquations`).
 
+use crate::equations::slice_of;
+use crate::feed::snapshot_schedule;
+use crate::options::check_options;
 use crate::{
-    check_options, slice_of, snapshot_schedule, solver_error, stats_of, Ending, Observer, RunStats,
-    Snapshot, StepInfo, StepState, TransientError, TransientOptions, JACOBIAN_EVERY,
+    Ending, Observer, RunStats, Snapshot, StepInfo, StepState, TransientError, TransientOptions,
+    JACOBIAN_EVERY,
 };
 use diffsol::{
     op::OpStatistics, ConstantOp, FaerContext, FaerLU, FaerMat, FaerVec, Matrix, NonLinearOp,
@@ -85,14 +88,16 @@ pub fn run_homogeneous(
         .rtol(options.rtol)
         .atol([options.atol])
         .build_from_eqn(Equations::new(flow, a0.0))
-        .map_err(|e| solver_error(t0, e))?;
+        .map_err(|e| TransientError::solver(t0, e))?;
     ode.ode_options.max_number_timesteps = options.max_steps;
     ode.ode_options.update_jacobian_after_steps = JACOBIAN_EVERY;
     ode.ode_options.update_rhs_jacobian_after_steps = JACOBIAN_EVERY;
-    let mut solver = ode.bdf::<FaerLU<f64>>().map_err(|e| solver_error(t0, e))?;
+    let mut solver = ode
+        .bdf::<FaerLU<f64>>()
+        .map_err(|e| TransientError::solver(t0, e))?;
     solver
         .set_stop_time(options.t_end)
-        .map_err(|e| solver_error(t0, e))?;
+        .map_err(|e| TransientError::solver(t0, e))?;
 
     let times = snapshot_schedule(options, t0);
     let mut next_snapshot = 0;
@@ -104,7 +109,7 @@ pub fn run_homogeneous(
     let (ending, info, a) = loop {
         let reason = solver
             .step()
-            .map_err(|e| solver_error(solver.state().t, e))?;
+            .map_err(|e| TransientError::solver(solver.state().t, e))?;
         let state = solver.state();
         let (t, h) = (state.t, state.h);
         let a = tensor_of(slice_of(state.y));
@@ -123,7 +128,9 @@ pub fn run_homogeneous(
             let at = if ts == t {
                 a
             } else {
-                let ys = solver.interpolate(ts).map_err(|e| solver_error(t, e))?;
+                let ys = solver
+                    .interpolate(ts)
+                    .map_err(|e| TransientError::solver(t, e))?;
                 tensor_of(slice_of(&ys))
             };
             delivered = Some(ts);
@@ -152,7 +159,7 @@ pub fn run_homogeneous(
             break (Ending::TEnd, info, a);
         }
     };
-    let stats = stats_of(&solver, &ode, monitor_evaluations, NCOMP, wall);
+    let stats = RunStats::of(&solver, &ode, monitor_evaluations, NCOMP, wall);
     let fin = snapshot_of(info.time, a);
     if delivered != Some(info.time) {
         // The run is over: a Break here changes nothing.

@@ -1,0 +1,386 @@
+//! The layer's driver: [`run`] from rest (or a snapshot) to the steady
+//! state, `t_end`, a diagnosis or an interrupt, stepping diffsol's BDF one
+//! step at a time so that the steady state is checked after every step.
+
+use crate::block::BlockLu;
+use crate::equations::{slice_of, Equations};
+use crate::feed::snapshot_schedule;
+use crate::options::check_options;
+use crate::system::{Components, Layout, Monitor, System};
+use crate::{
+    Ending, LinearSolverKind, Observer, RunStats, Snapshot, StepInfo, StepState, TransientError,
+    TransientOptions,
+};
+use diffsol::{
+    FaerSparseLU, FaerSparseMat, OdeBuilder, OdeEquations, OdeSolverMethod, OdeSolverStopReason,
+};
+use model::Layer;
+use orientation::SymTensor;
+use std::time::Instant;
+
+/// The exact right-hand side (and the runaway check) is evaluated at least
+/// every this many steps; see [`run`].
+pub const MONITOR_EVERY: usize = 10;
+
+/// The Jacobian `∂F/∂y` is re-evaluated (and `I − hγJ` refactorised) at
+/// least every this many steps. diffsol's defaults (50 steps for `J`, 20 for
+/// the factorisation) suit Jacobians that are expensive to form; this one is
+/// assembled analytically for about the cost of a right-hand side, and a
+/// fresher `J` through the yield transient and the slow orientation drift
+/// saves more Newton iterations (and failed ones) than it costs: for the
+/// paper case 577 instead of 925 iterations, 381 instead of 446 steps.
+pub const JACOBIAN_EVERY: usize = 10;
+
+/// Newton convergence failures allowed within one BDF step (diffsol's
+/// default is 10) before the integrator gives up; after each failure the
+/// step is retried smaller with a fresh Jacobian. The start from rest sends
+/// a yield front through the layer: every face in turn crosses the
+/// regularisation's kink at `|v'| ~ ε`, where the stress changes by twice the
+/// yield stress over `Δv' ~ ε`, and on fine grids a step may need more than
+/// ten retries there (measured: `scenarios/bagnold.json` and the dense
+/// `ᾱ = 0.001, ν̄ = 0` case at 1600 cells stopped with "too many nonlinear
+/// solver failures" under diffsol's default and reach the steady state with
+/// 30 or more).
+pub const NEWTON_FAILURES_PER_STEP: usize = 100;
+
+/// The rest state of MODEL.md Sec. 6: `v = 0`, `A = I/3` (fixed nodes at
+/// their wall tensor), at time 0; pressures are not filled in. A velocity
+/// that is not an unknown (a prescribed profile, a moving top wall) has its
+/// given value from the start.
+pub fn rest_state(problem: &Layer) -> Snapshot {
+    let n = problem.grid().cells();
+    Snapshot {
+        time: 0.0,
+        velocity: Layout::new(problem).fixed_velocity,
+        pressure: vec![0.0; n + 1],
+        orientation: (0..=n)
+            .map(|i| {
+                problem
+                    .orientation
+                    .fixed_value(i)
+                    .unwrap_or_else(SymTensor::isotropic)
+            })
+            .collect(),
+    }
+}
+
+/// Integrate from `initial` (or from rest, [`rest_state`]) until the steady
+/// state, `t_end`, a diagnosis or an interrupt by the observer.
+///
+/// The observer receives the snapshot at each snapshot time passed (see
+/// [`TransientOptions::snapshot_times`]), the node fields after every step if
+/// it wants them, and the final state (see [`Observer`]); a Break from either
+/// stops the run ([`Ending::Interrupted`]). The final state is returned with
+/// the ending and the work counters.
+///
+/// # Steady state
+///
+/// After every step the *scaled* time derivative is formed (first from the
+/// BDF's derivative estimate; once that is below ten times the tolerance, and
+/// every [`MONITOR_EVERY`] steps, from the right-hand side `F(y)` evaluated
+/// at the new state, which alone decides the steady end):
+/// `r = max( max_i |dv_i/dt| / a, max_i max_k |dA_i,k/dt| / D'_i )`
+/// with `D'_i ≥ ε` the node rate. `1/D'` is the local relaxation time of the
+/// orientation (its production, randomisation and diffusion are all
+/// proportional to `D'`), so the second term is the change of `A` per unit of
+/// local strain; `a` = [`model::Layer::acceleration_scale`] is `g sin γ` on
+/// an incline (the acceleration of the layer at rest, the natural scale of
+/// `dv/dt`) and `P/(ρ h)` in a Couette cell. The run ends with
+/// [`Ending::Steady`] when `r < steady_tolerance`. At a steady end the
+/// orientation is checked with the steady solver's diagnosis
+/// ([`model::Layer::steady_face_shear`]): a layer that only creeps at the
+/// regularisation's rates (the slope does not beat the static friction) ends
+/// with [`Ending::Diagnosis`].
+///
+/// # Runaway
+///
+/// If no steady flowing state exists the layer accelerates without bound. The
+/// driver watches the largest face inertia number: once it exceeds
+/// [`TransientOptions::runaway_inertia`] (default 1, beyond the dense regime
+/// of μ(I) and above every steady state of the paper's parameters) it applies
+/// the steady diagnosis to the current orientation and ends with
+/// [`Ending::Diagnosis`] if that finds no steady state. A failure of the
+/// pressure closure itself (no positive pressure carries the overburden) that
+/// makes the integrator give up ends the same way, with that diagnosis. At
+/// `t_end`, a layer whose orientation the steady diagnosis finds static ends
+/// with that diagnosis too: it only creeps at the regularisation's rates.
+pub fn run(
+    problem: &Layer,
+    initial: Option<Snapshot>,
+    options: &TransientOptions,
+    observer: &mut dyn Observer,
+) -> Result<(Snapshot, Ending, RunStats), TransientError> {
+    let wall = Instant::now();
+    check_options(options)?;
+    let n = problem.grid().cells();
+    let initial = initial.unwrap_or_else(|| rest_state(problem));
+    if initial.velocity.len() != n + 1 || initial.orientation.len() != n + 1 {
+        return Err(TransientError::BadInitialState(format!(
+            "{} velocities and {} tensors for {} nodes",
+            initial.velocity.len(),
+            initial.orientation.len(),
+            n + 1
+        )));
+    }
+    if options.t_end <= initial.time {
+        return Err(TransientError::BadOption(format!(
+            "t_end = {} s is not after the start {} s",
+            options.t_end, initial.time
+        )));
+    }
+    let widest = Components::for_problem(problem, &initial.orientation);
+    let components = match options.components {
+        // The in-plane set only where it is exact.
+        Some(Components::InPlane) if widest == Components::Full => {
+            return Err(TransientError::BadOption(
+                "components = InPlane, but a wall or the start has out-of-plane (xz, yz) \
+                 components"
+                    .to_owned(),
+            ))
+        }
+        Some(c) => c,
+        None => widest,
+    };
+    let sys = System::with_components(problem, options.regularisation, components);
+    let y0 = sys.layout().pack(&initial.velocity, &initial.orientation);
+    let t0 = initial.time;
+
+    let mut ode = OdeBuilder::<FaerSparseMat<f64>>::new()
+        .t0(t0)
+        .h0(1e-6)
+        .rtol(options.rtol)
+        .atol([options.atol])
+        .build_from_eqn(Equations::new(
+            &sys,
+            y0,
+            options.linear_solver == LinearSolverKind::Banded,
+        ))
+        .map_err(|e| TransientError::solver(t0, e))?;
+    ode.ode_options.max_number_timesteps = options.max_steps;
+    ode.ode_options.update_jacobian_after_steps = JACOBIAN_EVERY;
+    ode.ode_options.update_rhs_jacobian_after_steps = JACOBIAN_EVERY;
+    ode.ode_options.max_nonlinear_solver_failures = NEWTON_FAILURES_PER_STEP;
+    let driver = Driver {
+        problem,
+        options,
+        sys: &sys,
+        wall,
+    };
+    match options.linear_solver {
+        // Blocks of one node's unknowns: four in-plane (v, A_xx, A_yy, A_xy),
+        // seven with every component.
+        LinearSolverKind::Banded if sys.layout().node_unknowns() <= 4 => {
+            drive_banded::<4, 4>(&driver, &ode, observer, t0)
+        }
+        LinearSolverKind::Banded => drive_banded::<7, 8>(&driver, &ode, observer, t0),
+        LinearSolverKind::FaerSparseLu => driver.drive(
+            ode.bdf::<FaerSparseLU<f64>>()
+                .map_err(|e| TransientError::solver(t0, e))?,
+            &ode,
+            observer,
+        ),
+    }
+}
+
+/// The step loop with the block-tridiagonal LU of blocks of at most `P` unknowns.
+fn drive_banded<const P: usize, const R: usize>(
+    driver: &Driver<'_, '_, '_>,
+    ode: &diffsol::OdeSolverProblem<Equations<'_, '_>>,
+    observer: &mut dyn Observer,
+    t0: f64,
+) -> Result<(Snapshot, Ending, RunStats), TransientError> {
+    let lu = match ode.eqn.shared_jacobian() {
+        Some(shared) => BlockLu::<P, R>::with_shared_jacobian(shared),
+        None => BlockLu::<P, R>::default(),
+    };
+    let state = ode
+        .bdf_state::<BlockLu<P, R>>()
+        .map_err(|e| TransientError::solver(t0, e))?;
+    driver.drive(
+        diffsol::Bdf::<_, _>::new(ode, state, lu).map_err(|e| TransientError::solver(t0, e))?,
+        ode,
+        observer,
+    )
+}
+
+/// What the step loop needs besides the solver.
+struct Driver<'r, 's, 'p> {
+    problem: &'p Layer,
+    options: &'r TransientOptions,
+    sys: &'s System<'p>,
+    wall: Instant,
+}
+
+impl Driver<'_, '_, '_> {
+    fn snapshot_of(&self, time: f64, y: &[f64]) -> Snapshot {
+        let n = self.problem.grid().cells();
+        let mut velocity = vec![0.0; n + 1];
+        let mut orientation = vec![SymTensor::isotropic(); n + 1];
+        self.sys.layout().unpack(y, &mut velocity, &mut orientation);
+        let pressure = self
+            .sys
+            .node_pressure(y)
+            .unwrap_or_else(|_| vec![f64::NAN; n + 1]);
+        Snapshot {
+            time,
+            velocity,
+            pressure,
+            orientation,
+        }
+    }
+
+    /// The step loop: see [`run`].
+    fn drive<'a, Eqn, S>(
+        &self,
+        mut solver: S,
+        ode: &'a diffsol::OdeSolverProblem<Eqn>,
+        observer: &mut dyn Observer,
+    ) -> Result<(Snapshot, Ending, RunStats), TransientError>
+    where
+        Eqn: OdeEquations<V = diffsol::FaerVec<f64>, T = f64> + 'a,
+        S: OdeSolverMethod<'a, Eqn>,
+    {
+        let (problem, options, sys) = (self.problem, self.options, self.sys);
+        let n = problem.grid().cells();
+        let nstates = sys.len();
+        let t0 = solver.state().t;
+        solver
+            .set_stop_time(options.t_end)
+            .map_err(|e| TransientError::solver(t0, e))?;
+
+        let times = snapshot_schedule(options, t0);
+        let mut next_snapshot = 0;
+
+        let mut scratch = vec![0.0; nstates];
+        let mut y = vec![0.0; nstates];
+        let mut monitor_evaluations = 0;
+        // Step-state buffers, filled only for an observer that wants steps.
+        let wants_steps = observer.wants_steps();
+        let mut step_v = vec![0.0; n + 1];
+        let mut step_a = vec![SymTensor::isotropic(); n + 1];
+        // Time of the last snapshot delivered, so the final state is not repeated.
+        let mut delivered: Option<f64> = None;
+        let mut info = StepInfo {
+            time: t0,
+            step_size: 0.0,
+            residual: f64::NAN,
+            surface_velocity: f64::NAN,
+            steps: 0,
+        };
+
+        let (ending, t) = loop {
+            let reason = match solver.step() {
+                Ok(r) => r,
+                Err(e) => {
+                    let t = solver.state().t;
+                    y.copy_from_slice(slice_of(solver.state().y));
+                    // The integrator gave up: a physical reason is either a
+                    // failure of the pressure closure it ran into, or the
+                    // absence of a steady flowing state for the current
+                    // orientation (a static layer creeps in the regularised
+                    // band |v'| ~ ε, whose kink the Newton iteration may not
+                    // get through).
+                    let diagnosis = sys.failure().or_else(|| sys.steady_diagnosis(&y));
+                    match diagnosis {
+                        Some(d) => break (Ending::Diagnosis(d), t),
+                        None => return Err(TransientError::solver(t, e)),
+                    }
+                }
+            };
+            // Failures of rejected trial states do not matter once a step is accepted.
+            sys.clear_failure();
+            let state = solver.state();
+            let (t, h) = (state.t, state.h);
+            y.copy_from_slice(slice_of(state.y));
+            let steps = solver.get_statistics().number_of_steps;
+            // Cheap screen with the BDF's own derivative estimate; the exact
+            // F(y) (which also gives the inertia numbers for the runaway
+            // check) only near the steady end and every MONITOR_EVERY steps.
+            let estimate = sys.scaled_rate(&y, slice_of(state.dy));
+            let monitor =
+                if estimate < 10.0 * options.steady_tolerance || steps % MONITOR_EVERY == 0 {
+                    monitor_evaluations += 1;
+                    sys.rhs(&y, &mut scratch).unwrap_or(Monitor {
+                        residual: f64::INFINITY,
+                        surface_velocity: f64::NAN,
+                        max_inertia: f64::INFINITY,
+                    })
+                } else {
+                    Monitor {
+                        residual: estimate,
+                        surface_velocity: sys.layout().velocity_of(n, &y),
+                        max_inertia: 0.0,
+                    }
+                };
+            info = StepInfo {
+                time: t,
+                step_size: h,
+                residual: monitor.residual,
+                surface_velocity: monitor.surface_velocity,
+                steps,
+            };
+            let mut interrupted = false;
+            while next_snapshot < times.len() && times[next_snapshot] <= t {
+                let ts = times[next_snapshot];
+                next_snapshot += 1;
+                let snapshot = if ts == t {
+                    self.snapshot_of(ts, &y)
+                } else {
+                    let ys = solver
+                        .interpolate(ts)
+                        .map_err(|e| TransientError::solver(t, e))?;
+                    self.snapshot_of(ts, slice_of(&ys))
+                };
+                delivered = Some(ts);
+                if observer.snapshot(&snapshot, &info).is_break() {
+                    interrupted = true;
+                    break;
+                }
+            }
+            if interrupted {
+                break (Ending::Interrupted, t);
+            }
+            if wants_steps {
+                sys.layout().unpack(&y, &mut step_v, &mut step_a);
+                let state = StepState {
+                    time: t,
+                    velocity: &step_v,
+                    orientation: &step_a,
+                };
+                if observer.step(&state, &info).is_break() {
+                    break (Ending::Interrupted, t);
+                }
+            }
+            if monitor.residual < options.steady_tolerance {
+                break match sys.steady_diagnosis(&y) {
+                    None => (Ending::Steady, t),
+                    Some(d) => (Ending::Diagnosis(d), t),
+                };
+            }
+            if monitor.max_inertia > options.runaway_inertia {
+                if let Some(d) = sys.steady_diagnosis(&y) {
+                    break (Ending::Diagnosis(d), t);
+                }
+            }
+            if reason == OdeSolverStopReason::TstopReached {
+                // A static layer creeps at the regularisation's rates and
+                // relaxes on the time 1/ε, far past a usual t_end: a layer the
+                // steady diagnosis finds static is reported as that diagnosis,
+                // not as a result.
+                break match sys.steady_diagnosis(&y) {
+                    Some(d) if matches!(d.diagnosis, rheology::ShearDiagnosis::Static { .. }) => {
+                        (Ending::Diagnosis(d), t)
+                    }
+                    _ => (Ending::TEnd, t),
+                };
+            }
+        };
+        let stats = RunStats::of(&solver, ode, monitor_evaluations, nstates, self.wall);
+        let fin = self.snapshot_of(t, &y);
+        if delivered != Some(t) {
+            // The run is over: a Break here changes nothing.
+            let _ = observer.snapshot(&fin, &info);
+        }
+        Ok((fin, ending, stats))
+    }
+}
