@@ -4,7 +4,7 @@
 
 use crate::block::BlockLu;
 use crate::equations::{slice_of, Equations};
-use crate::feed::snapshot_schedule;
+use crate::feed::SnapshotFeed;
 use crate::options::check_options;
 use crate::system::{Components, Layout, Monitor, System};
 use crate::{
@@ -248,9 +248,7 @@ impl Driver<'_, '_, '_> {
             .set_stop_time(options.t_end)
             .map_err(|e| TransientError::solver(t0, e))?;
 
-        let times = snapshot_schedule(options, t0);
-        let mut next_snapshot = 0;
-
+        let mut feed = SnapshotFeed::new(options, t0);
         let mut scratch = vec![0.0; nstates];
         let mut y = vec![0.0; nstates];
         let mut monitor_evaluations = 0;
@@ -258,8 +256,6 @@ impl Driver<'_, '_, '_> {
         let wants_steps = observer.wants_steps();
         let mut step_v = vec![0.0; n + 1];
         let mut step_a = vec![SymTensor::isotropic(); n + 1];
-        // Time of the last snapshot delivered, so the final state is not repeated.
-        let mut delivered: Option<f64> = None;
         let mut info = StepInfo {
             time: t0,
             step_size: 0.0,
@@ -319,25 +315,10 @@ impl Driver<'_, '_, '_> {
                 surface_velocity: monitor.surface_velocity,
                 steps,
             };
-            let mut interrupted = false;
-            while next_snapshot < times.len() && times[next_snapshot] <= t {
-                let ts = times[next_snapshot];
-                next_snapshot += 1;
-                let snapshot = if ts == t {
-                    self.snapshot_of(ts, &y)
-                } else {
-                    let ys = solver
-                        .interpolate(ts)
-                        .map_err(|e| TransientError::solver(t, e))?;
-                    self.snapshot_of(ts, slice_of(&ys))
-                };
-                delivered = Some(ts);
-                if observer.snapshot(&snapshot, &info).is_break() {
-                    interrupted = true;
-                    break;
-                }
-            }
-            if interrupted {
+            let delivery = feed.deliver(&solver, &y, &info, observer, |time, y| {
+                self.snapshot_of(time, y)
+            })?;
+            if delivery.is_break() {
                 break (Ending::Interrupted, t);
             }
             if wants_steps {
@@ -377,10 +358,7 @@ impl Driver<'_, '_, '_> {
         };
         let stats = RunStats::of(&solver, ode, monitor_evaluations, nstates, self.wall);
         let fin = self.snapshot_of(t, &y);
-        if delivered != Some(t) {
-            // The run is over: a Break here changes nothing.
-            let _ = observer.snapshot(&fin, &info);
-        }
+        feed.finish(&fin, &info, observer);
         Ok((fin, ending, stats))
     }
 }

@@ -10,7 +10,7 @@
 //! matrix (module-private `OdeEquations`).
 
 use crate::equations::slice_of;
-use crate::feed::snapshot_schedule;
+use crate::feed::SnapshotFeed;
 use crate::options::check_options;
 use crate::{
     Ending, Observer, RunStats, Snapshot, StepInfo, StepState, TransientError, TransientOptions,
@@ -99,9 +99,7 @@ pub fn run_homogeneous(
         .set_stop_time(options.t_end)
         .map_err(|e| TransientError::solver(t0, e))?;
 
-    let times = snapshot_schedule(options, t0);
-    let mut next_snapshot = 0;
-    let mut delivered: Option<f64> = None;
+    let mut feed = SnapshotFeed::new(options, t0);
     let mut monitor_evaluations = 0;
     let wants_steps = observer.wants_steps();
     let relaxes = flow.relaxes();
@@ -112,7 +110,8 @@ pub fn run_homogeneous(
             .map_err(|e| TransientError::solver(solver.state().t, e))?;
         let state = solver.state();
         let (t, h) = (state.t, state.h);
-        let a = tensor_of(slice_of(state.y));
+        let y = slice_of(state.y);
+        let a = tensor_of(y);
         monitor_evaluations += 1;
         let info = StepInfo {
             time: t,
@@ -121,25 +120,10 @@ pub fn run_homogeneous(
             surface_velocity: f64::NAN,
             steps: solver.get_statistics().number_of_steps,
         };
-        let mut interrupted = false;
-        while next_snapshot < times.len() && times[next_snapshot] <= t {
-            let ts = times[next_snapshot];
-            next_snapshot += 1;
-            let at = if ts == t {
-                a
-            } else {
-                let ys = solver
-                    .interpolate(ts)
-                    .map_err(|e| TransientError::solver(t, e))?;
-                tensor_of(slice_of(&ys))
-            };
-            delivered = Some(ts);
-            if observer.snapshot(&snapshot_of(ts, at), &info).is_break() {
-                interrupted = true;
-                break;
-            }
-        }
-        if interrupted {
+        let delivery = feed.deliver(&solver, y, &info, observer, |time, y| {
+            snapshot_of(time, tensor_of(y))
+        })?;
+        if delivery.is_break() {
             break (Ending::Interrupted, info, a);
         }
         if wants_steps {
@@ -161,10 +145,7 @@ pub fn run_homogeneous(
     };
     let stats = RunStats::of(&solver, &ode, monitor_evaluations, NCOMP, wall);
     let fin = snapshot_of(info.time, a);
-    if delivered != Some(info.time) {
-        // The run is over: a Break here changes nothing.
-        let _ = observer.snapshot(&fin, &info);
-    }
+    feed.finish(&fin, &info, observer);
     Ok((fin, ending, stats))
 }
 
