@@ -5,7 +5,6 @@
 use crate::block::BlockLu;
 use crate::equations::{slice_of, Equations};
 use crate::feed::SnapshotFeed;
-use crate::options::check_options;
 use crate::system::{Components, Layout, Monitor, System};
 use crate::{
     Ending, LinearSolverKind, Observer, RunStats, Snapshot, StepInfo, StepState, TransientError,
@@ -111,7 +110,7 @@ pub fn run(
     observer: &mut dyn Observer,
 ) -> Result<(Snapshot, Ending, RunStats), TransientError> {
     let wall = Instant::now();
-    check_options(options)?;
+    options.validate()?;
     let n = problem.grid().cells();
     let initial = initial.unwrap_or_else(|| rest_state(problem));
     if initial.velocity.len() != n + 1 || initial.orientation.len() != n + 1 {
@@ -122,12 +121,7 @@ pub fn run(
             n + 1
         )));
     }
-    if options.t_end <= initial.time {
-        return Err(TransientError::BadOption(format!(
-            "t_end = {} s is not after the start {} s",
-            options.t_end, initial.time
-        )));
-    }
+    options.check_end_after(initial.time)?;
     let widest = Components::for_problem(problem, &initial.orientation);
     let components = match options.components {
         // The in-plane set only where it is exact.

@@ -11,7 +11,6 @@
 
 use crate::equations::slice_of;
 use crate::feed::SnapshotFeed;
-use crate::options::check_options;
 use crate::{
     Ending, Observer, RunStats, Snapshot, StepInfo, StepState, TransientError, TransientOptions,
     JACOBIAN_EVERY,
@@ -49,9 +48,8 @@ pub const ADMISSIBILITY_TOL: f64 = 1e-9;
 ///   [`Snapshot`] here has empty `velocity` and `pressure` and an
 ///   `orientation` of length 1; [`StepInfo::surface_velocity`] is NaN.
 ///   An observer that [`Observer::wants_steps`] gets every step too.
-/// - Options are checked as [`crate::run`] checks them (all of `rtol`,
-///   `atol`, `regularisation`, `t_end`, `steady_tolerance`, `runaway_inertia`
-///   finite and `> 0`; `t_end` after `t0`). `regularisation`,
+/// - Options are checked as [`crate::run`] checks them
+///   ([`TransientOptions::validate`], and `t_end` after `t0`). `regularisation`,
 ///   `runaway_inertia` and `linear_solver` are unused: there is no velocity
 ///   field to regularise or to run away, and the 6×6 system is factorised by
 ///   a dense LU. `max_steps` caps diffsol's steps.
@@ -71,17 +69,12 @@ pub fn run_homogeneous(
     observer: &mut dyn Observer,
 ) -> Result<(Snapshot, Ending, RunStats), TransientError> {
     let wall = Instant::now();
-    check_options(options)?;
+    options.validate()?;
     flow.check()
         .map_err(|m| TransientError::BadOption(format!("homogeneous flow: {m}")))?;
     let (t0, a0) = initial.unwrap_or((0.0, SymTensor::isotropic()));
     check_initial(t0, &a0)?;
-    if options.t_end <= t0 {
-        return Err(TransientError::BadOption(format!(
-            "t_end = {} s is not after the start {t0} s",
-            options.t_end
-        )));
-    }
+    options.check_end_after(t0)?;
 
     let mut ode = OdeBuilder::<FaerMat<f64>>::new()
         .t0(t0)

@@ -82,22 +82,55 @@ impl Default for TransientOptions {
     }
 }
 
-/// Check the options: the positive ones finite and `> 0`.
-pub(crate) fn check_options(options: &TransientOptions) -> Result<(), TransientError> {
-    let positive = [
-        ("rtol", options.rtol),
-        ("atol", options.atol),
-        ("regularisation", options.regularisation),
-        ("t_end", options.t_end),
-        ("steady_tolerance", options.steady_tolerance),
-        ("runaway_inertia", options.runaway_inertia),
-    ];
-    for (name, value) in positive {
-        if !(value.is_finite() && value > 0.0) {
+impl TransientOptions {
+    /// Check the options: `rtol`, `atol`, `regularisation`, `t_end`,
+    /// `steady_tolerance` and `runaway_inertia` finite and `> 0`. The error
+    /// ([`TransientError::BadOption`]) names the first field that is not.
+    pub fn validate(&self) -> Result<(), TransientError> {
+        let positive = [
+            ("rtol", self.rtol),
+            ("atol", self.atol),
+            ("regularisation", self.regularisation),
+            ("t_end", self.t_end),
+            ("steady_tolerance", self.steady_tolerance),
+            ("runaway_inertia", self.runaway_inertia),
+        ];
+        for (name, value) in positive {
+            if !(value.is_finite() && value > 0.0) {
+                return Err(TransientError::BadOption(format!(
+                    "{name} must be finite and > 0, got {value}"
+                )));
+            }
+        }
+        Ok(())
+    }
+
+    /// Check that `t_end` is after the start `t0` (s).
+    pub(crate) fn check_end_after(&self, t0: f64) -> Result<(), TransientError> {
+        if self.t_end <= t0 {
             return Err(TransientError::BadOption(format!(
-                "{name} must be finite and > 0, got {value}"
+                "t_end = {} s is not after the start {t0} s",
+                self.t_end
             )));
         }
+        Ok(())
     }
-    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn validate_names_the_field_out_of_range() {
+        assert_eq!(TransientOptions::default().validate(), Ok(()));
+        let bad = TransientOptions {
+            steady_tolerance: 0.0,
+            ..Default::default()
+        };
+        match bad.validate() {
+            Err(TransientError::BadOption(m)) => assert!(m.starts_with("steady_tolerance "), "{m}"),
+            r => panic!("{r:?}"),
+        }
+    }
 }
