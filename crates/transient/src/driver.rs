@@ -147,7 +147,7 @@ pub fn run(
         .build_from_eqn(Equations::new(
             &sys,
             y0,
-            options.linear_solver == LinearSolverKind::Banded,
+            options.linear_solver == LinearSolverKind::BlockTridiagonalLu,
         ))
         .map_err(|e| TransientError::solver(t0, e))?;
     ode.ode_options.max_number_timesteps = options.max_steps;
@@ -163,10 +163,10 @@ pub fn run(
     match options.linear_solver {
         // Blocks of one node's unknowns: four in-plane (v, A_xx, A_yy, A_xy),
         // seven with every component.
-        LinearSolverKind::Banded if sys.layout().node_unknowns() <= 4 => {
-            drive_banded::<4, 4>(&driver, &ode, observer, t0)
+        LinearSolverKind::BlockTridiagonalLu if sys.layout().node_unknowns() <= 4 => {
+            drive_block_lu::<4, 4>(&driver, &ode, observer, t0)
         }
-        LinearSolverKind::Banded => drive_banded::<7, 8>(&driver, &ode, observer, t0),
+        LinearSolverKind::BlockTridiagonalLu => drive_block_lu::<7, 8>(&driver, &ode, observer, t0),
         LinearSolverKind::FaerSparseLu => driver.drive(
             ode.bdf::<FaerSparseLU<f64>>()
                 .map_err(|e| TransientError::solver(t0, e))?,
@@ -177,7 +177,7 @@ pub fn run(
 }
 
 /// The step loop with the block-tridiagonal LU of blocks of at most `P` unknowns.
-fn drive_banded<const P: usize, const R: usize>(
+fn drive_block_lu<const P: usize, const R: usize>(
     driver: &Driver<'_, '_, '_>,
     ode: &diffsol::OdeSolverProblem<Equations<'_, '_>>,
     observer: &mut dyn Observer,

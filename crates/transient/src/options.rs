@@ -51,18 +51,18 @@ pub struct TransientOptions {
 /// Which linear solver factorises the BDF iteration matrix `I − hγJ`.
 ///
 /// Both solve exactly (to round-off) and give the same end state; the
-/// default [`LinearSolverKind::Banded`] is several times faster because the
-/// matrix is block tridiagonal (see [`crate::block`]), where faer's general sparse
-/// LU pays for a fill-reducing ordering, a dynamic pivot search and indirect
-/// addressing on a matrix that needs none of them.
+/// default is several times faster because the matrix is block tridiagonal
+/// (see [`crate::block`]), where faer's general sparse LU pays for a
+/// fill-reducing ordering, a dynamic pivot search and indirect addressing on
+/// a matrix that needs none of them.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub enum LinearSolverKind {
     /// faer's general sparse LU ([`diffsol::FaerSparseLU`]).
     FaerSparseLu,
-    /// The block-tridiagonal LU of [`crate::block::BlockTridiagonalLu`] (blocks of
-    /// one node's unknowns, partial pivoting within a block).
+    /// The block-tridiagonal LU of [`crate::block::BlockLu`] (blocks of one
+    /// node's unknowns, partial pivoting within a block).
     #[default]
-    Banded,
+    BlockTridiagonalLu,
 }
 
 impl Default for TransientOptions {

@@ -585,18 +585,18 @@ fn block_tridiagonal_lu_agrees_with_faer_sparse_lu() {
 fn linear_solvers_give_the_same_end_state() {
     let p = paper(0.01, 0.05, 100);
     let mut o = options(1e-6, 1e-6);
-    o.linear_solver = transient::LinearSolverKind::Banded;
-    let (banded, _) = run_to_steady(&p, &o);
+    o.linear_solver = transient::LinearSolverKind::BlockTridiagonalLu;
+    let (block_lu, _) = run_to_steady(&p, &o);
     o.linear_solver = transient::LinearSolverKind::FaerSparseLu;
     let (faer, _) = run_to_steady(&p, &o);
-    let da = banded
+    let da = block_lu
         .orientation
         .iter()
         .zip(&faer.orientation)
         .map(|(a, b)| (a.0 - b.0).amax())
         .fold(0.0, f64::max);
     let vmax = faer.velocity.iter().cloned().fold(0.0, f64::max);
-    let dv = banded
+    let dv = block_lu
         .velocity
         .iter()
         .zip(&faer.velocity)
@@ -605,7 +605,7 @@ fn linear_solvers_give_the_same_end_state() {
         / vmax;
     println!(
         "|dA| = {da:.3e}, |dv|/vmax = {dv:.3e}, t = {} vs {}",
-        banded.time, faer.time
+        block_lu.time, faer.time
     );
     assert!(da < 1e-7, "{da:.3e}");
     assert!(dv < 1e-7, "{dv:.3e}");
