@@ -28,7 +28,7 @@ mod block;
 use block::BlockTridiagonal;
 use model::{Layer, LocatedDiagnosis, VelocityField};
 use orientation::{
-    homogeneous_equilibrium, unit_simple_shear, Jac6, NodeJacobian, Sym6, SymTensor, NCOMP,
+    homogeneous_equilibrium, unit_simple_shear, Jac6, NodeJacobian, Sym6, SymTensor,
 };
 use rheology::{FrictionLaw, ShearDiagnosis};
 use std::f64::consts::{FRAC_1_SQRT_2, SQRT_2};
@@ -160,12 +160,22 @@ pub fn solve(problem: &Layer, options: &NewtonOptions) -> Result<SteadySolution,
     } else {
         Vec::new()
     };
-    solve_from(problem, a, options)
+    solve_with(problem, a, options)
 }
 
 /// Solve the steady problem from a given initial orientation field (ignored
-/// when the scene has no orientation).
+/// when the scene has no orientation; feature `testing`).
+#[cfg(feature = "testing")]
 pub fn solve_from(
+    problem: &Layer,
+    a: Vec<SymTensor>,
+    options: &NewtonOptions,
+) -> Result<SteadySolution, SteadyError> {
+    solve_with(problem, a, options)
+}
+
+/// Solve the steady problem from the initial orientation field `a`.
+fn solve_with(
     problem: &Layer,
     a: Vec<SymTensor>,
     options: &NewtonOptions,
@@ -554,6 +564,3 @@ impl Assembly {
         self.matrix.solve(rhs)
     }
 }
-
-/// Number of unknowns per node of the steady system.
-pub const UNKNOWNS_PER_NODE: usize = NCOMP;

@@ -3,7 +3,7 @@
 //! The unknowns of node `i` couple only to those of nodes `i−1..=i+1`, so
 //! with the state interleaved per node (see [`crate::system::Layout`]) the
 //! iteration matrix `I − hγJ` is block tridiagonal with blocks of at most
-//! [`crate::system::FIELDS_PER_NODE`] rows. Block LU (the block Thomas
+//! seven rows (`v` and six components of `A`). Block LU (the block Thomas
 //! algorithm, partial pivoting inside each diagonal block) costs a few small
 //! dense block products per node and creates no fill outside the blocks,
 //! where a general sparse LU spends most of its time on ordering, pivot
@@ -26,10 +26,6 @@ use std::cell::RefCell;
 use std::rc::Rc;
 
 type Mat = FaerSparseMat<f64>;
-
-/// The largest block of the default solver, [`BlockTridiagonalLu`]: one
-/// node's unknowns of the full model, [`crate::system::FIELDS_PER_NODE`].
-pub const MAX_BLOCK: usize = 7;
 
 /// A padded block, column-major: `m[c][r]` is row `r`, column `c`. Blocks
 /// are stored as `P` columns (zero columns beyond the block's own size,
@@ -362,9 +358,6 @@ impl<const P: usize, const R: usize> Default for BlockLu<P, R> {
 }
 
 impl<const P: usize, const R: usize> BlockLu<P, R> {
-    /// The largest block this solver takes.
-    pub const MAX_BLOCK: usize = P;
-
     /// A solver that takes `J` from `shared` and only `c` from diffsol's
     /// matrix (see [`SharedJacobian`]).
     pub(crate) fn with_shared_jacobian(shared: Rc<SharedJacobian>) -> Self {
@@ -374,7 +367,9 @@ impl<const P: usize, const R: usize> BlockLu<P, R> {
         }
     }
 
-    /// The inferred block partition: block `k` is `starts[k]..starts[k + 1]`.
+    /// The inferred block partition: block `k` is `starts[k]..starts[k + 1]`
+    /// (feature `testing`).
+    #[cfg(feature = "testing")]
     pub fn block_starts(&self) -> &[usize] {
         &self.starts
     }

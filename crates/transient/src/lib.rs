@@ -40,6 +40,13 @@
 //! space, Eq. (2.2) `dA/dt = P(A, L)` for a constant velocity gradient
 //! ([`orientation::HomogeneousFlow`]), with the same options, observer,
 //! snapshots, endings and counters.
+//!
+//! # Tests
+//!
+//! The feature `testing` adds hooks for tests (`detected_pattern`,
+//! `detected_pattern_with`, `BlockLu::block_starts`, `System::face_stress`);
+//! the crate's own integration tests turn it on through a dev-dependency on
+//! the crate itself.
 
 // A block-tridiagonal LU for diffsol's BDF, the default linear solver.
 pub mod block;
@@ -59,7 +66,8 @@ mod options;
 mod outcome;
 // The semi-discrete system `dy/dt = F(y)`: layout, right-hand side, Jacobian.
 pub mod system;
-// Hooks for tests: what diffsol itself would make of the system.
+// Hooks for tests (feature `testing`).
+#[cfg(feature = "testing")]
 mod testing;
 
 pub use driver::{rest_state, run, JACOBIAN_EVERY, MONITOR_EVERY, NEWTON_FAILURES_PER_STEP};
@@ -67,4 +75,5 @@ pub use feed::default_snapshot_times;
 pub use observer::{Observer, Snapshot, StepInfo, StepState};
 pub use options::{LinearSolverKind, TransientOptions, DEFAULT_REGULARISATION};
 pub use outcome::{Ending, RunStats, TransientError};
+#[cfg(feature = "testing")]
 pub use testing::{detected_pattern, detected_pattern_with};

@@ -62,11 +62,8 @@ pub use layout::{Components, Layout};
 use faces::{regularised_rate, Face};
 use jacobian::JacCache;
 use model::{Layer, LocatedDiagnosis};
-use orientation::{NodeJacobian, Sym6, SymTensor, NCOMP};
+use orientation::{NodeJacobian, Sym6, SymTensor};
 use std::cell::RefCell;
-
-/// Unknowns per node when both velocity and orientation are free.
-pub const FIELDS_PER_NODE: usize = 1 + NCOMP;
 
 /// Scratch storage of one evaluation.
 #[derive(Clone, Debug)]
@@ -403,7 +400,7 @@ impl<'p> System<'p> {
         }
         let tau = match self.problem.top_shear_stress() {
             Some(t) => t,
-            None => match self.face_stress(y) {
+            None => match self.face_stresses(y) {
                 Ok(s) => s.iter().sum::<f64>() / s.len() as f64,
                 Err(d) => return Some(d),
             },
@@ -415,8 +412,14 @@ impl<'p> System<'p> {
         self.problem.steady_face_shear(&a, tau).err()
     }
 
-    /// Face shear stresses (Pa) at `y`.
+    /// Face shear stresses (Pa) at `y` (feature `testing`).
+    #[cfg(feature = "testing")]
     pub fn face_stress(&self, y: &[f64]) -> Result<Vec<f64>, LocatedDiagnosis> {
+        self.face_stresses(y)
+    }
+
+    /// Face shear stresses (Pa) at `y`.
+    fn face_stresses(&self, y: &[f64]) -> Result<Vec<f64>, LocatedDiagnosis> {
         let mut w = self.work.borrow_mut();
         let w = &mut *w;
         self.evaluate_faces(y, w, false)?;

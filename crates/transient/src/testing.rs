@@ -1,4 +1,4 @@
-//! Hooks for tests: what diffsol itself would make of
+//! Hooks for tests (feature `testing`): what diffsol itself would make of
 //! the system, to check the driver's declared structure against.
 
 use crate::rest_state;
