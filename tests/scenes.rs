@@ -28,8 +28,8 @@
 //!   few hundred ulps ([`ROUND_OFF`]), with the count of operations they
 //!   accumulate where that matters (the velocity is a sum over `N` cells).
 
-use model::{CouetteDrive, Geometry, Layer, Physics, PhysicsError, VelocityField};
-use orientation::{SymTensor, WallCondition};
+use model::{CouetteDrive, Geometry, Layer, Material, Physics, PhysicsError, VelocityField};
+use orientation::{OrientationBalance, SymTensor, WallCondition};
 use rheology::{Friction, FrictionLaw};
 use rodflow_acceptance::{newton_options, paper_scenario};
 use std::f64::consts::{FRAC_1_SQRT_2, SQRT_2};
@@ -78,17 +78,21 @@ fn couette(cells: usize, drive: CouetteDrive) -> Layer {
 /// [`couette`] with the same condition `walls` at both walls.
 fn couette_with_walls(cells: usize, drive: CouetteDrive, walls: WallCondition) -> Layer {
     let inc = incline(cells);
-    Layer::couette(
-        inc.grid().clone(),
-        P,
-        drive,
-        inc.bulk_density,
-        0.0,
-        inc.orientation.shape,
-        inc.rheology,
-        inc.orientation.alpha,
-        walls,
-        walls,
+    Layer::new(
+        Geometry::Couette {
+            normal_stress: P,
+            drive,
+        },
+        Material {
+            bulk_density: inc.bulk_density,
+            slip: 0.0,
+            rheology: inc.rheology,
+            orientation: OrientationBalance {
+                bed: walls,
+                top: walls,
+                ..inc.orientation
+            },
+        },
     )
 }
 

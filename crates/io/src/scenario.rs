@@ -12,9 +12,9 @@
 
 mod validate;
 
-use model::{CouetteDrive, Layer, Physics, VelocityField};
+use model::{CouetteDrive, Layer, Material, Physics, VelocityField};
 use nalgebra::Matrix3;
-use orientation::{shape_factor, GrainShape, Grid, SymTensor, WallCondition};
+use orientation::{shape_factor, GrainShape, Grid, OrientationBalance, SymTensor, WallCondition};
 use rheology::{Anisotropy, Friction, JopLaw, PowerLaw, ShearRheology};
 use serde::de::{self, Deserializer, MapAccess, Visitor};
 use serde::{Deserialize, Serialize};
@@ -884,7 +884,19 @@ impl Scenario {
         let d = self.derived()?;
         let grid = Grid::clustered(d.height_m, self.numerics.cells, self.numerics.clustering)
             .map_err(|e| invalid("numerics", format!("{:?}", self.numerics), e.to_string()))?;
-        let layer = match d.kind {
+        let material = Material {
+            bulk_density: d.bulk_density_kg_m3,
+            slip: d.slip_m_per_pa_s,
+            rheology: d.rheology,
+            orientation: OrientationBalance {
+                grid,
+                shape: d.shape,
+                alpha: d.alpha_m2,
+                bed: d.bed,
+                top: d.top,
+            },
+        };
+        let geometry = match d.kind {
             GeometryKind::Couette => {
                 let g = &self.geometry;
                 let p = positive(
@@ -911,35 +923,17 @@ impl Scenario {
                         CouetteDrive::ShearStress(positive("geometry.top_wall_shear_stress_pa", t)?)
                     }
                 };
-                Layer::couette(
-                    grid,
-                    p,
+                model::Geometry::Couette {
+                    normal_stress: p,
                     drive,
-                    d.bulk_density_kg_m3,
-                    d.slip_m_per_pa_s,
-                    d.shape,
-                    d.rheology,
-                    d.alpha_m2,
-                    d.bed,
-                    d.top,
-                )
+                }
             }
-            _ => {
-                let mut l = Layer::incline(
-                    grid,
-                    d.slope_rad.expect("an incline has a slope"),
-                    d.gravity_m_s2,
-                    d.bulk_density_kg_m3,
-                    d.slip_m_per_pa_s,
-                    d.shape,
-                    d.rheology,
-                    d.alpha_m2,
-                    d.bed,
-                );
-                l.orientation.top = d.top;
-                l
-            }
+            _ => model::Geometry::Incline {
+                slope: d.slope_rad.expect("an incline has a slope"),
+                gravity: d.gravity_m_s2,
+            },
         };
+        let layer = Layer::new(geometry, material);
         let velocity = self.prescribed_velocity(&layer)?;
         layer
             .with_physics(Physics {

@@ -22,7 +22,7 @@
 //! A Couette cell driven at a wall speed `U` has `τ` as one more unknown,
 //! fixed by `v(h) = U`.
 
-use orientation::{GrainShape, Grid, OrientationBalance, SymTensor, WallCondition};
+use orientation::{Grid, OrientationBalance, SymTensor};
 use rheology::{Anisotropy, ShearDiagnosis, ShearRheology, SteadyShear};
 
 /// Gravitational acceleration used when a scenario does not set one (m/s²).
@@ -132,67 +132,39 @@ impl std::fmt::Display for PhysicsError {
 
 impl std::error::Error for PhysicsError {}
 
-impl Layer {
-    /// An incline, fully coupled. The free surface has zero orientational
-    /// flux, Eq. (4.6).
-    #[allow(clippy::too_many_arguments)]
-    pub fn incline(
-        grid: Grid,
-        slope: f64,
-        gravity: f64,
-        bulk_density: f64,
-        slip: f64,
-        shape: GrainShape,
-        rheology: ShearRheology,
-        alpha: f64,
-        bed: WallCondition,
-    ) -> Self {
-        Self {
-            geometry: Geometry::Incline { slope, gravity },
-            bulk_density,
-            slip,
-            rheology,
-            orientation: OrientationBalance {
-                grid,
-                shape,
-                alpha,
-                bed,
-                top: WallCondition::ZeroFlux,
-            },
-            physics: Physics::default(),
-        }
-    }
+/// What a layer is made of and how it is resolved: everything but the loads
+/// ([`Geometry`]), the same for an incline and a Couette cell.
+#[derive(Clone, Debug)]
+pub struct Material {
+    /// Bulk density `ρ` (kg/m³).
+    pub bulk_density: f64,
+    /// Tangential slip coefficient `ν_t` (m/(Pa·s)) at the bed, Eq. (4.5); 0
+    /// for no slip.
+    pub slip: f64,
+    /// Rheology in simple shear.
+    pub rheology: ShearRheology,
+    /// The orientation balance: the grid (its height is the layer's), the
+    /// grain shape, the diffusion `α` (m²) and the wall conditions; on an
+    /// incline the free surface has zero orientational flux, Eq. (4.6).
+    pub orientation: OrientationBalance,
+}
 
-    /// A plane Couette cell of gap `grid.height()`, fully coupled, with the
-    /// orientation conditions `bed` and `top` at its two walls.
-    #[allow(clippy::too_many_arguments)]
-    pub fn couette(
-        grid: Grid,
-        normal_stress: f64,
-        drive: CouetteDrive,
-        bulk_density: f64,
-        slip: f64,
-        shape: GrainShape,
-        rheology: ShearRheology,
-        alpha: f64,
-        bed: WallCondition,
-        top: WallCondition,
-    ) -> Self {
-        Self {
-            geometry: Geometry::Couette {
-                normal_stress,
-                drive,
-            },
+impl Layer {
+    /// The layer of `material` under the loads of `geometry`, fully coupled
+    /// ([`Physics::default`]).
+    pub fn new(geometry: Geometry, material: Material) -> Self {
+        let Material {
             bulk_density,
             slip,
             rheology,
-            orientation: OrientationBalance {
-                grid,
-                shape,
-                alpha,
-                bed,
-                top,
-            },
+            orientation,
+        } = material;
+        Self {
+            geometry,
+            bulk_density,
+            slip,
+            rheology,
+            orientation,
             physics: Physics::default(),
         }
     }

@@ -13,10 +13,11 @@
 //!
 //! Run with `cargo test --release -p transient --test homogeneous`.
 
-use model::Layer;
+use model::{Geometry, Layer, Material};
 use nalgebra::{Matrix3, SymmetricEigen, Vector3};
 use orientation::{
-    homogeneous_equilibrium, GrainShape, Grid, HomogeneousFlow, NamedFlow, SymTensor, WallCondition,
+    homogeneous_equilibrium, GrainShape, Grid, HomogeneousFlow, NamedFlow, OrientationBalance,
+    SymTensor, WallCondition,
 };
 use rheology::{Anisotropy, Friction, PowerLaw, ShearRheology};
 use std::f64::consts::PI;
@@ -144,16 +145,23 @@ fn incline_without_diffusion(shape: GrainShape) -> Layer {
         diameter: d,
         solid_density: 2500.0,
     };
-    Layer::incline(
-        Grid::clustered(h, 40, 0.9).expect("valid grid"),
-        30f64.to_radians(),
-        9.81,
-        0.1,
-        0.0,
-        shape,
-        rheology,
-        0.0,
-        WallCondition::jump_condition(0.05 * h, SymTensor::flat_bed()),
+    Layer::new(
+        Geometry::Incline {
+            slope: 30f64.to_radians(),
+            gravity: 9.81,
+        },
+        Material {
+            bulk_density: 0.1,
+            slip: 0.0,
+            rheology,
+            orientation: OrientationBalance {
+                grid: Grid::clustered(h, 40, 0.9).expect("valid grid"),
+                shape,
+                alpha: 0.0,
+                bed: WallCondition::jump_condition(0.05 * h, SymTensor::flat_bed()),
+                top: WallCondition::ZeroFlux,
+            },
+        },
     )
 }
 

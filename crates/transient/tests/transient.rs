@@ -4,8 +4,8 @@
 //!
 //! Run with `cargo test --release -p transient`.
 
-use model::Layer;
-use orientation::{GrainShape, Grid, SymTensor, WallCondition};
+use model::{Geometry, Layer, Material};
+use orientation::{GrainShape, Grid, OrientationBalance, SymTensor, WallCondition};
 use rheology::{Anisotropy, Friction, PowerLaw, ShearRheology};
 use std::ops::ControlFlow;
 use transient::system::System;
@@ -26,19 +26,26 @@ fn incline(abar: f64, nubar: f64, cells: usize, rho: f64, eta: f64, slip: f64) -
         diameter: D,
         solid_density: 2500.0,
     };
-    Layer::incline(
-        Grid::clustered(h, cells, 0.9).expect("valid grid"),
-        30f64.to_radians(),
-        9.81,
-        rho,
-        slip,
-        GrainShape {
-            lambda: 0.8,
-            psi: 0.25,
+    Layer::new(
+        Geometry::Incline {
+            slope: 30f64.to_radians(),
+            gravity: 9.81,
         },
-        rheology,
-        abar * h * h,
-        WallCondition::jump_condition(nubar * h, SymTensor::flat_bed()),
+        Material {
+            bulk_density: rho,
+            slip,
+            rheology,
+            orientation: OrientationBalance {
+                grid: Grid::clustered(h, cells, 0.9).expect("valid grid"),
+                shape: GrainShape {
+                    lambda: 0.8,
+                    psi: 0.25,
+                },
+                alpha: abar * h * h,
+                bed: WallCondition::jump_condition(nubar * h, SymTensor::flat_bed()),
+                top: WallCondition::ZeroFlux,
+            },
+        },
     )
 }
 
