@@ -22,6 +22,8 @@
 //! A Couette cell driven at a wall speed `U` has `τ` as one more unknown,
 //! fixed by `v(h) = U`.
 
+#![warn(missing_docs)]
+
 use orientation::{Grid, OrientationBalance, SymTensor};
 use rheology::{Anisotropy, ShearDiagnosis, ShearRheology, SteadyShear};
 

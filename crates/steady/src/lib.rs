@@ -23,6 +23,8 @@
 //! `v(h) = U` (the top speed grows monotonically with `τ`), each iterate a
 //! warm-started solve at a given `τ`.
 
+#![warn(missing_docs)]
+
 mod block;
 
 use block::BlockTridiagonal;

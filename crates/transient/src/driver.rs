@@ -22,24 +22,14 @@ use std::time::Instant;
 pub const MONITOR_EVERY: usize = 10;
 
 /// The Jacobian `∂F/∂y` is re-evaluated (and `I − hγJ` refactorised) at
-/// least every this many steps. diffsol's defaults (50 steps for `J`, 20 for
-/// the factorisation) suit Jacobians that are expensive to form; this one is
-/// assembled analytically for about the cost of a right-hand side, and a
-/// fresher `J` through the yield transient and the slow orientation drift
-/// saves more Newton iterations (and failed ones) than it costs: for the
-/// paper case 577 instead of 925 iterations, 381 instead of 446 steps.
+/// least every this many steps: it costs about one right-hand side, and a
+/// fresher `J` saves Newton iterations (paper case: 577 instead of 925 at
+/// diffsol's defaults of 50 and 20 steps).
 pub const JACOBIAN_EVERY: usize = 10;
 
-/// Newton convergence failures allowed within one BDF step (diffsol's
-/// default is 10) before the integrator gives up; after each failure the
-/// step is retried smaller with a fresh Jacobian. The start from rest sends
-/// a yield front through the layer: every face in turn crosses the
-/// regularisation's kink at `|v'| ~ ε`, where the stress changes by twice the
-/// yield stress over `Δv' ~ ε`, and on fine grids a step may need more than
-/// ten retries there (measured: `scenarios/bagnold.json` and the dense
-/// `ᾱ = 0.001, ν̄ = 0` case at 1600 cells stopped with "too many nonlinear
-/// solver failures" under diffsol's default and reach the steady state with
-/// 30 or more).
+/// Newton convergence failures allowed within one BDF step before the
+/// integrator gives up (diffsol's default is 10): on fine grids the yield
+/// front of the start from rest needs more retries (docs/hard-cases.md).
 pub const NEWTON_FAILURES_PER_STEP: usize = 100;
 
 /// The rest state of MODEL.md Sec. 6: `v = 0`, `A = I/3` (fixed nodes at

@@ -48,6 +48,8 @@
 //! the crate's own integration tests turn it on through a dev-dependency on
 //! the crate itself.
 
+#![warn(missing_docs)]
+
 // A block-tridiagonal LU for diffsol's BDF, the default linear solver.
 pub mod block;
 // The layer's driver: `run`, the step loop, the steady and runaway checks.

@@ -4,44 +4,41 @@
 use crate::system::Components;
 use crate::TransientError;
 
-/// The default regularisation `ε` (1/s) of `|D|_ε = sqrt(D:D + ε²)`.
-///
-/// The end state differs from the unregularised steady state by `O(ε²/D'²)`,
-/// below the integration tolerance for the paper's flows at both 1e-6 and
-/// 1e-5 (measured: `|Δv|/v_max` 5.5e-8 and 7.0e-8, `|ΔA|` 7.5e-8 and 9.4e-8
-/// at 200 cells, rtol 1e-6). But the start from rest sends a yield front
-/// through the layer, every face crossing the kink at `|v'| ~ ε` in turn, and
-/// the sharper the kink the more the Newton iteration fails there on fine
-/// grids: the paper case at 1600 cells takes 962 steps at ε = 1e-6 and 412
-/// at 1e-5; at 4000 cells 417 steps at 1e-5, while at 1e-6 the start stalls
-/// (over 57,000 steps by t = 5e-9 s); nine of ten paper and dense cases at
-/// 1600 cells are cheaper at 1e-5.
+/// The default regularisation `ε` (1/s) of `|D|_ε = sqrt(D:D + ε²)`: the end
+/// state moves by `O(ε²/D'²)`, below the run tolerance, while a sharper kink
+/// stalls the start from rest on fine grids (docs/hard-cases.md).
 pub const DEFAULT_REGULARISATION: f64 = 1e-5;
 
 /// Settings of a transient run.
 #[derive(Clone, Debug, PartialEq)]
 pub struct TransientOptions {
-    /// Relative tolerance of the BDF error control.
+    /// Relative tolerance of the BDF error control (default 1e-6).
     pub rtol: f64,
     /// Absolute tolerance of the BDF error control, in the units of each
-    /// unknown: m/s for velocities, 1 for orientation components.
+    /// unknown: m/s for velocities, 1 for orientation components (default
+    /// 1e-9).
     pub atol: f64,
-    /// Regularisation `ε` of `|D|_ε = sqrt(D:D + ε²)` (1/s, `> 0`), MODEL.md Sec. 6.
+    /// Regularisation `ε` of `|D|_ε = sqrt(D:D + ε²)` (1/s, `> 0`; default
+    /// [`DEFAULT_REGULARISATION`]), MODEL.md Sec. 6.
     pub regularisation: f64,
-    /// Time at which to stop if no steady state was found before (s).
+    /// Time at which to stop if no steady state was found before (s; default
+    /// 1e5).
     pub t_end: f64,
     /// Threshold of the scaled time derivative below which the state counts
-    /// as steady (see the crate documentation).
+    /// as steady (see [`crate::run`]; default 1e-6).
     pub steady_tolerance: f64,
-    /// Times (s) at which the observer receives a snapshot; empty for the default
-    /// [`crate::default_snapshot_times`]. Times at or before the start are skipped.
+    /// Times (s) at which the observer receives a snapshot; empty (default)
+    /// for [`crate::default_snapshot_times`]. Times at or before the start
+    /// are skipped.
     pub snapshot_times: Vec<f64>,
-    /// Largest face inertia number before the runaway check (see [`crate::run`]).
+    /// Largest face inertia number before the runaway check (see
+    /// [`crate::run`]; default 1, beyond the dense regime of μ(I)).
     pub runaway_inertia: f64,
-    /// Cap on the number of BDF steps (diffsol's default of 5000 is far too
-    /// small for a run to steady state).
+    /// Cap on the number of BDF steps (default 1_000_000; diffsol's 5000 is far
+    /// too small for a run to steady state).
     pub max_steps: usize,
-    /// The linear solver of the Newton iteration.
+    /// The linear solver of the Newton iteration (default
+    /// [`LinearSolverKind::BlockTridiagonalLu`]).
     pub linear_solver: LinearSolverKind,
     /// Which orientation components are unknowns; `None` (default): the
     /// in-plane set wherever it is exact (see [`Components`]).
