@@ -9,7 +9,8 @@ use crate::TransientError;
 /// stalls the start from rest on fine grids (docs/hard-cases.md).
 pub const DEFAULT_REGULARISATION: f64 = 1e-5;
 
-/// Settings of a transient run.
+/// Settings of a transient run. The defaults are those of a scenario file
+/// (docs/scenarios.md).
 #[derive(Clone, Debug, PartialEq)]
 pub struct TransientOptions {
     /// Relative tolerance of the BDF error control (default 1e-6).
@@ -22,7 +23,7 @@ pub struct TransientOptions {
     /// [`DEFAULT_REGULARISATION`]), MODEL.md Sec. 6.
     pub regularisation: f64,
     /// Time at which to stop if no steady state was found before (s; default
-    /// 1e5).
+    /// 2000).
     pub t_end: f64,
     /// Threshold of the scaled time derivative below which the state counts
     /// as steady (see [`crate::run`]; default 1e-6).
@@ -68,7 +69,7 @@ impl Default for TransientOptions {
             rtol: 1e-6,
             atol: 1e-9,
             regularisation: DEFAULT_REGULARISATION,
-            t_end: 1e5,
+            t_end: 2000.0,
             steady_tolerance: 1e-6,
             snapshot_times: Vec::new(),
             runaway_inertia: 1.0,

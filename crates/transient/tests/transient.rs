@@ -109,8 +109,12 @@ fn distance(p: &Layer, fin: &Snapshot) -> (f64, f64, f64) {
 /// against the steady inversion at the node), an `O(Δ)` difference at the
 /// end nodes, hence the looser bound.
 fn check_against_steady(p: &Layer, rtol: f64, v_tol: f64, a_tol: f64, p_tol: f64) {
-    let o = options(rtol, 1e-6);
-    let (fin, _) = run_to_steady(p, &o);
+    check_against_steady_with(p, &options(rtol, 1e-6), v_tol, a_tol, p_tol);
+}
+
+/// [`check_against_steady`] with the options `o`.
+fn check_against_steady_with(p: &Layer, o: &TransientOptions, v_tol: f64, a_tol: f64, p_tol: f64) {
+    let (fin, _) = run_to_steady(p, o);
     let (dv, da, dp) = distance(p, &fin);
     println!("|dv|/vmax = {dv:.3e}, |dA| = {da:.3e}, |dp|/pmax = {dp:.3e}");
     assert!(dv < v_tol, "velocity differs by {dv:.3e} (relative)");
@@ -141,9 +145,14 @@ fn dense_case_reaches_the_steady_solution() {
 
 #[test]
 fn isotropic_bagnold_case_reaches_the_steady_solution() {
-    check_against_steady(
+    // Steady only at t ≈ 2.1e3 s: past the default t_end of 2000 s.
+    let o = TransientOptions {
+        t_end: 1e5,
+        ..options(1e-6, 1e-6)
+    };
+    check_against_steady_with(
         &incline(0.01, 0.05, 100, 0.1, 0.0, 0.0),
-        1e-6,
+        &o,
         1e-5,
         1e-5,
         5e-4,
