@@ -1,8 +1,8 @@
 //! Scenario → problem: the layer (an incline or a Couette cell on its grid)
 //! or the homogeneous scene a scenario describes, in SI units.
 
-use model::{Layer, Physics, VelocityField};
-use orientation::Grid;
+use model::{Geometry, Layer, Material, Physics, VelocityField};
+use orientation::{Grid, OrientationBalance};
 use rodflow_scenario::scenario::{
     Derived, GeometryKind, HomogeneousScene, Scenario, ScenarioError, VelocitySource,
 };
@@ -98,35 +98,29 @@ pub fn layer(scenario: &Scenario) -> Result<Layer, ScenarioError> {
 
 /// The layer of the derived numbers on `grid`.
 fn on_grid(d: &Derived, grid: Grid) -> Layer {
-    match d.couette {
-        Some((normal_stress, drive)) => Layer::couette(
+    let material = Material {
+        bulk_density: d.bulk_density_kg_m3,
+        slip: d.slip_m_per_pa_s,
+        rheology: d.rheology,
+        orientation: OrientationBalance {
             grid,
+            shape: d.shape,
+            alpha: d.alpha_m2,
+            bed: d.bed,
+            top: d.top,
+        },
+    };
+    let geometry = match d.couette {
+        Some((normal_stress, drive)) => Geometry::Couette {
             normal_stress,
             drive,
-            d.bulk_density_kg_m3,
-            d.slip_m_per_pa_s,
-            d.shape,
-            d.rheology,
-            d.alpha_m2,
-            d.bed,
-            d.top,
-        ),
-        None => {
-            let mut l = Layer::incline(
-                grid,
-                d.slope_rad.expect("an incline has a slope"),
-                d.gravity_m_s2,
-                d.bulk_density_kg_m3,
-                d.slip_m_per_pa_s,
-                d.shape,
-                d.rheology,
-                d.alpha_m2,
-                d.bed,
-            );
-            l.orientation.top = d.top;
-            l
-        }
-    }
+        },
+        None => Geometry::Incline {
+            slope: d.slope_rad.expect("an incline has a slope"),
+            gravity: d.gravity_m_s2,
+        },
+    };
+    Layer::new(geometry, material)
 }
 
 /// The node velocities of `physics.velocity` on the layer's grid (the

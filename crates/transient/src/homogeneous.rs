@@ -9,9 +9,11 @@
 //! [`orientation::HomogeneousFlow::jacobian`] written directly into the
 //! matrix (module-private `OdeEquations`).
 
+use crate::equations::slice_of;
+use crate::feed::SnapshotFeed;
 use crate::{
-    check_options, slice_of, snapshot_schedule, solver_error, stats_of, Ending, Observer, RunStats,
-    Snapshot, StepInfo, StepState, TransientError, TransientOptions, JACOBIAN_EVERY,
+    Ending, Observer, RunStats, Snapshot, StepInfo, StepState, TransientError, TransientOptions,
+    JACOBIAN_EVERY,
 };
 use diffsol::{
     op::OpStatistics, ConstantOp, FaerContext, FaerLU, FaerMat, FaerVec, Matrix, NonLinearOp,
@@ -46,9 +48,8 @@ pub const ADMISSIBILITY_TOL: f64 = 1e-9;
 ///   [`Snapshot`] here has empty `velocity` and `pressure` and an
 ///   `orientation` of length 1; [`StepInfo::surface_velocity`] is NaN.
 ///   An observer that [`Observer::wants_steps`] gets every step too.
-/// - Options are checked as [`crate::run`] checks them (all of `rtol`,
-///   `atol`, `regularisation`, `t_end`, `steady_tolerance`, `runaway_inertia`
-///   finite and `> 0`; `t_end` after `t0`). `regularisation`,
+/// - Options are checked as [`crate::run`] checks them
+///   ([`TransientOptions::validate`], and `t_end` after `t0`). `regularisation`,
 ///   `runaway_inertia` and `linear_solver` are unused: there is no velocity
 ///   field to regularise or to run away, and the 6×6 system is factorised by
 ///   a dense LU. `max_steps` caps diffsol's steps.
@@ -68,35 +69,30 @@ pub fn run_homogeneous(
     observer: &mut dyn Observer,
 ) -> Result<(Snapshot, Ending, RunStats), TransientError> {
     let wall = Instant::now();
-    check_options(options)?;
+    options.validate()?;
     flow.check()
         .map_err(|m| TransientError::BadOption(format!("homogeneous flow: {m}")))?;
     let (t0, a0) = initial.unwrap_or((0.0, SymTensor::isotropic()));
     check_initial(t0, &a0)?;
-    if options.t_end <= t0 {
-        return Err(TransientError::BadOption(format!(
-            "t_end = {} s is not after the start {t0} s",
-            options.t_end
-        )));
-    }
+    options.check_end_after(t0)?;
 
     let mut ode = OdeBuilder::<FaerMat<f64>>::new()
         .t0(t0)
         .rtol(options.rtol)
         .atol([options.atol])
         .build_from_eqn(Equations::new(flow, a0.0))
-        .map_err(|e| solver_error(t0, e))?;
+        .map_err(|e| TransientError::solver(t0, e))?;
     ode.ode_options.max_number_timesteps = options.max_steps;
     ode.ode_options.update_jacobian_after_steps = JACOBIAN_EVERY;
     ode.ode_options.update_rhs_jacobian_after_steps = JACOBIAN_EVERY;
-    let mut solver = ode.bdf::<FaerLU<f64>>().map_err(|e| solver_error(t0, e))?;
+    let mut solver = ode
+        .bdf::<FaerLU<f64>>()
+        .map_err(|e| TransientError::solver(t0, e))?;
     solver
         .set_stop_time(options.t_end)
-        .map_err(|e| solver_error(t0, e))?;
+        .map_err(|e| TransientError::solver(t0, e))?;
 
-    let times = snapshot_schedule(options, t0);
-    let mut next_snapshot = 0;
-    let mut delivered: Option<f64> = None;
+    let mut feed = SnapshotFeed::new(options, t0);
     let mut monitor_evaluations = 0;
     let wants_steps = observer.wants_steps();
     let relaxes = flow.relaxes();
@@ -104,10 +100,11 @@ pub fn run_homogeneous(
     let (ending, info, a) = loop {
         let reason = solver
             .step()
-            .map_err(|e| solver_error(solver.state().t, e))?;
+            .map_err(|e| TransientError::solver(solver.state().t, e))?;
         let state = solver.state();
         let (t, h) = (state.t, state.h);
-        let a = tensor_of(slice_of(state.y));
+        let y = slice_of(state.y);
+        let a = tensor_of(y);
         monitor_evaluations += 1;
         let info = StepInfo {
             time: t,
@@ -116,23 +113,10 @@ pub fn run_homogeneous(
             surface_velocity: f64::NAN,
             steps: solver.get_statistics().number_of_steps,
         };
-        let mut interrupted = false;
-        while next_snapshot < times.len() && times[next_snapshot] <= t {
-            let ts = times[next_snapshot];
-            next_snapshot += 1;
-            let at = if ts == t {
-                a
-            } else {
-                let ys = solver.interpolate(ts).map_err(|e| solver_error(t, e))?;
-                tensor_of(slice_of(&ys))
-            };
-            delivered = Some(ts);
-            if observer.snapshot(&snapshot_of(ts, at), &info).is_break() {
-                interrupted = true;
-                break;
-            }
-        }
-        if interrupted {
+        let delivery = feed.deliver(&solver, y, &info, observer, |time, y| {
+            snapshot_of(time, tensor_of(y))
+        })?;
+        if delivery.is_break() {
             break (Ending::Interrupted, info, a);
         }
         if wants_steps {
@@ -152,12 +136,9 @@ pub fn run_homogeneous(
             break (Ending::TEnd, info, a);
         }
     };
-    let stats = stats_of(&solver, &ode, monitor_evaluations, NCOMP, wall);
+    let stats = RunStats::of(&solver, &ode, monitor_evaluations, NCOMP, wall);
     let fin = snapshot_of(info.time, a);
-    if delivered != Some(info.time) {
-        // The run is over: a Break here changes nothing.
-        let _ = observer.snapshot(&fin, &info);
-    }
+    feed.finish(&fin, &info, observer);
     Ok((fin, ending, stats))
 }
 

@@ -53,268 +53,17 @@
 //! [`orientation::OrientationBalance`]: `dA_i/dt = R_i / vol_i`, with the face
 //! shear `v'_f` and the face rate `D'_f = |D|_ε,f`.
 
-use model::{Layer, LocatedDiagnosis, VelocityField};
-use orientation::{NodeJacobian, Sym6, SymTensor, WallCondition, NCOMP};
-use rheology::{FrictionLaw, ShearDiagnosis};
+mod faces;
+mod jacobian;
+mod layout;
+
+pub use layout::{Components, Layout};
+
+use faces::{regularised_rate, Face};
+use jacobian::JacCache;
+use model::{Layer, LocatedDiagnosis};
+use orientation::{NodeJacobian, Sym6, SymTensor};
 use std::cell::RefCell;
-
-/// Unknowns per node when both velocity and orientation are free.
-pub const FIELDS_PER_NODE: usize = 1 + NCOMP;
-
-/// Which orientation components are unknowns.
-///
-/// In the layer's shear `L = v' i⊗j` the in-plane components
-/// `(A_xx, A_yy, A_zz, A_xy)` never feel `A_xz, A_yz`, and the out-of-plane
-/// ones obey a linear homogeneous law: from a start and walls without them
-/// (`A_xz = A_yz = 0`, every named wall tensor and the isotropic start) they
-/// stay exactly zero (MODEL.md Sec. 1). The trace is conserved, so
-/// `A_zz = 1 − A_xx − A_yy`. [`Components::InPlane`] keeps only
-/// `(A_xx, A_yy, A_xy)` as unknowns: the same solution, with the trace held
-/// by construction and four unknowns per node instead of seven.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum Components {
-    /// All six components `[xx, yy, zz, xy, xz, yz]`.
-    Full,
-    /// `[xx, yy, xy]`; `A_zz = 1 − A_xx − A_yy`, `A_xz = A_yz = 0`.
-    InPlane,
-}
-
-/// Positions in [`Sym6`] of the unknowns of [`Components::InPlane`].
-const IN_PLANE: [usize; 3] = [0, 1, 3];
-/// Positions in [`Sym6`] of the unknowns of [`Components::Full`].
-const ALL: [usize; NCOMP] = [0, 1, 2, 3, 4, 5];
-
-impl Components {
-    /// The smallest set for a problem and a start: in-plane when no wall
-    /// tensor and no starting tensor has an out-of-plane component.
-    pub fn for_problem(problem: &Layer, start: &[SymTensor]) -> Self {
-        let in_plane = |a: &SymTensor| a.0[4] == 0.0 && a.0[5] == 0.0;
-        let walls = [&problem.orientation.bed, &problem.orientation.top];
-        let walls_ok = walls.iter().all(|w| match w {
-            WallCondition::Fixed(a) | WallCondition::Jump { wall: a, .. } => in_plane(a),
-            WallCondition::ZeroFlux => true,
-        });
-        if walls_ok && start.iter().all(in_plane) {
-            Components::InPlane
-        } else {
-            Components::Full
-        }
-    }
-
-    /// Where the unknowns sit in [`Sym6`] (the rows kept of a full residual).
-    pub fn positions(self) -> &'static [usize] {
-        match self {
-            Components::Full => &ALL,
-            Components::InPlane => &IN_PLANE,
-        }
-    }
-
-    /// Number of orientation unknowns per node.
-    pub fn count(self) -> usize {
-        self.positions().len()
-    }
-
-    /// The tensor of the unknowns `x` (its first [`Components::count`] entries).
-    #[inline]
-    pub fn expand(self, x: &[f64]) -> Sym6 {
-        match self {
-            Components::Full => Sym6::from_column_slice(&x[..NCOMP]),
-            Components::InPlane => Sym6::new(x[0], x[1], 1.0 - x[0] - x[1], x[2], 0.0, 0.0),
-        }
-    }
-
-    /// The unknowns of the tensor (or tensor rate) `x` into `out[..count]`,
-    /// the inverse of [`Components::expand`] on admissible tensors.
-    #[inline]
-    pub fn restrict(self, x: &Sym6, out: &mut [f64]) {
-        match self {
-            Components::Full => out[..NCOMP].copy_from_slice(x.as_slice()),
-            Components::InPlane => {
-                for (o, &c) in out.iter_mut().zip(&IN_PLANE) {
-                    *o = x[c];
-                }
-            }
-        }
-    }
-
-    /// The tensor perturbation of the unknowns' perturbations `dx`.
-    pub fn expand_linear(self, dx: &[f64]) -> Sym6 {
-        match self {
-            Components::Full => Sym6::from_column_slice(&dx[..NCOMP]),
-            Components::InPlane => Sym6::new(dx[0], dx[1], -dx[0] - dx[1], dx[2], 0.0, 0.0),
-        }
-    }
-
-    /// The change of the tensor per unit change of unknown `m`, `∂A/∂x_m`.
-    pub fn direction(self, m: usize) -> Sym6 {
-        let mut unit = [0.0; NCOMP];
-        unit[m] = 1.0;
-        self.expand_linear(&unit)
-    }
-}
-
-/// Where each node's unknowns sit in the state vector.
-#[derive(Clone, Debug, PartialEq)]
-pub struct Layout {
-    /// Index of `v_i` in the state, `None` if `v_i` is prescribed.
-    pub velocity: Vec<Option<usize>>,
-    /// The velocity of each node that is not an unknown (m/s; 0 elsewhere).
-    pub fixed_velocity: Vec<f64>,
-    /// Index of the first orientation unknown of node `i`, `None` if fixed.
-    pub orientation: Vec<Option<usize>>,
-    /// Which components are unknowns.
-    pub components: Components,
-    /// The fixed orientation of each node, where there is one.
-    pub fixed: Vec<Option<SymTensor>>,
-    /// Length of the state vector.
-    pub len: usize,
-}
-
-impl Layout {
-    /// The layout of a problem started from rest: see the module documentation.
-    pub fn new(problem: &Layer) -> Self {
-        let rest = [SymTensor::isotropic()];
-        Self::with_components(problem, Components::for_problem(problem, &rest))
-    }
-
-    /// The layout of a problem with the orientation unknowns `components`.
-    pub fn with_components(problem: &Layer, components: Components) -> Self {
-        let nc = components.count();
-        let n = problem.grid().cells();
-        let mut velocity = Vec::with_capacity(n + 1);
-        let mut fixed_velocity = vec![0.0; n + 1];
-        let mut orientation = Vec::with_capacity(n + 1);
-        let mut fixed = Vec::with_capacity(n + 1);
-        let mut len = 0;
-        let prescribed = match &problem.physics.velocity {
-            VelocityField::Prescribed(v) => Some(v),
-            VelocityField::Momentum => None,
-        };
-        for i in 0..=n {
-            let top_wall = if i == n { problem.top_speed() } else { None };
-            match (prescribed, top_wall) {
-                (Some(v), _) => {
-                    velocity.push(None);
-                    fixed_velocity[i] = v[i];
-                }
-                (None, Some(u)) => {
-                    velocity.push(None);
-                    fixed_velocity[i] = u;
-                }
-                (None, None) if i > 0 || problem.slip > 0.0 => {
-                    velocity.push(Some(len));
-                    len += 1;
-                }
-                (None, None) => velocity.push(None),
-            }
-            // Without orientation, the isotropic A stands in (η = 0: unused).
-            let f = if problem.physics.orientation {
-                problem.orientation.fixed_value(i)
-            } else {
-                Some(SymTensor::isotropic())
-            };
-            fixed.push(f);
-            if f.is_none() {
-                orientation.push(Some(len));
-                len += nc;
-            } else {
-                orientation.push(None);
-            }
-        }
-        Self {
-            velocity,
-            fixed_velocity,
-            orientation,
-            components,
-            fixed,
-            len,
-        }
-    }
-
-    /// The largest number of unknowns of one node.
-    pub fn node_unknowns(&self) -> usize {
-        (0..self.velocity.len())
-            .map(|i| {
-                usize::from(self.velocity[i].is_some())
-                    + self.orientation[i].map_or(0, |_| self.components.count())
-            })
-            .max()
-            .unwrap_or(0)
-    }
-
-    /// The velocity of node `i` (m/s) in state `y`.
-    pub fn velocity_of(&self, i: usize, y: &[f64]) -> f64 {
-        self.velocity[i].map_or(self.fixed_velocity[i], |k| y[k])
-    }
-
-    /// Node fields from a state vector (prescribed values filled in).
-    pub fn unpack(&self, y: &[f64], v: &mut [f64], a: &mut [SymTensor]) {
-        // The component set chosen once, not at every node.
-        match self.components {
-            Components::Full => self.unpack_with(Components::Full, y, v, a),
-            Components::InPlane => self.unpack_with(Components::InPlane, y, v, a),
-        }
-    }
-
-    /// [`Layout::unpack`] with the component set as a constant after inlining.
-    #[inline(always)]
-    fn unpack_with(&self, components: Components, y: &[f64], v: &mut [f64], a: &mut [SymTensor]) {
-        for i in 0..self.velocity.len() {
-            v[i] = self.velocity_of(i, y);
-            a[i] = match self.orientation[i] {
-                Some(k) => SymTensor(components.expand(&y[k..])),
-                None => self.fixed[i].expect("a node is either free or fixed"),
-            };
-        }
-    }
-
-    /// The state vector of node fields (prescribed entries are dropped).
-    pub fn pack(&self, v: &[f64], a: &[SymTensor]) -> Vec<f64> {
-        let mut y = vec![0.0; self.len];
-        for i in 0..self.velocity.len() {
-            if let Some(k) = self.velocity[i] {
-                y[k] = v[i];
-            }
-            if let Some(k) = self.orientation[i] {
-                self.components.restrict(&a[i].0, &mut y[k..]);
-            }
-        }
-        y
-    }
-}
-
-/// MODEL.md Sec. 6: the regularised rate `|D|_ε = sqrt(v'²/2 + ε²)` and the
-/// direction `D̄_xy = v'/(2 |D|_ε)` of a face with shear `v'` (`eps2 = ε²`).
-#[inline(always)]
-fn rate_and_direction(shear: f64, eps2: f64) -> (f64, f64) {
-    let rate = regularised_rate(shear, eps2);
-    (rate, 0.5 * shear / rate)
-}
-
-/// `|D|_ε = sqrt(v'²/2 + ε²)` of a face with shear `v'` (`eps2 = ε²`).
-#[inline(always)]
-fn regularised_rate(shear: f64, eps2: f64) -> f64 {
-    (0.5 * shear * shear + eps2).sqrt()
-}
-
-/// Values at one face.
-#[derive(Clone, Copy, Debug, Default)]
-pub(crate) struct Face {
-    /// `v'` (1/s).
-    pub shear: f64,
-    /// `|D|_ε` (1/s).
-    pub rate: f64,
-    /// `D̄_xy`.
-    pub dbar: f64,
-    /// `σ_xy` (Pa).
-    pub stress: f64,
-    /// Inertia number.
-    pub inertia: f64,
-    /// `∂σ/∂v'` (Pa·s).
-    pub dstress_dshear: f64,
-    /// `∂σ/∂A_f` (Pa).
-    pub dstress_da: Sym6,
-}
 
 /// Scratch storage of one evaluation.
 #[derive(Clone, Debug)]
@@ -327,17 +76,6 @@ struct Work {
     /// `D̄_xy` of each face.
     dbar: Vec<f64>,
     residual: Vec<Sym6>,
-    node_jac: Vec<NodeJacobian>,
-}
-
-/// The Jacobian data at the state it was computed for, reused by every
-/// Jacobian-vector product at the same state (diffsol builds the sparse
-/// Jacobian from one product per colour, all at the same state).
-#[derive(Clone, Debug)]
-struct JacCache {
-    state: Vec<f64>,
-    valid: bool,
-    faces: Vec<Face>,
     node_jac: Vec<NodeJacobian>,
 }
 
@@ -456,25 +194,6 @@ impl<'p> System<'p> {
         self.cache.get_mut().faces = faces;
     }
 
-    /// The face's shear `v'`, regularised rate `|D|_ε` and direction `D̄_xy`.
-    fn kinematics(&self, f: usize, v: &[f64]) -> Face {
-        let s = (v[f + 1] - v[f]) * self.problem.grid().inverse_widths()[f];
-        let (rate, dbar) = rate_and_direction(s, self.epsilon * self.epsilon);
-        Face {
-            shear: s,
-            rate,
-            dbar,
-            ..Face::default()
-        }
-    }
-
-    /// The number of structural non-zeros of the Jacobian.
-    pub fn jacobian_nonzeros(&self) -> usize {
-        let mut k = 0;
-        self.visit_jacobian(None, |_, _, _| k += 1);
-        k
-    }
-
     /// The state layout.
     pub fn layout(&self) -> &Layout {
         &self.layout
@@ -501,57 +220,6 @@ impl<'p> System<'p> {
         *self.failure.borrow_mut() = None;
     }
 
-    /// Face values (and, with `derivatives`, the stress derivatives).
-    fn face(
-        &self,
-        f: usize,
-        kinematics: (f64, f64, f64),
-        a: &[SymTensor],
-        derivatives: bool,
-    ) -> Result<Face, ShearDiagnosis> {
-        let p = self.problem;
-        let rheo = &p.rheology;
-        let eps2 = self.epsilon * self.epsilon;
-        let (s, r, dbar) = kinematics;
-        let af = SymTensor((a[f].0 + a[f + 1].0) * 0.5);
-        // S and c are linear in D̄_xy: evaluate at unit direction, scale after.
-        let (s_unit, ds_unit) = rheo.shear_factor(1.0, &af);
-        let (c_unit, dc_unit) = rheo.normal_factor(1.0, &af);
-        let c = dbar * c_unit;
-        let k_rate = self.k_rate;
-        let big_k = r * k_rate;
-        let closure = rheo.pressure_closure_of_inertia_rate(self.face_load[f], big_k, c)?;
-        let (pr, mu) = (closure.pressure, closure.friction);
-        let shear_factor = dbar * s_unit;
-        let stress = pr * mu * shear_factor;
-        let q = closure.sqrt_pressure;
-        let inertia = closure.inertia_number;
-        let mut face = Face {
-            shear: s,
-            rate: r,
-            dbar,
-            stress,
-            inertia,
-            dstress_dshear: 0.0,
-            dstress_da: Sym6::zeros(),
-        };
-        if derivatives {
-            // μ = μ(I), I = K/q, K = |D|_ε d sqrt(ρ_s), q = sqrt(p(|D|_ε, c)).
-            let slope = rheo.friction.friction_slope(inertia);
-            let dq_dr = closure.d_rate / (2.0 * q);
-            let dq_dc = closure.d_normal_factor / (2.0 * q);
-            let mu_r = slope * (k_rate / q - big_k / (q * q) * dq_dr);
-            let mu_c = slope * (-big_k / (q * q) * dq_dc);
-            let ds_r = (closure.d_rate * mu + pr * mu_r) * shear_factor;
-            let ds_c = (closure.d_normal_factor * mu + pr * mu_c) * shear_factor;
-            let ds_dbar = ds_c * c_unit + pr * mu * s_unit;
-            // d|D|_ε/dv' = D̄_xy; dD̄_xy/dv' = ε²/(2 |D|_ε³).
-            face.dstress_dshear = ds_r * dbar + ds_dbar * eps2 / (2.0 * r * r * r);
-            face.dstress_da = dc_unit * (ds_c * dbar) + ds_unit * (pr * mu * dbar);
-        }
-        Ok(face)
-    }
-
     /// Evaluate all faces and the orientation balance at `y` into `w`.
     fn evaluate(&self, y: &[f64], w: &mut Work, derivatives: bool) -> Result<(), LocatedDiagnosis> {
         self.evaluate_faces(y, w, derivatives)?;
@@ -565,47 +233,6 @@ impl<'p> System<'p> {
             &mut w.residual,
             derivatives.then_some(&mut w.node_jac[..]),
         );
-        Ok(())
-    }
-
-    /// Unpack `y` and evaluate all faces into `w` (not the orientation balance).
-    fn evaluate_faces(
-        &self,
-        y: &[f64],
-        w: &mut Work,
-        derivatives: bool,
-    ) -> Result<(), LocatedDiagnosis> {
-        let n = self.problem.grid().cells();
-        self.layout.unpack(y, &mut w.v, &mut w.a);
-        if !self.momentum {
-            // Fixed faces, set at construction.
-            return Ok(());
-        }
-        // The kinematics of every face first: a short loop of independent
-        // divisions and square roots (vectorised), which the closure's
-        // chain of them would otherwise hold up face after face.
-        let eps2 = self.epsilon * self.epsilon;
-        let inverse_widths = self.problem.grid().inverse_widths();
-        for ((((pair, inv_w), shear), rate), dbar) in
-            w.v.windows(2)
-                .zip(inverse_widths)
-                .zip(&mut w.shear)
-                .zip(&mut w.rate)
-                .zip(&mut w.dbar)
-        {
-            let s = (pair[1] - pair[0]) * inv_w;
-            *shear = s;
-            (*rate, *dbar) = rate_and_direction(s, eps2);
-        }
-        for f in 0..n {
-            let kinematics = (w.shear[f], w.rate[f], w.dbar[f]);
-            w.faces[f] = self
-                .face(f, kinematics, &w.a, derivatives)
-                .map_err(|diagnosis| LocatedDiagnosis {
-                    height: self.problem.grid().faces()[f],
-                    diagnosis,
-                })?;
-        }
         Ok(())
     }
 
@@ -734,244 +361,6 @@ impl<'p> System<'p> {
         r
     }
 
-    /// Fill the Jacobian cache at `y` if it is not already for `y`.
-    fn ensure_jacobian(&self, y: &[f64]) -> bool {
-        let mut cache = self.cache.borrow_mut();
-        if cache.valid && cache.state.as_slice() == y {
-            return true;
-        }
-        let mut w = self.work.borrow_mut();
-        let w = &mut *w;
-        match self.evaluate(y, w, true) {
-            Ok(()) => {
-                cache.state.copy_from_slice(y);
-                cache.faces.copy_from_slice(&w.faces);
-                cache.node_jac.copy_from_slice(&w.node_jac);
-                cache.valid = true;
-                true
-            }
-            Err(d) => {
-                *self.failure.borrow_mut() = Some(d);
-                cache.valid = false;
-                false
-            }
-        }
-    }
-
-    /// The Jacobian-vector product `J(y) δ` into `out`, from the analytic
-    /// derivatives. Every structural dependence enters as a product (no
-    /// branch on values), so a NaN in `δ` reaches every entry of `out` that
-    /// structurally depends on it: this is how diffsol detects the pattern.
-    pub fn jac_mul(&self, y: &[f64], delta: &[f64], out: &mut [f64]) {
-        if !self.ensure_jacobian(y) {
-            out.fill(f64::NAN);
-            return;
-        }
-        let cache = self.cache.borrow();
-        let p = self.problem;
-        let g = p.grid();
-        let n = g.cells();
-        let vols = g.volumes();
-        let widths = g.widths();
-        let lay = &self.layout;
-        let dv = |i: usize| lay.velocity[i].map_or(0.0, |k| delta[k]);
-        let da = |i: usize| {
-            lay.orientation[i].map_or(Sym6::zeros(), |k| lay.components.expand_linear(&delta[k..]))
-        };
-        // Face perturbations: δv'_f, δ|D|_ε,f = D̄_xy δv'_f, δσ_f.
-        let mut d_shear = vec![0.0; n];
-        let mut d_stress = vec![0.0; n];
-        let mut dv_prev = dv(0);
-        let mut da_prev = da(0);
-        for f in 0..n {
-            let dv_next = dv(f + 1);
-            let da_next = da(f + 1);
-            let face = &cache.faces[f];
-            let ds = (dv_next - dv_prev) / widths[f];
-            d_shear[f] = ds;
-            d_stress[f] = face.dstress_dshear * ds;
-            if self.feedback {
-                d_stress[f] += face.dstress_da.dot(&((da_prev + da_next) * 0.5));
-            }
-            dv_prev = dv_next;
-            da_prev = da_next;
-        }
-        let diffusion = p.orientation.alpha > 0.0;
-        #[allow(clippy::needless_range_loop)] // i indexes nodes, faces i−1 and i, and the layout
-        for i in 0..=n {
-            if let Some(k) = lay.velocity[i] {
-                // The top stress τ is given: no perturbation.
-                let right = if i < n { d_stress[i] } else { 0.0 };
-                let left = if i > 0 {
-                    d_stress[i - 1]
-                } else {
-                    dv(0) / p.slip
-                };
-                out[k] = (right - left) / (p.bulk_density * vols[i]);
-            }
-            if let Some(k) = lay.orientation[i] {
-                let nj = &cache.node_jac[i];
-                let mut r: Sym6 = nj.diag * da(i);
-                if i > 0 {
-                    let ds = d_shear[i - 1];
-                    r += nj.d_shear[0] * ds + nj.d_rate[0] * (cache.faces[i - 1].dbar * ds);
-                    if diffusion {
-                        r += da(i - 1) * nj.lower;
-                    }
-                }
-                if i < n {
-                    let ds = d_shear[i];
-                    r += nj.d_shear[1] * ds + nj.d_rate[1] * (cache.faces[i].dbar * ds);
-                    if diffusion {
-                        r += da(i + 1) * nj.upper;
-                    }
-                }
-                lay.components.restrict(&(r / vols[i]), &mut out[k..]);
-            }
-        }
-    }
-
-    /// The analytic structural pattern of the Jacobian, as (row, column)
-    /// pairs sorted by column then row (the order of a CSC matrix): velocity
-    /// rows couple the unknowns of nodes `i−1..=i+1` (all of `v` and `A`);
-    /// orientation rows couple `v` of nodes `i−1..=i+1` (through the two
-    /// adjacent face rates), all of `A_i` (dense 6×6) and, when `α > 0`, the
-    /// same component of `A_{i±1}`.
-    pub fn pattern(&self) -> Vec<(usize, usize)> {
-        let mut nz = Vec::new();
-        self.visit_jacobian(None, |row, col, _| nz.push((row, col)));
-        nz
-    }
-
-    /// The Jacobian `∂F/∂y` at `y` as the values of the CSC matrix with the
-    /// pattern [`System::pattern`], in that order, assembled directly from the
-    /// analytic derivatives (the same ones [`System::jac_mul`] applies). On a
-    /// failure of the pressure closure the values are NaN (so the Newton
-    /// iteration fails and the step is retried smaller) and `false` is
-    /// returned.
-    pub fn jacobian_values(&self, y: &[f64], values: &mut [f64]) -> bool {
-        if !self.ensure_jacobian(y) {
-            values.fill(f64::NAN);
-            return false;
-        }
-        let cache = self.cache.borrow();
-        let mut k = 0;
-        self.visit_jacobian(Some(&cache), |_, _, value| {
-            values[k] = value;
-            k += 1;
-        });
-        debug_assert_eq!(k, values.len(), "the values fill the pattern");
-        true
-    }
-
-    /// Visit the structural entries of the Jacobian column by column, the
-    /// rows of a column ascending (CSC order), with their values from `cache`
-    /// (zero without one). One routine gives both the pattern and the values,
-    /// so that the two cannot disagree.
-    ///
-    /// The unknowns of node `j` enter the residuals of nodes `j−1..=j+1` only:
-    /// `v_j` through the shear rates of faces `j−1` and `j`, which carry the
-    /// stresses of those faces (velocity rows) and the production terms of
-    /// the nodes on either side (orientation rows); `A_j` through the face
-    /// orientations of the same faces (velocity rows), the local balance of
-    /// node `j` (dense 6×6) and the diffusion of the neighbours.
-    fn visit_jacobian(&self, cache: Option<&JacCache>, mut emit: impl FnMut(usize, usize, f64)) {
-        let p = self.problem;
-        let g = p.grid();
-        let n = g.cells();
-        let vols = g.volumes();
-        let widths = g.widths();
-        let lay = &self.layout;
-        let rows = lay.components.positions();
-        let diffusion = p.orientation.alpha > 0.0;
-        let rho = p.bulk_density;
-        // ∂v'_f/∂v_j.
-        let dshear = |f: usize, j: usize| {
-            if j == f + 1 {
-                1.0 / widths[f]
-            } else if j == f {
-                -1.0 / widths[f]
-            } else {
-                0.0
-            }
-        };
-        // The velocity residual of node i from the face-stress derivatives
-        // `dsig(f)` (faces i−1 and i) and the bed traction's `bed`.
-        let vel_row = |i: usize, dsig: &dyn Fn(usize) -> f64, bed: f64| {
-            let right = if i < n { dsig(i) } else { 0.0 };
-            let left = if i > 0 { dsig(i - 1) } else { bed };
-            (right - left) / (rho * vols[i])
-        };
-        for j in 0..=n {
-            let near = j.saturating_sub(1)..=(j + 1).min(n);
-            if let Some(col) = lay.velocity[j] {
-                let dsig =
-                    |f: usize| cache.map_or(0.0, |c| c.faces[f].dstress_dshear * dshear(f, j));
-                for i in near.clone() {
-                    if let Some(row) = lay.velocity[i] {
-                        // Slip law: the bed traction v_0/ν_t (v_0 is an unknown only for ν_t > 0).
-                        let bed = if i == 0 && j == 0 { 1.0 / p.slip } else { 0.0 };
-                        emit(row, col, cache.map_or(0.0, |_| vel_row(i, &dsig, bed)));
-                    }
-                    if let Some(row) = lay.orientation[i] {
-                        let r = cache.map_or(Sym6::zeros(), |c| {
-                            let nj = &c.node_jac[i];
-                            let mut r = Sym6::zeros();
-                            if i > 0 {
-                                r += (nj.d_shear[0] + nj.d_rate[0] * c.faces[i - 1].dbar)
-                                    * dshear(i - 1, j);
-                            }
-                            if i < n {
-                                r +=
-                                    (nj.d_shear[1] + nj.d_rate[1] * c.faces[i].dbar) * dshear(i, j);
-                            }
-                            r / vols[i]
-                        });
-                        for (m, &c) in rows.iter().enumerate() {
-                            emit(row + m, col, r[c]);
-                        }
-                    }
-                }
-            }
-            if let Some(col0) = lay.orientation[j] {
-                for m in 0..rows.len() {
-                    let col = col0 + m;
-                    let dir = lay.components.direction(m);
-                    // The face orientation is the mean of the two nodes.
-                    let dsig = |f: usize| {
-                        cache.map_or(0.0, |c| {
-                            if j == f || j == f + 1 {
-                                0.5 * c.faces[f].dstress_da.dot(&dir)
-                            } else {
-                                0.0
-                            }
-                        })
-                    };
-                    for i in near.clone() {
-                        if let Some(row) = lay.velocity[i].filter(|_| self.feedback) {
-                            emit(row, col, cache.map_or(0.0, |_| vel_row(i, &dsig, 0.0)));
-                        }
-                        if let Some(row) = lay.orientation[i] {
-                            if i == j {
-                                let d = cache
-                                    .map_or(Sym6::zeros(), |c| c.node_jac[i].diag * dir / vols[i]);
-                                for (l, &r) in rows.iter().enumerate() {
-                                    emit(row + l, col, d[r]);
-                                }
-                            } else if diffusion {
-                                let value = cache.map_or(0.0, |c| {
-                                    let nj = &c.node_jac[i];
-                                    (if j < i { nj.lower } else { nj.upper }) / vols[i]
-                                });
-                                emit(row + m, col, value);
-                            }
-                        }
-                    }
-                }
-            }
-        }
-    }
-
     /// Node pressures (Pa) at `y`: the closure at the node height with the
     /// node rate and direction (volume-weighted averages of the adjacent
     /// faces, as the orientation balance does) and the node orientation;
@@ -1011,7 +400,7 @@ impl<'p> System<'p> {
         }
         let tau = match self.problem.top_shear_stress() {
             Some(t) => t,
-            None => match self.face_stress(y) {
+            None => match self.face_stresses(y) {
                 Ok(s) => s.iter().sum::<f64>() / s.len() as f64,
                 Err(d) => return Some(d),
             },
@@ -1023,8 +412,14 @@ impl<'p> System<'p> {
         self.problem.steady_face_shear(&a, tau).err()
     }
 
-    /// Face shear stresses (Pa) at `y`.
+    /// Face shear stresses (Pa) at `y` (feature `testing`).
+    #[cfg(feature = "testing")]
     pub fn face_stress(&self, y: &[f64]) -> Result<Vec<f64>, LocatedDiagnosis> {
+        self.face_stresses(y)
+    }
+
+    /// Face shear stresses (Pa) at `y`.
+    fn face_stresses(&self, y: &[f64]) -> Result<Vec<f64>, LocatedDiagnosis> {
         let mut w = self.work.borrow_mut();
         let w = &mut *w;
         self.evaluate_faces(y, w, false)?;

@@ -4,8 +4,8 @@
 //!
 //! Run with `cargo test --release -p transient`.
 
-use model::Layer;
-use orientation::{GrainShape, Grid, SymTensor, WallCondition};
+use model::{Geometry, Layer, Material};
+use orientation::{GrainShape, Grid, OrientationBalance, SymTensor, WallCondition};
 use rheology::{Anisotropy, Friction, PowerLaw, ShearRheology};
 use std::ops::ControlFlow;
 use transient::system::System;
@@ -26,19 +26,26 @@ fn incline(abar: f64, nubar: f64, cells: usize, rho: f64, eta: f64, slip: f64) -
         diameter: D,
         solid_density: 2500.0,
     };
-    Layer::incline(
-        Grid::clustered(h, cells, 0.9).expect("valid grid"),
-        30f64.to_radians(),
-        9.81,
-        rho,
-        slip,
-        GrainShape {
-            lambda: 0.8,
-            psi: 0.25,
+    Layer::new(
+        Geometry::Incline {
+            slope: 30f64.to_radians(),
+            gravity: 9.81,
         },
-        rheology,
-        abar * h * h,
-        WallCondition::jump_condition(nubar * h, SymTensor::flat_bed()),
+        Material {
+            bulk_density: rho,
+            slip,
+            rheology,
+            orientation: OrientationBalance {
+                grid: Grid::clustered(h, cells, 0.9).expect("valid grid"),
+                shape: GrainShape {
+                    lambda: 0.8,
+                    psi: 0.25,
+                },
+                alpha: abar * h * h,
+                bed: WallCondition::jump_condition(nubar * h, SymTensor::flat_bed()),
+                top: WallCondition::ZeroFlux,
+            },
+        },
     )
 }
 
@@ -102,8 +109,12 @@ fn distance(p: &Layer, fin: &Snapshot) -> (f64, f64, f64) {
 /// against the steady inversion at the node), an `O(Δ)` difference at the
 /// end nodes, hence the looser bound.
 fn check_against_steady(p: &Layer, rtol: f64, v_tol: f64, a_tol: f64, p_tol: f64) {
-    let o = options(rtol, 1e-6);
-    let (fin, _) = run_to_steady(p, &o);
+    check_against_steady_with(p, &options(rtol, 1e-6), v_tol, a_tol, p_tol);
+}
+
+/// [`check_against_steady`] with the options `o`.
+fn check_against_steady_with(p: &Layer, o: &TransientOptions, v_tol: f64, a_tol: f64, p_tol: f64) {
+    let (fin, _) = run_to_steady(p, o);
     let (dv, da, dp) = distance(p, &fin);
     println!("|dv|/vmax = {dv:.3e}, |dA| = {da:.3e}, |dp|/pmax = {dp:.3e}");
     assert!(dv < v_tol, "velocity differs by {dv:.3e} (relative)");
@@ -134,9 +145,14 @@ fn dense_case_reaches_the_steady_solution() {
 
 #[test]
 fn isotropic_bagnold_case_reaches_the_steady_solution() {
-    check_against_steady(
+    // Steady only at t ≈ 2.1e3 s: past the default t_end of 2000 s.
+    let o = TransientOptions {
+        t_end: 1e5,
+        ..options(1e-6, 1e-6)
+    };
+    check_against_steady_with(
         &incline(0.01, 0.05, 100, 0.1, 0.0, 0.0),
-        1e-6,
+        &o,
         1e-5,
         1e-5,
         5e-4,
@@ -585,18 +601,18 @@ fn block_tridiagonal_lu_agrees_with_faer_sparse_lu() {
 fn linear_solvers_give_the_same_end_state() {
     let p = paper(0.01, 0.05, 100);
     let mut o = options(1e-6, 1e-6);
-    o.linear_solver = transient::LinearSolverKind::Banded;
-    let (banded, _) = run_to_steady(&p, &o);
+    o.linear_solver = transient::LinearSolverKind::BlockTridiagonalLu;
+    let (block_lu, _) = run_to_steady(&p, &o);
     o.linear_solver = transient::LinearSolverKind::FaerSparseLu;
     let (faer, _) = run_to_steady(&p, &o);
-    let da = banded
+    let da = block_lu
         .orientation
         .iter()
         .zip(&faer.orientation)
         .map(|(a, b)| (a.0 - b.0).amax())
         .fold(0.0, f64::max);
     let vmax = faer.velocity.iter().cloned().fold(0.0, f64::max);
-    let dv = banded
+    let dv = block_lu
         .velocity
         .iter()
         .zip(&faer.velocity)
@@ -605,7 +621,7 @@ fn linear_solvers_give_the_same_end_state() {
         / vmax;
     println!(
         "|dA| = {da:.3e}, |dv|/vmax = {dv:.3e}, t = {} vs {}",
-        banded.time, faer.time
+        block_lu.time, faer.time
     );
     assert!(da < 1e-7, "{da:.3e}");
     assert!(dv < 1e-7, "{dv:.3e}");
