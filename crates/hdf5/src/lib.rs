@@ -4,6 +4,7 @@
 #![warn(missing_docs)]
 
 pub mod attributes;
+pub mod dimensions;
 mod error;
 pub mod steady;
 pub mod transient;

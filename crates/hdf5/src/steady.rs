@@ -137,12 +137,6 @@ impl SteadyProfiles {
             long_name,
             coordinates: HEIGHTS,
         };
-        let face = |name, units, long_name| Quantity {
-            name,
-            units,
-            long_name,
-            coordinates: FACE_HEIGHTS,
-        };
         let y_bar: Vec<f64> = self.heights_m.iter().map(|y| y / h).collect();
 
         let one = [n];
@@ -176,9 +170,20 @@ impl SteadyProfiles {
         if !self.orientation.is_empty() {
             self.write_orientation(group, n)?;
         }
-        if self.shear_rate_per_s.is_empty() {
-            return Ok(());
+        if !self.shear_rate_per_s.is_empty() {
+            self.write_faces(group, n)?;
         }
+        write_dimensions(group, !self.orientation.is_empty())
+    }
+
+    /// The face datasets of `/steady`.
+    fn write_faces(&self, group: &hdf5::Group, n: usize) -> hdf5::Result<()> {
+        let face = |name, units, long_name| Quantity {
+            name,
+            units,
+            long_name,
+            coordinates: FACE_HEIGHTS,
+        };
         let faces = [n - 1];
         dataset_with_units(
             group,
@@ -257,6 +262,39 @@ impl SteadyProfiles {
         )?;
         Ok(())
     }
+}
+
+/// Make `y` and `y_face` (where present) the dimension scales of `/steady`,
+/// add the tensor dimensions if it has an orientation, and attach every
+/// dataset's dimensions in order (docs/output.md, "Dimensions").
+fn write_dimensions(group: &hdf5::Group, orientation: bool) -> hdf5::Result<()> {
+    use crate::dimensions::{
+        attach_present, set_scale, tensor_dimensions, COLUMN, EIGENVALUE, ROW,
+    };
+    set_scale(&group.dataset(HEIGHTS)?, HEIGHTS)?;
+    if group.link_exists(FACE_HEIGHTS) {
+        set_scale(&group.dataset(FACE_HEIGHTS)?, FACE_HEIGHTS)?;
+    }
+    if orientation {
+        tensor_dimensions(group, true)?;
+    }
+    let node: &[&str] = &[HEIGHTS];
+    let face: &[&str] = &[FACE_HEIGHTS];
+    attach_present(
+        group,
+        &[
+            ("y_bar", node),
+            ("v", node),
+            ("p", node),
+            ("A", &[HEIGHTS, ROW, COLUMN]),
+            ("theta", node),
+            ("nematic_order", node),
+            ("ordering", node),
+            ("eigenvalues", &[HEIGHTS, EIGENVALUE]),
+            ("shear_rate", face),
+            ("inertia_number", face),
+        ],
+    )
 }
 
 /// Create `path` through a temporary file filled by `fill`; publish it only

@@ -2,6 +2,7 @@
 
 use hdf5::types::VarLenUnicode;
 use orientation::SymTensor;
+use rodflow_hdf5::dimensions::{is_attached, is_scale};
 use rodflow_hdf5::{write_steady, OutputError, SteadyProfiles};
 use std::path::PathBuf;
 
@@ -89,6 +90,54 @@ fn layout_units_and_coordinates() {
     assert!(string_attr(&theta_ds, "comment").contains("NaN"));
     let iters: u64 = g.attr("newton_iterations").unwrap().read_scalar().unwrap();
     assert_eq!(iters, 4);
+    std::fs::remove_file(&path).unwrap();
+}
+
+#[test]
+fn every_dataset_has_its_dimension_scales_in_order() {
+    let path = temp_path("dimensions");
+    let n = 5;
+    write_steady(&path, "{}", &profiles(n), None, false).unwrap();
+    let file = hdf5::File::open(&path).unwrap();
+    let g = file.group("steady").unwrap();
+    for (scale, len) in [("y", n), ("y_face", n - 1), ("i", 3), ("j", 3)] {
+        let ds = g.dataset(scale).unwrap();
+        assert!(is_scale(&ds).unwrap(), "{scale}");
+        assert_eq!(ds.shape(), [len], "{scale}");
+    }
+    let labels: Vec<VarLenUnicode> = g.dataset("i").unwrap().read_raw().unwrap();
+    let labels: Vec<&str> = labels.iter().map(|l| l.as_str()).collect();
+    assert_eq!(labels, ["x", "y", "z"]);
+    let index: Vec<i32> = g.dataset("eigenvalue_index").unwrap().read_raw().unwrap();
+    assert_eq!(index, [0, 1, 2]);
+    let node: &[&str] = &["y"];
+    let face: &[&str] = &["y_face"];
+    let expect: [(&str, &[&str]); 10] = [
+        ("y_bar", node),
+        ("v", node),
+        ("p", node),
+        ("A", &["y", "i", "j"]),
+        ("theta", node),
+        ("nematic_order", node),
+        ("ordering", node),
+        ("eigenvalues", &["y", "eigenvalue_index"]),
+        ("shear_rate", face),
+        ("inertia_number", face),
+    ];
+    let scales = ["y", "y_face", "i", "j", "eigenvalue_index"];
+    for (name, dims) in expect {
+        let ds = g.dataset(name).unwrap();
+        assert!(!is_scale(&ds).unwrap(), "{name}");
+        for (index, dim) in dims.iter().enumerate() {
+            for other in scales {
+                let attached = is_attached(&ds, &g.dataset(other).unwrap(), index).unwrap();
+                assert_eq!(attached, other == *dim, "{name} dimension {index}: {other}");
+            }
+        }
+    }
+    // The y scale is a plain dataset to h5py readers: the heights, in m.
+    let y: Vec<f64> = g.dataset("y").unwrap().read_raw().unwrap();
+    assert_eq!(y.last().copied(), Some(0.2));
     std::fs::remove_file(&path).unwrap();
 }
 

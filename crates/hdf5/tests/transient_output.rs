@@ -5,6 +5,7 @@ use hdf5::types::VarLenUnicode;
 use model::measures::profile_measures;
 use orientation::invariants;
 use orientation::SymTensor;
+use rodflow_hdf5::dimensions::{is_attached, is_scale};
 use rodflow_hdf5::{
     OutputError, ResumeError, RunStatistics, RunStatus, SnapshotFields, StepRecord, TransientFile,
 };
@@ -168,6 +169,43 @@ fn layout_units_and_coordinates() {
         .read_raw()
         .unwrap();
     assert!(blt.iter().all(|&b| b > 0.0 && b < 0.2), "{blt:?}");
+
+    // netCDF dimensions: `time` (unlimited, the snapshot times) and `y` are
+    // the scales of the node series, in order; `step` counts the rows of
+    // `steps`, and every column is on it.
+    for scale in ["y", "time", "i", "j"] {
+        assert!(is_scale(&g.dataset(scale).unwrap()).unwrap(), "{scale}");
+    }
+    let time_scale = g.dataset("time").unwrap();
+    assert!(time_scale.is_resizable());
+    for (name, dims) in [
+        ("y_bar", &["y"][..]),
+        ("v", &["time", "y"]),
+        ("p", &["time", "y"]),
+        ("A", &["time", "y", "i", "j"]),
+        ("theta", &["time", "y"]),
+        ("nematic_order", &["time", "y"]),
+        ("ordering", &["time", "y"]),
+    ] {
+        let ds = g.dataset(name).unwrap();
+        // Each scale on its own axis and on no other.
+        for dim in dims {
+            let scale = g.dataset(dim).unwrap();
+            for (index, on) in dims.iter().enumerate() {
+                let attached = is_attached(&ds, &scale, index).unwrap();
+                assert_eq!(attached, on == dim, "{name} dimension {index}: {dim}");
+            }
+        }
+    }
+    let step = steps.dataset("step").unwrap();
+    assert!(is_scale(&step).unwrap() && step.is_resizable());
+    assert_eq!(step.shape(), [180]);
+    for name in ["time", "residual", "theta_max"] {
+        assert!(
+            is_attached(&steps.dataset(name).unwrap(), &step, 0).unwrap(),
+            "{name}"
+        );
+    }
     std::fs::remove_file(&path).unwrap();
 }
 
@@ -250,8 +288,13 @@ fn resume_returns_the_last_snapshot_and_appends() {
         .unwrap()
         .read_raw()
         .unwrap();
-    // The 60 steps past t = 2 were dropped on resume.
+    // The 60 steps past t = 2 were dropped on resume, from the `step`
+    // dimension too.
     assert_eq!(steps.len(), 21);
+    let step = file.dataset("transient/steps/step").unwrap();
+    assert_eq!(step.shape(), [21]);
+    let residual = file.dataset("transient/steps/residual").unwrap();
+    assert!(is_attached(&residual, &step, 0).unwrap());
     assert_eq!(*steps.last().unwrap(), 2.5);
     assert!(steps.windows(2).all(|w| w[1] > w[0]));
     std::fs::remove_file(&path).unwrap();

@@ -7,8 +7,8 @@
 //! at every snapshot, which keeps the I/O per step negligible.
 
 use super::layout::{
-    append_rows, create_layout, recorded_series, remove_attr, set_string_attr, STEPS_GROUP,
-    STEP_COLUMNS, TIME, TRANSIENT_GROUP,
+    append_rows, create_layout, recorded_series, remove_attr, resize_steps, set_string_attr,
+    STEPS_GROUP, STEP_COLUMNS, TIME, TRANSIENT_GROUP,
 };
 use super::records::{Fields, RunStatistics, RunStatus, SnapshotFields, StepRecord};
 use crate::attributes::{number_attr, write_boundary_layer};
@@ -344,7 +344,7 @@ impl TransientFile {
                 let values: Vec<f64> = self.pending.iter().map(column.value).collect();
                 append_rows(&steps.dataset(column.quantity.name)?, k, &values, &[])?;
             }
-            Ok(())
+            resize_steps(&steps, k + self.pending.len())
         })();
         result.map_err(|e| self.hdf5_error(e))?;
         self.steps_written += self.pending.len();

@@ -11,6 +11,9 @@ use crate::attributes::{
     annotate, dataset_with_units, number_attr, root_attributes, row_major_matrices, string_attr,
     theta_nan_note, Quantity, SINGLE_POINT, VELOCITY_LONG_NAME,
 };
+use crate::dimensions::{
+    attach, attach_present, bare_dimension, set_scale, tensor_dimensions, COLUMN, ROW, STEP,
+};
 use hdf5::types::VarLenUnicode;
 use hdf5::{Dataset, Extent, Group, Hyperslab, Location, Selection, SimpleExtents, SliceOrIndex};
 use ndarray::{ArrayViewD, IxDyn};
@@ -38,6 +41,8 @@ pub(super) struct NodeSeries {
     pub(super) row: fn(&SnapshotFields, &[Invariants]) -> Vec<f64>,
     /// Which field the series shows: absent fields have no series.
     field: Field,
+    /// Its netCDF dimensions, in order: `time`, `y`, then those of the tail.
+    dimensions: &'static [&'static str],
 }
 
 /// The node series a run with `fields` records, in the order of
@@ -70,6 +75,7 @@ const NODE_SERIES: [NodeSeries; 6] = [
         tail: &[],
         row: |s, _| s.velocity_m_s.to_vec(),
         field: Field::Velocity,
+        dimensions: &[TIME.name, "y"],
     },
     NodeSeries {
         quantity: Quantity {
@@ -81,6 +87,7 @@ const NODE_SERIES: [NodeSeries; 6] = [
         tail: &[],
         row: |s, _| s.pressure_pa.to_vec(),
         field: Field::Velocity,
+        dimensions: &[TIME.name, "y"],
     },
     NodeSeries {
         quantity: Quantity {
@@ -92,6 +99,7 @@ const NODE_SERIES: [NodeSeries; 6] = [
         tail: &[3, 3],
         row: |s, _| row_major_matrices(s.orientation),
         field: Field::Orientation,
+        dimensions: &[TIME.name, "y", ROW, COLUMN],
     },
     NodeSeries {
         quantity: Quantity {
@@ -103,6 +111,7 @@ const NODE_SERIES: [NodeSeries; 6] = [
         tail: &[],
         row: |_, inv| inv.iter().map(|i| i.theta.to_degrees()).collect(),
         field: Field::Orientation,
+        dimensions: &[TIME.name, "y"],
     },
     NodeSeries {
         quantity: Quantity {
@@ -114,6 +123,7 @@ const NODE_SERIES: [NodeSeries; 6] = [
         tail: &[],
         row: |_, inv| inv.iter().map(|i| i.nematic_order).collect(),
         field: Field::Orientation,
+        dimensions: &[TIME.name, "y"],
     },
     NodeSeries {
         quantity: Quantity {
@@ -125,6 +135,7 @@ const NODE_SERIES: [NodeSeries; 6] = [
         tail: &[],
         row: |_, inv| inv.iter().map(|i| i.ordering).collect(),
         field: Field::Orientation,
+        dimensions: &[TIME.name, "y"],
     },
 ];
 
@@ -240,7 +251,12 @@ pub(super) fn create_layout(
             &[n],
         )?;
     }
-    extendable(&group, &TIME, &[], 1)?;
+    set_scale(&group.dataset("y")?, "y")?;
+    if fields.orientation {
+        tensor_dimensions(&group, false)?;
+    }
+    let time = extendable(&group, &TIME, &[], 1)?;
+    set_scale(&time, TIME.name)?;
     for series in recorded_series(fields) {
         let tail: Vec<usize> = std::iter::once(n)
             .chain(series.tail.iter().copied())
@@ -249,10 +265,14 @@ pub(super) fn create_layout(
         if series.quantity.name == "theta" {
             string_attr(&ds, "comment", &theta_nan_note())?;
         }
+        attach(&group, &ds, series.dimensions)?;
     }
+    attach_present(&group, &[("y_bar", &["y"])])?;
     let steps = group.create_group(STEPS_GROUP)?;
+    bare_dimension(&steps, STEP, 0, true, STEP_CHUNK)?;
     for column in &STEP_COLUMNS {
-        extendable(&steps, &column.quantity, &[], STEP_CHUNK)?;
+        let ds = extendable(&steps, &column.quantity, &[], STEP_CHUNK)?;
+        attach(&steps, &ds, &[STEP])?;
     }
     Ok(())
 }
@@ -305,6 +325,16 @@ fn rows_selection(start: usize, rows: usize, tail_dims: usize) -> Selection {
         .chain((0..tail_dims).map(|_| SliceOrIndex::from(..)))
         .collect();
     Selection::from(Hyperslab::from(slices))
+}
+
+/// Set the length of the `step` dimension of `/transient/steps` to `rows`
+/// (files written before the dimension scales have no such dimension:
+/// nothing to do).
+pub(super) fn resize_steps(steps: &Group, rows: usize) -> hdf5::Result<()> {
+    if steps.link_exists(STEP) {
+        steps.dataset(STEP)?.resize([rows])?;
+    }
+    Ok(())
 }
 
 /// Row `k` of `ds` as a flat vector.

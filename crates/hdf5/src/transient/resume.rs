@@ -7,8 +7,8 @@
 
 use super::file::TransientFile;
 use super::layout::{
-    read_string_attr, recorded_series, remove_attr, Layout, STEPS_GROUP, STEP_COLUMNS, TIME,
-    TRANSIENT_GROUP,
+    read_string_attr, recorded_series, remove_attr, resize_steps, Layout, STEPS_GROUP,
+    STEP_COLUMNS, TIME, TRANSIENT_GROUP,
 };
 use super::records::{Fields, RunStatus, StoredSnapshot};
 use crate::attributes::BOUNDARY_LAYER_ATTRIBUTES;
@@ -221,6 +221,7 @@ impl TransientFile {
             for column in &STEP_COLUMNS {
                 steps.dataset(column.quantity.name)?.resize([kept])?;
             }
+            resize_steps(&steps, kept)?;
             self.steps_written = kept;
             for name in ENDING_ATTRIBUTES {
                 remove_attr(&self.file, name)?;
