@@ -2,6 +2,7 @@
 //! nothing of the solvers: callers hand it plain profiles and records.
 
 pub mod attributes;
+pub mod dimensions;
 mod error;
 pub mod steady;
 pub mod transient;
