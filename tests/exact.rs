@@ -2,7 +2,7 @@
 
 use rodflow_acceptance::{load, solve};
 
-/// MODEL.md Sec. 5: with η = 0, φ = 1, β = 1, μ = √2 tan γ everywhere,
+/// docs/model.md Sec. 5: with η = 0, φ = 1, β = 1, μ = √2 tan γ everywhere,
 /// `I_0 = (√2 tan γ − μ_s)/μ_1`, `p = ρ g cos γ (h − y)` and
 /// `v(y) = (2/3) √2 I_0 sqrt(ρ g cos γ/ρ_s)/d · (h^{3/2} − (h − y)^{3/2})`.
 #[test]

@@ -216,7 +216,7 @@ fn dense(cells: usize) -> Scenario {
 #[test]
 fn dirichlet_flat_bed_keeps_the_smallest_eigenvalue_at_zero() {
     // ν̄ = 0: the bed node is held at the flat tensor, whose eigenvalue
-    // across the bed is 0 (MODEL.md); every other node must stay ≥ 0.
+    // across the bed is 0 (docs/model.md Sec. 3); every other node must stay ≥ 0.
     let mut s = paper(50);
     s.orientation.as_mut().unwrap().nu_bar_s = Some(0.0);
     let r = run(&s);

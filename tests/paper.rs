@@ -1,10 +1,10 @@
-//! The nine cases of the paper's sweep (MODEL.md Sec. 8), as shipped in
+//! The nine cases of the paper's sweep (docs/model.md Sec. 8), as shipped in
 //! `scenarios/paper/` (bulk density as printed, 0.1 kg/m³) and
 //! `scenarios/paper-dense/` (1500 kg/m³): invariants and the paper's claims 1–7.
 //!
 //! With the printed density the bed shear rate is below 0.1 1/s, so the
 //! strength of the jump `ν̄ D'(0) ∂A/∂ȳ` is small and the effects of `ν̄` are
-//! real but small (MODEL.md Sec. 8); claims about `ν̄` are asserted on both
+//! real but small (docs/model.md Sec. 8); claims about `ν̄` are asserted on both
 //! variants where the printed one shows them, and on the dense one alone
 //! where the printed effect is below 1e-3 of the quantity.
 
@@ -49,7 +49,7 @@ fn trace_is_one_eigenvalues_non_negative_and_out_of_plane_parts_zero() {
                         "{variant} {a} {n}: eigenvalue {}",
                         inv.eigenvalues[0]
                     );
-                    // The flow and the bed have no xz/yz parts, so neither does A (MODEL.md Sec. 1).
+                    // The flow and the bed have no xz/yz parts, so neither does A (docs/model.md Sec. 1).
                     assert!(ai.0[4].abs() <= 1e-15 && ai.0[5].abs() <= 1e-15);
                 }
             }

@@ -291,7 +291,7 @@ fn spread(x: &[f64]) -> f64 {
 }
 
 /// The face shear stress `σ_xy = p μ(I) S(A_f)` of the steady face rates,
-/// recomputed from the rheology (Eq. 3.2 in simple shear, MODEL.md Sec. 4):
+/// recomputed from the rheology (Eq. 3.2 in simple shear, docs/model.md Sec. 4):
 /// `S = φ D̄_xy [1 + η (A_xx + A_yy)]`, `c = φ η D̄_xy (2/3) A_xy` with
 /// `D̄_xy = 1/√2`, and the pressure closure `p (1 − μ c) = P` at the face
 /// rate `D' = v'/√2`.
@@ -560,7 +560,7 @@ fn prescribed_velocity_gives_the_coupled_orientation() {
 ///    the steady face rates are the isotropic inversion's whatever `A` is,
 ///    and the velocity is `Layer::isotropic_velocity(0)` (the same
 ///    operations: equal to round-off). With φ = 1 and β = 1 that is the
-///    discrete Bagnold profile (MODEL.md Sec. 5; as `exact.rs`): the face
+///    discrete Bagnold profile (docs/model.md Sec. 5; as `exact.rs`): the face
 ///    rates are exact and the integration is the midpoint rule, second
 ///    order. The orientation is the one of a prescribed velocity equal to
 ///    that velocity (same face rates, as in test 4): within `2 TOL`. With

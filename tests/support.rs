@@ -7,7 +7,7 @@ use rodflow::scenario::scenario::FrictionSpec;
 use rodflow::Scenario;
 use std::path::PathBuf;
 
-/// ᾱ values of the paper's sweep (MODEL.md Sec. 8).
+/// ᾱ values of the paper's sweep (docs/model.md Sec. 8).
 pub const ALPHA_BARS: [f64; 3] = [0.001, 0.005, 0.01];
 /// ν̄ values of the paper's sweep (s).
 pub const NU_BARS: [f64; 3] = [0.0, 0.02, 0.05];

@@ -1,7 +1,7 @@
 #!/usr/bin/env python3
 """The transient incline problem of rodflow, written as a user without rodflow
 would write it: the method of lines on the same vertex-centred grid with the
-same discrete balances (MODEL.md Secs. 2-6), integrated by
+same discrete balances (docs/model.md Secs. 2-6), integrated by
 scipy.integrate.solve_ivp(method="BDF") with the Jacobian's sparsity pattern
 (scipy's finite-difference Jacobian). An independent implementation: it shares
 no code with rodflow, only the equations.

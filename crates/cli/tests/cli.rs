@@ -400,7 +400,7 @@ fn bagnold_scenario_matches_the_exact_profile() {
         d.rheology.diameter,
         d.height_m,
     );
-    // MODEL.md Sec. 5.
+    // docs/model.md Sec. 5.
     let i0 = (std::f64::consts::SQRT_2 * gamma.unwrap().tan() - law.mu_s) / law.mu_1;
     let k =
         2.0 / 3.0 * std::f64::consts::SQRT_2 * i0 * (rho * g * gamma.unwrap().cos() / rho_s).sqrt()

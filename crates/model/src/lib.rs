@@ -1,5 +1,5 @@
 //! The layer problem: a granular layer sheared along `x`, varying in `y`,
-//! either down an incline (Sec. 4 of the paper, MODEL.md Secs. 1–6) or
+//! either down an incline (Sec. 4 of the paper, docs/model.md Secs. 1–6) or
 //! between two walls (plane Couette), with the effects the scene asks for.
 //! Physical parameters in SI units, the grid, and the discrete relations
 //! that the steady solver and the transient driver share, so their end

@@ -15,7 +15,7 @@ use nalgebra::Matrix3;
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum NamedFlow {
     /// Simple shear `v = γ̇ y i`, `L = γ̇ i⊗j`: the incline's flow at every
-    /// height (MODEL.md Sec. 1, [`crate::unit_simple_shear`]).
+    /// height (docs/model.md Sec. 1, [`crate::unit_simple_shear`]).
     SimpleShear,
     /// Planar extension `v = ε̇ (x i − y j)`: stretching along `x`,
     /// compression along `y`, nothing across `z`.

@@ -126,7 +126,7 @@ pub fn randomisation_jacobian(d_prime: f64, psi: f64) -> Jac6 {
 }
 
 /// [`flow_production`] of the incline's simple shear at unit rate,
-/// `L = i⊗j` ([`unit_simple_shear`]), component by component (MODEL.md
+/// `L = i⊗j` ([`unit_simple_shear`]), component by component (docs/model.md
 /// Sec. 2 with `v' = 1`): with `A:D = A_xy`,
 ///
 /// `P_xx = (1 + λ) A_xy`, `P_yy = −(1 − λ) A_xy`, `P_zz = 0`,

@@ -1,5 +1,5 @@
 //! The production term (2.6) against an index-by-index evaluation of the
-//! full 3×3 formula, MODEL.md's component form, and finite differences.
+//! full 3×3 formula, the component form of docs/model.md Sec. 2.3, and finite differences.
 
 mod common;
 
@@ -60,7 +60,7 @@ fn production_matches_full_tensor_formula_for_random_states_and_gradients() {
 
 #[test]
 fn production_in_simple_shear_matches_model_component_form() {
-    // MODEL.md Sec. 2, with s = v'/2 and D' = √2 |s|.
+    // docs/model.md Sec. 2, with s = v'/2 and D' = √2 |s|.
     let mut rng = Rng(7);
     let shape = GrainShape {
         lambda: 0.8,
@@ -123,16 +123,16 @@ fn shape_functions_give_the_papers_rounded_values_for_l_over_d_3_5() {
     let s = GrainShape::from_shape_factor(r);
     assert!((s.lambda - 0.79865).abs() < 1e-5, "λ = {}", s.lambda);
     assert!((s.psi - 0.24732).abs() < 1e-5, "ψ = {}", s.psi);
-    // MODEL.md quotes λ ≈ 0.797, ψ ≈ 0.254: those are the values at the
-    // paper's rounded r_g = 0.55, which the paper rounds again to 0.8 and 0.25.
+    // The paper's rounded r_g = 0.55 gives λ = 0.79675, ψ = 0.25347
+    // (docs/model.md Sec. 2.2), which the paper rounds again to 0.8 and 0.25.
     let rounded = GrainShape::from_shape_factor(0.55);
     assert!(
-        (rounded.lambda - 0.797).abs() < 1e-3,
+        (rounded.lambda - 0.79675).abs() < 1e-5,
         "λ(0.55) = {}",
         rounded.lambda
     );
     assert!(
-        (rounded.psi - 0.254).abs() < 1e-3,
+        (rounded.psi - 0.25347).abs() < 1e-5,
         "ψ(0.55) = {}",
         rounded.psi
     );

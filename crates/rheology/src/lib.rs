@@ -1,7 +1,7 @@
 //! Anisotropic μ(I) rheology of axisymmetric grains, Sec. 3 of the paper:
 //! friction laws behind one trait, the stress of Eq. (3.2) for any rate of
 //! deformation and orientation, and, for the simple shear of the incline, the
-//! steady inversion `μ(tan γ, A)` and the pressure closure (MODEL.md Sec. 5).
+//! steady inversion `μ(tan γ, A)` and the pressure closure (docs/model.md Sec. 5).
 //!
 //! Pointwise physics only: no grids, no files.
 

@@ -1,5 +1,5 @@
 //! The anisotropic rheology in the simple shear `v = v(y) i` of the incline
-//! (MODEL.md Secs. 4–5): the stress components, the steady inversion
+//! (docs/model.md Secs. 4–5): the stress components, the steady inversion
 //! `μ(tan γ, A)` and the pressure closure.
 //!
 //! With `D̄_xy` the shear direction (`1/√2` for `v' > 0`), Eq. (3.2) gives
@@ -80,7 +80,7 @@ impl std::fmt::Display for ShearDiagnosis {
 
 impl std::error::Error for ShearDiagnosis {}
 
-/// The steady shear at one height: Sec. 5 of MODEL.md.
+/// The steady shear at one height: docs/model.md Sec. 5.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct SteadyShear {
     /// Friction `μ` demanded by the slope.
@@ -153,7 +153,7 @@ impl ShearRheology {
         (k * a.0[XY], g)
     }
 
-    /// Steady inversion (MODEL.md Sec. 5): the friction that balances the slope,
+    /// Steady inversion (docs/model.md Sec. 5): the friction that balances the slope,
     /// `μ = tan γ / (S + tan γ · c)` with `D̄_xy = 1/√2`, and `∂μ/∂A`;
     /// also `c` and `∂c/∂A`. A diagnosis where no flowing steady state exists.
     pub fn steady_friction(
@@ -231,7 +231,7 @@ impl ShearRheology {
         })
     }
 
-    /// The pressure closure (MODEL.md Sec. 5): the positive root of
+    /// The pressure closure (docs/model.md Sec. 5): the positive root of
     /// `p [1 − μ(I(p)) c] = N` with `I = |D| d/sqrt(p/ρ_s)`, for the overburden
     /// `N` (Pa), the rate `|D|` (1/s) and the normal factor `c`. In `q = sqrt(p)`
     /// it is a quadratic for the power law with `β = 1` (solved in closed

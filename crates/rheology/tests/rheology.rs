@@ -1,5 +1,5 @@
-//! Rheology against independent formulas: Eq. (3.2) by indices, MODEL.md's
-//! simple-shear components, and the steady inversion vs the pressure closure.
+//! Rheology against independent formulas: Eq. (3.2) by indices, the
+//! simple-shear components of docs/model.md Sec. 4.3, and the steady inversion vs the pressure closure.
 
 use nalgebra::Matrix3;
 use orientation::SymTensor;

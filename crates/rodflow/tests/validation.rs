@@ -175,7 +175,7 @@ fn grain_lengths_positive_discs_allowed() {
     grains.insert("length_m".into(), json!(0.0));
     invalid(&v, "grains.length_m");
     // Rods: l = 3.5 d gives r_g = 5/9 and, by Eq. (2.3), λ = 0.79865, ψ = 0.24732
-    // (MODEL.md Sec. 2 quotes 0.797 and 0.254; the formulas give these).
+    // (docs/model.md Sec. 2.2: the paper rounds r_g to 0.55, then λ and ψ to 0.8 and 0.25).
     v["grains"]["length_m"] = json!(3.5 * 0.0019);
     let d = parse(&v).unwrap().derived().unwrap();
     assert!((d.shape_factor.unwrap() - 5.0 / 9.0).abs() < 1e-12);

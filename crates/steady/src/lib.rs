@@ -1,4 +1,4 @@
-//! Steady solver of the layer problem (MODEL.md Secs. 2–5), for the effects
+//! Steady solver of the layer problem (docs/model.md Secs. 2–5), for the effects
 //! the scene names ([`model::Physics`]).
 //!
 //! At steady state the velocity and pressure follow from the orientation

@@ -1,4 +1,4 @@
-//! Steady solve of `scenarios/paper/alpha-0.01_nu-0.05.json` (MODEL.md Sec. 8)
+//! Steady solve of `scenarios/paper/alpha-0.01_nu-0.05.json` (docs/model.md Sec. 8)
 //! at 400 cells, single thread. Baselines in the same process: the same
 //! scenario at 100 cells (the scaling with cells), and with `α = 0` on the
 //! same grid (the homogeneous model: what the coupling through orientational

@@ -32,7 +32,7 @@ pub const JACOBIAN_EVERY: usize = 10;
 /// front of the start from rest needs more retries (docs/hard-cases.md).
 pub const NEWTON_FAILURES_PER_STEP: usize = 100;
 
-/// The rest state of MODEL.md Sec. 6: `v = 0`, `A = I/3` (fixed nodes at
+/// The rest state of docs/model.md Sec. 6: `v = 0`, `A = I/3` (fixed nodes at
 /// their wall tensor), at time 0; pressures are not filled in. A velocity
 /// that is not an unknown (a prescribed profile, a moving top wall) has its
 /// given value from the start.

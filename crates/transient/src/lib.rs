@@ -1,5 +1,5 @@
 //! Transient driver: the incline problem from rest to steady state with the
-//! BDF integrator of diffsol (MODEL.md Sec. 6).
+//! BDF integrator of diffsol (docs/model.md Sec. 6).
 //!
 //! The discretisation is the steady solver's (vertex-centred
 //! [`orientation::Grid`], face rates, flux-form momentum; see [`system`]), so
@@ -7,7 +7,7 @@
 //! exactly and the end state differs from the `steady` crate's only by the
 //! regularisation `ε` (`O(ε²)`) and the integration tolerances.
 //!
-//! # Regularisation (MODEL.md Sec. 6)
+//! # Regularisation (docs/model.md Sec. 6)
 //!
 //! At `v' = 0` the direction `D̄` is undefined and the μ(I) law has a yield
 //! stress. The driver uses `|D|_ε = sqrt(v'^2/2 + ε^2)` and

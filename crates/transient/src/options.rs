@@ -20,7 +20,7 @@ pub struct TransientOptions {
     /// 1e-9).
     pub atol: f64,
     /// Regularisation `ε` of `|D|_ε = sqrt(D:D + ε²)` (1/s, `> 0`; default
-    /// [`DEFAULT_REGULARISATION`]), MODEL.md Sec. 6.
+    /// [`DEFAULT_REGULARISATION`]), docs/model.md Sec. 6.
     pub regularisation: f64,
     /// Time at which to stop if no steady state was found before (s; default
     /// 2000).

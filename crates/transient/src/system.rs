@@ -1,5 +1,5 @@
 //! The semi-discrete transient system `dy/dt = F(y)` on the vertex-centred
-//! grid (MODEL.md Secs. 5–6), its analytic Jacobian and the Jacobian's
+//! grid (docs/model.md Secs. 5–6), its analytic Jacobian and the Jacobian's
 //! structural pattern.
 //!
 //! # Unknowns
@@ -26,7 +26,7 @@
 //! Each part that is off is left out of the loops as a whole, not skipped
 //! node by node.
 //!
-//! # Face quantities (MODEL.md Sec. 6)
+//! # Face quantities (docs/model.md Sec. 6)
 //!
 //! At face `f` between nodes `f` and `f + 1`: the shear rate
 //! `v'_f = (v_{f+1} − v_f)/Δ_f`, the regularised rate
@@ -40,7 +40,7 @@
 //!
 //! # Balances
 //!
-//! Momentum in flux form at a velocity node `i ≥ 1` (MODEL.md Sec. 5):
+//! Momentum in flux form at a velocity node `i ≥ 1` (docs/model.md Sec. 5):
 //! `ρ vol_i dv_i/dt = σ_{i+1/2} − σ_{i−1/2} + ρ g sin γ vol_i`, with
 //! `σ_{N+1/2} = τ` on top (0 at a free surface; the top wall's shear stress
 //! in a Couette cell driven by a stress, where `g = 0`). With slip (`ν_t > 0`) node 0 is an

@@ -27,7 +27,7 @@ use transient::{
     Ending, Observer, RunStats, Snapshot, StepInfo, StepState, TransientError, TransientOptions,
 };
 
-/// The paper's rounded shape (MODEL.md Sec. 8).
+/// The paper's rounded shape (docs/model.md Sec. 8).
 const PAPER: GrainShape = GrainShape {
     lambda: 0.8,
     psi: 0.25,
@@ -128,7 +128,7 @@ fn affine_solution(flow: &HomogeneousFlow, a0: &SymTensor, t: f64) -> SymTensor 
     SymTensor::from_matrix(&(b / b.trace()))
 }
 
-/// The incline of the paper (MODEL.md Sec. 8) with `α = 0`, 40 cells.
+/// The incline of the paper (docs/model.md Sec. 8) with `α = 0`, 40 cells.
 fn incline_without_diffusion(shape: GrainShape) -> Layer {
     let d = 1.9e-3;
     let h = 100.0 * d;
@@ -182,7 +182,7 @@ fn strain_at_level(steps: &[(f64, f64)], level: f64, rate: f64) -> f64 {
 #[test]
 fn simple_shear_reaches_the_incline_bulk_equilibrium_independently_of_the_rate() {
     // Reference 1: the steady incline with α = 0 is the homogeneous model at
-    // every height (MODEL.md Sec. 3); its bulk node is the equilibrium of
+    // every height (docs/model.md Sec. 3); its bulk node is the equilibrium of
     // simple shear, by a Newton solve of a different code path.
     let incline = incline_without_diffusion(PAPER);
     let newton = steady::NewtonOptions {

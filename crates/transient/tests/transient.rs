@@ -13,7 +13,7 @@ use transient::{run, Ending, Snapshot, StepInfo, TransientOptions};
 
 const D: f64 = 1.9e-3;
 
-/// The paper's case (MODEL.md Sec. 8), built as in `crates/steady/examples/paper.rs`.
+/// The paper's case (docs/model.md Sec. 8), built as in `crates/steady/examples/paper.rs`.
 fn incline(abar: f64, nubar: f64, cells: usize, rho: f64, eta: f64, slip: f64) -> Layer {
     let h = 100.0 * D;
     let rheology = ShearRheology {
@@ -173,7 +173,7 @@ fn slip_case_reaches_the_steady_solution() {
     );
 }
 
-/// The end state converges to the steady solver's as ε → 0 (MODEL.md Sec. 6),
+/// The end state converges to the steady solver's as ε → 0 (docs/model.md Sec. 6),
 /// at the rate 2 expected of `|D|_ε = |D| (1 + O(ε²/|D|²))`.
 #[test]
 fn end_state_converges_to_steady_as_regularisation_vanishes() {
@@ -197,7 +197,7 @@ fn end_state_converges_to_steady_as_regularisation_vanishes() {
 }
 
 /// `tr A = 1` to round-off and the smallest eigenvalue `≥ −1e-10` at every
-/// snapshot, and the out-of-plane components stay zero (MODEL.md Secs. 1–2).
+/// snapshot, and the out-of-plane components stay zero (docs/model.md Secs. 1–2).
 #[test]
 fn orientation_stays_admissible_over_the_history() {
     let p = paper(0.01, 0.05, 100);

@@ -1,13 +1,13 @@
 //! The face rheology: the kinematics of a face (`v'`, `|D|_ε`, `D̄_xy`),
 //! its pressure closure and stress, and the stress derivatives of the
-//! Jacobian (MODEL.md Sec. 6).
+//! Jacobian (docs/model.md Sec. 6).
 
 use super::{System, Work};
 use model::LocatedDiagnosis;
 use orientation::{Sym6, SymTensor};
 use rheology::{FrictionLaw, ShearDiagnosis};
 
-/// MODEL.md Sec. 6: the regularised rate `|D|_ε = sqrt(v'²/2 + ε²)` and the
+/// docs/model.md Sec. 6: the regularised rate `|D|_ε = sqrt(v'²/2 + ε²)` and the
 /// direction `D̄_xy = v'/(2 |D|_ε)` of a face with shear `v'` (`eps2 = ε²`).
 #[inline(always)]
 fn rate_and_direction(shear: f64, eps2: f64) -> (f64, f64) {

@@ -11,7 +11,7 @@ use orientation::{Sym6, SymTensor, WallCondition, NCOMP};
 /// `(A_xx, A_yy, A_zz, A_xy)` never feel `A_xz, A_yz`, and the out-of-plane
 /// ones obey a linear homogeneous law: from a start and walls without them
 /// (`A_xz = A_yz = 0`, every named wall tensor and the isotropic start) they
-/// stay exactly zero (MODEL.md Sec. 1). The trace is conserved, so
+/// stay exactly zero (docs/model.md Sec. 1). The trace is conserved, so
 /// `A_zz = 1 − A_xx − A_yy`. [`Components::InPlane`] keeps only
 /// `(A_xx, A_yy, A_xy)` as unknowns: the same solution, with the trace held
 /// by construction and four unknowns per node instead of seven.
