@@ -211,12 +211,12 @@ impl<'p> System<'p> {
 
     /// The last failure of the pressure closure met by an evaluation, if any;
     /// cleared by [`System::clear_failure`].
-    pub fn failure(&self) -> Option<LocatedDiagnosis> {
+    pub(crate) fn failure(&self) -> Option<LocatedDiagnosis> {
         *self.failure.borrow()
     }
 
     /// Forget a recorded failure.
-    pub fn clear_failure(&self) {
+    pub(crate) fn clear_failure(&self) {
         *self.failure.borrow_mut() = None;
     }
 
@@ -245,7 +245,7 @@ impl<'p> System<'p> {
     /// [`System::rhs`] without the [`Monitor`] (its maxima and the scales of
     /// the steady measure): the integrator's evaluations; `false` on a
     /// failure of the pressure closure.
-    pub fn rhs_values(&self, y: &[f64], out: &mut [f64]) -> bool {
+    pub(crate) fn rhs_values(&self, y: &[f64], out: &mut [f64]) -> bool {
         self.rhs_into::<false>(y, out).is_some()
     }
 
@@ -320,7 +320,7 @@ impl<'p> System<'p> {
     /// The steady measure of [`Monitor::residual`] for a given time
     /// derivative `dydt` at `y` (e.g. the integrator's own estimate), without
     /// evaluating the rheology: only the face rates are needed for the scales.
-    pub fn scaled_rate(&self, y: &[f64], dydt: &[f64]) -> f64 {
+    pub(crate) fn scaled_rate(&self, y: &[f64], dydt: &[f64]) -> f64 {
         let g = self.problem.grid();
         let n = g.cells();
         let lay = &self.layout;

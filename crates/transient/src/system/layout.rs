@@ -31,7 +31,7 @@ const ALL: [usize; NCOMP] = [0, 1, 2, 3, 4, 5];
 impl Components {
     /// The smallest set for a problem and a start: in-plane when no wall
     /// tensor and no starting tensor has an out-of-plane component.
-    pub fn for_problem(problem: &Layer, start: &[SymTensor]) -> Self {
+    pub(crate) fn for_problem(problem: &Layer, start: &[SymTensor]) -> Self {
         let in_plane = |a: &SymTensor| a.0[4] == 0.0 && a.0[5] == 0.0;
         let walls = [&problem.orientation.bed, &problem.orientation.top];
         let walls_ok = walls.iter().all(|w| match w {
@@ -46,7 +46,7 @@ impl Components {
     }
 
     /// Where the unknowns sit in [`Sym6`] (the rows kept of a full residual).
-    pub fn positions(self) -> &'static [usize] {
+    pub(crate) fn positions(self) -> &'static [usize] {
         match self {
             Components::Full => &ALL,
             Components::InPlane => &IN_PLANE,
@@ -60,7 +60,7 @@ impl Components {
 
     /// The tensor of the unknowns `x` (its first [`Components::count`] entries).
     #[inline]
-    pub fn expand(self, x: &[f64]) -> Sym6 {
+    pub(crate) fn expand(self, x: &[f64]) -> Sym6 {
         match self {
             Components::Full => Sym6::from_column_slice(&x[..NCOMP]),
             Components::InPlane => Sym6::new(x[0], x[1], 1.0 - x[0] - x[1], x[2], 0.0, 0.0),
@@ -70,7 +70,7 @@ impl Components {
     /// The unknowns of the tensor (or tensor rate) `x` into `out[..count]`,
     /// the inverse of [`Components::expand`] on admissible tensors.
     #[inline]
-    pub fn restrict(self, x: &Sym6, out: &mut [f64]) {
+    pub(crate) fn restrict(self, x: &Sym6, out: &mut [f64]) {
         match self {
             Components::Full => out[..NCOMP].copy_from_slice(x.as_slice()),
             Components::InPlane => {
@@ -82,7 +82,7 @@ impl Components {
     }
 
     /// The tensor perturbation of the unknowns' perturbations `dx`.
-    pub fn expand_linear(self, dx: &[f64]) -> Sym6 {
+    pub(crate) fn expand_linear(self, dx: &[f64]) -> Sym6 {
         match self {
             Components::Full => Sym6::from_column_slice(&dx[..NCOMP]),
             Components::InPlane => Sym6::new(dx[0], dx[1], -dx[0] - dx[1], dx[2], 0.0, 0.0),
@@ -90,7 +90,7 @@ impl Components {
     }
 
     /// The change of the tensor per unit change of unknown `m`, `∂A/∂x_m`.
-    pub fn direction(self, m: usize) -> Sym6 {
+    pub(crate) fn direction(self, m: usize) -> Sym6 {
         let mut unit = [0.0; NCOMP];
         unit[m] = 1.0;
         self.expand_linear(&unit)
@@ -122,7 +122,7 @@ impl Layout {
     }
 
     /// The layout of a problem with the orientation unknowns `components`.
-    pub fn with_components(problem: &Layer, components: Components) -> Self {
+    pub(crate) fn with_components(problem: &Layer, components: Components) -> Self {
         let nc = components.count();
         let n = problem.grid().cells();
         let mut velocity = Vec::with_capacity(n + 1);
@@ -176,7 +176,7 @@ impl Layout {
     }
 
     /// The largest number of unknowns of one node.
-    pub fn node_unknowns(&self) -> usize {
+    pub(crate) fn node_unknowns(&self) -> usize {
         (0..self.velocity.len())
             .map(|i| {
                 usize::from(self.velocity[i].is_some())
@@ -187,12 +187,12 @@ impl Layout {
     }
 
     /// The velocity of node `i` (m/s) in state `y`.
-    pub fn velocity_of(&self, i: usize, y: &[f64]) -> f64 {
+    pub(crate) fn velocity_of(&self, i: usize, y: &[f64]) -> f64 {
         self.velocity[i].map_or(self.fixed_velocity[i], |k| y[k])
     }
 
     /// Node fields from a state vector (prescribed values filled in).
-    pub fn unpack(&self, y: &[f64], v: &mut [f64], a: &mut [SymTensor]) {
+    pub(crate) fn unpack(&self, y: &[f64], v: &mut [f64], a: &mut [SymTensor]) {
         // The component set chosen once, not at every node.
         match self.components {
             Components::Full => self.unpack_with(Components::Full, y, v, a),
