@@ -123,6 +123,8 @@ fn homogeneous_scenes_are_single_points_with_the_exact_answers() {
         names(&t),
         [
             "A",
+            "i",
+            "j",
             "nematic_order",
             "ordering",
             "steps",

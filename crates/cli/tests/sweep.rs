@@ -148,6 +148,16 @@ fn sweep_cases_equal_single_steady_runs() {
         let alone = hdf5::File::open(&single).unwrap();
         let steady = swept.group("steady").unwrap();
         for name in steady.member_names().unwrap() {
+            if ["i", "j"].contains(&name.as_str()) {
+                // The tensor's index labels ("x", "y", "z"): text, not numbers.
+                let labels = |f: &hdf5::File| -> Vec<String> {
+                    let ds = f.dataset(&format!("steady/{name}")).unwrap();
+                    let v: Vec<hdf5::types::VarLenUnicode> = ds.read_raw().unwrap();
+                    v.iter().map(|s| s.as_str().to_owned()).collect()
+                };
+                assert_eq!(labels(&swept), labels(&alone), "{name}");
+                continue;
+            }
             let (a, b) = (
                 read(&swept, &format!("steady/{name}")),
                 read(&alone, &format!("steady/{name}")),
