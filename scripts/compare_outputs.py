@@ -231,6 +231,34 @@ def objects(f):
     return found
 
 
+def dereferenced(value, f):
+    """`value` with every HDF5 object reference replaced by the path it points
+    to: references (DIMENSION_LIST, REFERENCE_LIST of dimension scales) hold
+    file addresses, which differ between two files of the same content."""
+    if isinstance(value, h5py.Reference):
+        return f[value].name if value else None
+    if isinstance(value, np.ndarray):
+        if value.dtype.names:
+            return [tuple(dereferenced(x, f) for x in row) for row in value.tolist()]
+        if value.dtype.kind == "O":
+            return [dereferenced(x, f) for x in value.tolist()]
+        return value
+    if isinstance(value, (list, tuple)):
+        return [dereferenced(x, f) for x in value]
+    return value
+
+
+def holds_references(dtype):
+    """Whether a dtype holds object references (directly, in a vlen or a compound)."""
+    if not isinstance(dtype, np.dtype):
+        return False  # the base type of a vlen string
+    if dtype.names:
+        return any(holds_references(dtype.fields[n][0]) for n in dtype.names)
+    return h5py.check_dtype(ref=dtype) is not None or (
+        h5py.check_dtype(vlen=dtype) is not None and holds_references(h5py.check_dtype(vlen=dtype))
+    )
+
+
 def compare_attributes(path, old, new, rtol, atol, ignore, result):
     where = "" if path == "/" else path
     names_old, names_new = set(old.attrs), set(new.attrs)
@@ -245,6 +273,11 @@ def compare_attributes(path, old, new, rtol, atol, ignore, result):
         t_new = type_signature(new.attrs.get_id(name).dtype)
         if t_old != t_new:
             result.add(f"{where}@{name}", f"type {t_old} vs {t_new}")
+            continue
+        if holds_references(old.attrs.get_id(name).dtype):
+            a, b = dereferenced(old.attrs[name], old.file), dereferenced(new.attrs[name], new.file)
+            if repr(a) != repr(b):
+                result.add(f"{where}@{name}", f"references {short(repr(a))} vs {short(repr(b))}")
             continue
         compare_values(f"{where}@{name}", old.attrs[name], new.attrs[name], rtol, atol, result)
 
