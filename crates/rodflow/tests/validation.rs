@@ -138,6 +138,37 @@ fn non_finite_numbers_rejected() {
     assert_eq!(s.validate().unwrap_err().field(), Some("rheology.eta"));
 }
 
+/// The anisotropic stress needs `η > −1`: at `η = −1` the shear factor
+/// `1 + η (A_xx + A_yy)` vanishes for grains in the shear plane
+/// (`A_zz = 0`), beyond it turns negative. Refused at and beyond the bound,
+/// accepted just inside; with the isotropic stress `η` is not used.
+#[test]
+fn anisotropy_keeps_the_shear_factor_positive() {
+    for eta in [json!(-1), json!(-1.0000001), json!(-2), json!(-1e6)] {
+        let msg = rejects("/rheology/eta", eta.clone(), "rheology.eta");
+        assert!(
+            msg.starts_with(&format!(
+                "rheology.eta = {}: must be > -1: ",
+                eta.as_f64().unwrap()
+            )),
+            "{msg}"
+        );
+        assert!(msg.contains("1 + η (A_xx + A_yy)"), "{msg}");
+        assert!(msg.contains("A_xx + A_yy = 1 − A_zz"), "{msg}");
+    }
+    let s = accepts("/rheology/eta", json!(-0.9999999));
+    assert_eq!(layer(&s).unwrap().rheology.anisotropy.eta, -0.9999999);
+    accepts("/rheology/eta", json!(1e6));
+    // The isotropic stress sets η = 0, so no bound applies.
+    let mut v = edited("/rheology/eta", Some(json!(-2)));
+    v["physics"] = json!({"stress": "isotropic"});
+    let s = parse(&v).unwrap_or_else(|e| panic!("isotropic with η = -2: {e}"));
+    assert_eq!(layer(&s).unwrap().rheology.anisotropy.eta, 0.0);
+    // φ <= 0 makes the shear factor non-positive for every A.
+    let msg = rejects("/rheology/phi", json!(-1), "rheology.phi");
+    assert!(msg.starts_with("rheology.phi = -1: must be > 0: "), "{msg}");
+}
+
 #[test]
 fn densities_positive_and_packing_at_most_one() {
     rejects(
@@ -582,4 +613,24 @@ fn inconsistent_physics_is_refused_with_the_reason() {
     let e = parse(&v).unwrap_err();
     assert_eq!(e.field(), Some("geometry.velocity_gradient_per_s"));
     assert!(e.to_string().contains("traceless"), "{e}");
+}
+
+/// No shipped scenario (paper cases, scenes) is outside the model's range.
+#[test]
+fn every_shipped_scenario_is_inside_the_models_range() {
+    let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenarios");
+    let mut count = 0;
+    for dir in ["", "paper", "paper-dense", "scenes"] {
+        for entry in std::fs::read_dir(root.join(dir)).unwrap() {
+            let path = entry.unwrap().path();
+            if path.extension().is_some_and(|e| e == "json") {
+                let s = Scenario::from_path(&path)
+                    .unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+                s.validate()
+                    .unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+                count += 1;
+            }
+        }
+    }
+    assert_eq!(count, 28);
 }

@@ -74,10 +74,8 @@ impl Scenario {
                 format!("geometry.kind = {} needs the rheology", kind.name()),
             )
         })?;
-        let mut rheology = rheology_spec.shear_rheology(diameter)?;
-        if effects.stress != Some(StressSpec::Anisotropic) {
-            rheology.anisotropy.eta = 0.0;
-        }
+        let rheology = rheology_spec
+            .shear_rheology(diameter, effects.stress == Some(StressSpec::Anisotropic))?;
         let bulk_density_kg_m3 = rheology_spec.bulk_density()?;
         let (alpha_m2, bed, top) = self.walls(kind, height_m, &effects)?;
         self.numerics.check()?;

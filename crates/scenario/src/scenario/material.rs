@@ -125,14 +125,21 @@ impl Grains {
 }
 
 impl RheologySpec {
-    /// The rheology in simple shear for grains of diameter `diameter` (m),
-    /// with the scenario's `η` (the caller zeroes it for an isotropic stress).
-    pub(super) fn shear_rheology(&self, diameter: f64) -> Check<ShearRheology> {
+    /// The rheology in simple shear for grains of diameter `diameter` (m):
+    /// with the scenario's `η` for the anisotropic stress (`anisotropic`),
+    /// otherwise with `η = 0` (then `η` is only checked to be finite).
+    pub(super) fn shear_rheology(&self, diameter: f64, anisotropic: bool) -> Check<ShearRheology> {
+        let eta = finite("rheology.eta", self.eta)?;
         Ok(ShearRheology {
             friction: self.friction.friction()?,
             anisotropy: Anisotropy {
-                phi: positive("rheology.phi", self.phi)?,
-                eta: finite("rheology.eta", self.eta)?,
+                phi: positive("rheology.phi", self.phi).map_err(|e| {
+                    e.because(
+                        "the shear stress σ_xy = p μ φ D̄_xy [1 + η (A_xx + A_yy)] of \
+                         Eq. (3.2) must resist the shear",
+                    )
+                })?,
+                eta: if anisotropic { anisotropy(eta)? } else { 0.0 },
             },
             diameter,
             solid_density: positive("rheology.solid_density_kg_m3", self.solid_density_kg_m3)?,
@@ -153,6 +160,25 @@ impl RheologySpec {
         )
         .map_err(|e| e.because("the packing fraction ρ/ρ_s cannot exceed 1"))
     }
+}
+
+/// The anisotropy `η` of the anisotropic stress: `η > −1` (docs/scenarios.md).
+///
+/// In the layer's shear `σ_xy = p μ S(A)` with `S = φ D̄_xy [1 + η (A_xx +
+/// A_yy)]`. For an admissible `A` (trace 1, positive semi-definite)
+/// `A_xx + A_yy = 1 − A_zz` takes every value in `[0, 1]` (`A_zz = 1` to
+/// `A_zz = 0`), so `1 + η (A_xx + A_yy) > 0` for every admissible `A` exactly
+/// when `1 + η > 0`. At or below `η = −1` the grains aligned in the shear
+/// plane carry no shear stress, or one that drives the shear.
+fn anisotropy(eta: f64) -> Check<f64> {
+    greater_than("rheology.eta", eta, -1.0, "-1").map_err(|e| {
+        e.because(
+            "with the anisotropic stress the shear factor 1 + η (A_xx + A_yy) of \
+             Eq. (3.2) must be positive for every admissible orientation, and \
+             A_xx + A_yy = 1 − A_zz reaches 1 (grains in the shear plane), where it is 1 + η; \
+             use physics.stress = \"isotropic\" to ignore η",
+        )
+    })
 }
 
 impl FrictionSpec {
