@@ -462,3 +462,98 @@ fn sigkill_leaves_a_readable_file_that_resumes() {
     assert!(time.len() > t_count && time.windows(2).all(|w| w[1] > w[0]));
     assert!(f.link_exists("steady"));
 }
+
+/// `rodflow SUBCOMMAND args…` (for the commands other than `run`).
+fn rodflow_command(subcommand: &str, args: &[&str]) -> Output {
+    Command::new(BIN)
+        .arg(subcommand)
+        .args(args)
+        .output()
+        .expect("rodflow runs")
+}
+
+/// The refusal of an output that another process holds: exit 1, the file
+/// named and said to be in use.
+fn assert_in_use(o: &Output, out: &Path, what: &str) {
+    assert_eq!(o.status.code(), Some(1), "{what}: {}", text(&o.stderr));
+    let err = text(&o.stderr);
+    assert!(
+        err.contains(&format!(
+            "output file {} is in use by another process",
+            out.display()
+        )),
+        "{what}: {err}"
+    );
+}
+
+#[test]
+fn a_second_writer_is_refused_and_the_running_run_ends_intact() {
+    let dir = temp_dir("second-writer");
+    let (child, s, out) = spawn_and_wait(&dir, 2);
+    let (scen, file) = (s.to_str().unwrap(), out.to_str().unwrap());
+    // Each refusal comes before the file is touched: HDF5 would have
+    // truncated it before finding the lock.
+    assert_in_use(
+        &rodflow_command("run", &[scen, "-o", file, "--force", "--quiet"]),
+        &out,
+        "run --force",
+    );
+    assert_in_use(
+        &rodflow_command("run", &[scen, "--resume", file, "--quiet"]),
+        &out,
+        "run --resume",
+    );
+    assert_in_use(
+        &rodflow_command("steady", &[scen, "-o", file, "--force", "--quiet"]),
+        &out,
+        "steady --force",
+    );
+    let o = child.wait_with_output().unwrap();
+    assert_eq!(o.status.code(), Some(0), "{}", text(&o.stderr));
+    assert!(
+        text(&o.stdout).starts_with("steady at t = "),
+        "{}",
+        text(&o.stdout)
+    );
+    let f = hdf5::File::open(&out).unwrap();
+    assert_eq!(string_attr(&f, "status"), "steady");
+    let time = read(&f, "transient/time");
+    assert!(time.len() >= 2 && time.windows(2).all(|w| w[1] > w[0]));
+    assert_eq!(read(&f, "steady/v").len(), 1001);
+}
+
+#[test]
+fn a_file_open_in_a_reader_is_never_replaced() {
+    let dir = temp_dir("reader");
+    let s = scenario(&dir, "small.json", 20, |_| {});
+    let out = dir.join("small.h5");
+    let (scen, file) = (s.to_str().unwrap(), out.to_str().unwrap());
+    let o = rodflow_command("steady", &[scen, "-o", file, "--quiet"]);
+    assert_eq!(o.status.code(), Some(0), "{}", text(&o.stderr));
+    let before = std::fs::read(&out).unwrap();
+    {
+        // A reader, as h5py or a notebook holds it: HDF5's shared lock.
+        let reader = hdf5::File::open(&out).unwrap();
+        assert_in_use(
+            &rodflow_command("steady", &[scen, "-o", file, "--force", "--quiet"]),
+            &out,
+            "steady --force",
+        );
+        assert_in_use(
+            &rodflow_command("run", &[scen, "-o", file, "--force", "--quiet"]),
+            &out,
+            "run --force",
+        );
+        assert_eq!(
+            std::fs::read(&out).unwrap(),
+            before,
+            "the file is untouched"
+        );
+        assert_eq!(read(&reader, "steady/v").len(), 21);
+    }
+    // Once the reader has closed it, --force replaces it.
+    let o = rodflow_command("run", &[scen, "-o", file, "--force", "--quiet"]);
+    assert_eq!(o.status.code(), Some(0), "{}", text(&o.stderr));
+    let f = hdf5::File::open(&out).unwrap();
+    assert_eq!(string_attr(&f, "status"), "steady");
+}

@@ -378,6 +378,28 @@ fn existing_files_need_force() {
     let mut forced = args.to_vec();
     forced.push("--force");
     assert!(run(&forced, &dir).status.success());
+
+    // A case file open in a reader (h5py's shared lock) is never replaced:
+    // that case is an error naming the file, the other case is written.
+    let held = dir.join("o/alpha_bar-0.001.h5");
+    let before = std::fs::read(&held).unwrap();
+    let reader = hdf5::File::open(&held).unwrap();
+    let busy = run(&forced, &dir);
+    assert_eq!(busy.status.code(), Some(1), "{}", text(&busy.stderr));
+    assert!(
+        text(&busy.stderr).contains("is in use by another process"),
+        "{}",
+        text(&busy.stderr)
+    );
+    drop(reader);
+    assert_eq!(
+        std::fs::read(&held).unwrap(),
+        before,
+        "the held file is untouched"
+    );
+    let rows = cases(&index(&dir.join("o"), "index"));
+    let status: Vec<&str> = rows.iter().map(|r| r["status"].as_str().unwrap()).collect();
+    assert_eq!(status, ["error", "ok"]);
 }
 
 #[test]

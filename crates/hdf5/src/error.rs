@@ -7,6 +7,17 @@ use std::path::PathBuf;
 pub enum OutputError {
     /// The output file exists and `force` was not given.
     Exists(PathBuf),
+    /// Another process holds the output file open (a running rodflow, or a
+    /// reader such as h5py): it was left untouched.
+    InUse(PathBuf),
+    /// The file was written but does not read back as written (another
+    /// writer, or a damaged file system): the result is not trustworthy.
+    ReadBack {
+        /// The file.
+        path: PathBuf,
+        /// What did not read back.
+        reason: String,
+    },
     /// The directory the output should go to does not exist.
     NoDirectory(PathBuf),
     /// The profiles have inconsistent lengths (a caller bug).
@@ -43,6 +54,18 @@ impl std::fmt::Display for OutputError {
                 f,
                 "output file {} exists; use --force to overwrite it",
                 p.display()
+            ),
+            OutputError::InUse(p) => write!(
+                f,
+                "output file {} is in use by another process (a running rodflow, or a \
+                 reader such as h5py or a notebook); it was left untouched — close it \
+                 there, or write elsewhere with -o",
+                p.display()
+            ),
+            OutputError::ReadBack { path, reason } => write!(
+                f,
+                "output file {} does not read back as written ({reason}); do not trust it",
+                path.display()
             ),
             OutputError::NoDirectory(p) if p.exists() => {
                 write!(f, "output directory {} is not a directory", p.display())

@@ -4,10 +4,12 @@
 pub mod attributes;
 pub mod dimensions;
 mod error;
+pub mod in_use;
 pub mod steady;
 pub mod transient;
 
 pub use error::OutputError;
+pub use in_use::refuse_if_in_use;
 pub use steady::{write_steady, SteadyProfiles};
 pub use transient::{
     Fields, ResumeError, RunStatistics, RunStatus, SnapshotFields, StepRecord, StoredSnapshot,

@@ -5,6 +5,7 @@
 //! (partial) result file; an existing file is kept unless `force` is set.
 
 use crate::attributes::*;
+use crate::in_use::{read_back, refuse_if_in_use};
 use crate::OutputError;
 use model::measures::BoundaryLayer;
 use orientation::{invariants, SymTensor};
@@ -44,8 +45,10 @@ pub struct SteadyProfiles {
 
 /// Write a steady result to `path`: the root attributes (`scenario_json`,
 /// the version, `status = "steady"`, and the boundary layer's resolution if
-/// given) and the `/steady` group. The file appears only when complete; an
-/// existing file is an error unless `force`.
+/// given) and the `/steady` group. The file appears only when complete and
+/// is read back once in place; an existing file is an error unless `force`,
+/// and a file another process holds open is never replaced
+/// ([`OutputError::InUse`]).
 pub fn write_steady(
     path: &Path,
     scenario_json: &str,
@@ -53,14 +56,15 @@ pub fn write_steady(
     layer: Option<&BoundaryLayer>,
     force: bool,
 ) -> Result<(), OutputError> {
-    profiles.check()?;
+    let n = profiles.check()?;
     write_atomically(path, force, |file| {
         root_attributes(file, scenario_json, "steady")?;
         if let Some(layer) = layer {
             write_boundary_layer(file, layer)?;
         }
         profiles.write_group(file)
-    })
+    })?;
+    read_back(path, "steady", "steady", HEIGHTS, n)
 }
 /// Write the `/steady` group of `profiles` into an open file (used by
 /// [`write_steady`], and by the transient writer after a steady ending so
@@ -318,10 +322,22 @@ fn write_atomically(
         path: path.to_owned(),
         source,
     };
+    // Replacing a file another process holds open would pull it from under
+    // that process: refuse, before and after the (short) solve's write.
+    if force {
+        refuse_if_in_use(path)?;
+    }
     let (tmp, file) = create_temporary(path).map_err(hdf5_error)?;
     let filled = fill(&file).and_then(|()| file.close());
     let published = filled
         .map_err(hdf5_error)
+        .and_then(|()| {
+            if force {
+                refuse_if_in_use(path)
+            } else {
+                Ok(())
+            }
+        })
         .and_then(|()| publish(&tmp, path, force));
     if published.is_err() {
         // Best effort: the temporary file is ours and incomplete.

@@ -12,6 +12,7 @@ use super::layout::{
 };
 use super::records::{Fields, RunStatistics, RunStatus, SnapshotFields, StepRecord};
 use crate::attributes::{number_attr, write_boundary_layer};
+use crate::in_use::{read_back, refuse_if_in_use};
 use crate::steady::{write_steady_group, SteadyProfiles};
 use crate::OutputError;
 use model::measures::BoundaryLayer;
@@ -58,6 +59,8 @@ pub struct TransientFile {
     pub(super) steps_written: usize,
     /// Step records not yet written.
     pub(super) pending: Vec<StepRecord>,
+    /// The root `status` last written.
+    pub(super) status: &'static str,
     /// Why the file cannot grow any more, once a reservation failed.
     pub(super) full: Option<String>,
 }
@@ -105,6 +108,10 @@ impl TransientFile {
             path: path.to_owned(),
             source,
         };
+        // HDF5 truncates before it locks: never create over a file in use.
+        if force {
+            refuse_if_in_use(path)?;
+        }
         // Without force, create_excl fails if the file appeared meanwhile.
         let file = if force {
             hdf5::File::create(path)
@@ -129,6 +136,7 @@ impl TransientFile {
             snapshots: 0,
             steps_written: 0,
             pending: Vec::new(),
+            status: RunStatus::Running.name(),
             full: None,
         };
         if let Err(e) = created.reserve() {
@@ -209,6 +217,7 @@ impl TransientFile {
         self.write_pending()?;
         let result = (|| {
             set_string_attr(&self.file, "status", status.name())?;
+            self.status = status.name();
             for name in ["diagnosis", "error"] {
                 remove_attr(&self.file, name)?;
             }
@@ -259,10 +268,15 @@ impl TransientFile {
         self.flush()
     }
 
-    /// Write the buffered step records, flush and close the file.
+    /// Write the buffered step records, flush and close the file, then
+    /// read it back ([`read_back`]): its status and snapshot count must be
+    /// those written.
     pub fn close(mut self) -> Result<(), OutputError> {
         self.write_pending()?;
-        self.flush()
+        self.flush()?;
+        let (path, status, snapshots) = (self.path.clone(), self.status, self.snapshots);
+        drop(self);
+        read_back(&path, status, TRANSIENT_GROUP, TIME.name, snapshots)
     }
 
     /// Flush, then keep the disk space reserved ahead of the data (see

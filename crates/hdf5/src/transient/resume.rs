@@ -12,6 +12,7 @@ use super::layout::{
 };
 use super::records::{Fields, RunStatus, StoredSnapshot};
 use crate::attributes::BOUNDARY_LAYER_ATTRIBUTES;
+use crate::in_use::refuse_if_in_use;
 use crate::OutputError;
 use hdf5::Group;
 use std::path::{Path, PathBuf};
@@ -137,6 +138,7 @@ impl TransientFile {
         if !path.exists() {
             return Err(ResumeError::Missing(path.to_owned()));
         }
+        refuse_if_in_use(path).map_err(ResumeError::Output)?;
         let file = hdf5::File::open_rw(path).map_err(|source| ResumeError::Unreadable {
             path: path.to_owned(),
             source,
@@ -177,6 +179,7 @@ impl TransientFile {
             snapshots: layout.snapshots,
             steps_written: 0,
             pending: Vec::new(),
+            status: RunStatus::Running.name(),
             full: None,
         };
         let t_last = last.as_ref().map_or(f64::NEG_INFINITY, |s| s.time_s);
