@@ -345,8 +345,31 @@ fn fine_grids_get_through_the_yield_front() {
     let mut bagnold = load("bagnold.json");
     bagnold.numerics.cells = 1600;
     run(&bagnold).assert_steady_solution("bagnold.json, 1600 cells");
-    let mut s = dense(1600);
-    s.orientation.as_mut().unwrap().alpha_bar = Some(0.001);
-    s.orientation.as_mut().unwrap().nu_bar_s = Some(0.0);
-    run(&s).assert_steady_solution("dense, ᾱ = 0.001, ν̄ = 0, 1600 cells");
+}
+
+/// The start from rest costs about the same on every grid. The dense cases
+/// with a Dirichlet flat bed (ν̄ = 0) took 8,331 and 6,838 steps at 1600
+/// cells against 433 and 432 at 400, with the step size stuck at 1e-12 s:
+/// the velocity next to the bed grows as `ε Δ_0`, below a uniform `atol`
+/// on a fine grid. With the velocity tolerances of
+/// `System::absolute_tolerances` (docs/model.md Sec. 11.4) both must reach
+/// the steady solution within twice their steps at 400 cells. A step count
+/// is deterministic: the bound is on the work, not on the wall time.
+#[test]
+fn dense_dirichlet_start_costs_the_same_on_a_fine_grid() {
+    for alpha in [0.001, 0.005] {
+        let steps = |cells| {
+            let mut s = dense(cells);
+            s.orientation.as_mut().unwrap().alpha_bar = Some(alpha);
+            s.orientation.as_mut().unwrap().nu_bar_s = Some(0.0);
+            let r = run(&s);
+            r.assert_steady_solution(&format!("dense, ᾱ = {alpha}, ν̄ = 0, {cells} cells"));
+            r.stats.steps
+        };
+        let (coarse, fine) = (steps(400), steps(1600));
+        assert!(
+            fine <= 2 * coarse,
+            "ᾱ = {alpha}: {fine} steps at 1600 cells, {coarse} at 400"
+        );
+    }
 }

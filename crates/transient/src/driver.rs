@@ -128,12 +128,13 @@ pub fn run(
     let sys = System::with_components(problem, options.regularisation, components);
     let y0 = sys.layout().pack(&initial.velocity, &initial.orientation);
     let t0 = initial.time;
+    let atol = sys.absolute_tolerances(options.atol);
 
     let mut ode = OdeBuilder::<FaerSparseMat<f64>>::new()
         .t0(t0)
         .h0(1e-6)
         .rtol(options.rtol)
-        .atol([options.atol])
+        .atol(atol)
         .build_from_eqn(Equations::new(
             &sys,
             y0,

@@ -194,6 +194,41 @@ impl<'p> System<'p> {
         self.cache.get_mut().faces = faces;
     }
 
+    /// The absolute tolerance of each unknown (docs/model.md Sec. 11.4):
+    /// `atol` for the orientation, and for the velocity of node `i` at most
+    /// `ε Δ_i` (m/s), with `Δ_i` the width of the cell below the node
+    /// (above it for the bed node).
+    ///
+    /// Why: from rest the velocity next to a fixed bed grows as `ε Δ_0`,
+    /// the regularised rate times the first cell's width. On a fine grid
+    /// that falls below `atol`: the integrator then cannot see the velocity
+    /// it must resolve (the face rate at the regularisation's kink) and
+    /// creeps at its smallest step. The velocity next to a moving wall keeps
+    /// `atol`: the wall node of a cell driven by a stress, and the node
+    /// below a wall driven at a speed, which starts at the wall's whole
+    /// shear and is never near rest.
+    pub fn absolute_tolerances(&self, atol: f64) -> Vec<f64> {
+        let mut tol = vec![atol; self.layout.len];
+        let widths = self.problem.grid().widths();
+        let n = self.problem.grid().cells();
+        let moving_wall_neighbour = match self.problem.geometry {
+            model::Geometry::Couette { drive, .. } => match drive {
+                model::CouetteDrive::ShearStress(_) => Some(n),
+                model::CouetteDrive::Speed(_) => Some(n - 1),
+            },
+            model::Geometry::Incline { .. } => None,
+        };
+        for (i, k) in self.layout.velocity.iter().enumerate() {
+            let Some(k) = *k else { continue };
+            if Some(i) == moving_wall_neighbour {
+                continue;
+            }
+            let width = widths[i.saturating_sub(1).min(n - 1)];
+            tol[k] = atol.min(self.epsilon * width);
+        }
+        tol
+    }
+
     /// The state layout.
     pub fn layout(&self) -> &Layout {
         &self.layout
