@@ -45,7 +45,56 @@ impl Invariants {
 /// `θ = atan((a_3·j)/(a_3·i))` is NaN where the two largest eigenvalues
 /// coincide (within [`EIGENVALUE_GAP_TOL`]) or where `a_3` lies along `k`
 /// (within [`IN_PLANE_TOL`]).
+///
+/// A tensor without out-of-plane parts (`A_xz = A_yz = 0`, every tensor of
+/// the layer's shear) takes the closed form of [`in_plane_invariants`];
+/// any other the general symmetric eigensolver, [`general_invariants`].
 pub fn invariants(a: &SymTensor) -> Invariants {
+    let c = &a.0;
+    if c[4] == 0.0 && c[5] == 0.0 {
+        in_plane_invariants(a)
+    } else {
+        general_invariants(a)
+    }
+}
+
+/// [`invariants`] of a tensor with `A_xz = A_yz = 0`, in closed form: the
+/// eigenvalues `m ± r` of the in-plane block, with `m = (A_xx + A_yy)/2`
+/// and `r = hypot((A_xx − A_yy)/2, A_xy)`, and `A_zz` along `k`; the
+/// in-plane principal direction at `φ = atan2(2 A_xy, A_xx − A_yy)/2`.
+/// The out-of-plane components are ignored.
+pub fn in_plane_invariants(a: &SymTensor) -> Invariants {
+    let c = &a.0;
+    let (xx, yy, zz, xy) = (c[0], c[1], c[2], c[3]);
+    let m = 0.5 * (xx + yy);
+    let r = (0.5 * (xx - yy)).hypot(xy);
+    let high = m + r;
+    let mut ev = [m - r, high, zz];
+    ev.sort_by(f64::total_cmp);
+    // The principal direction is the in-plane one at `high` unless `A_zz`
+    // is the largest eigenvalue (then it lies along k: θ is undefined).
+    let theta = if ev[2] - ev[1] < EIGENVALUE_GAP_TOL || zz > high {
+        f64::NAN
+    } else {
+        let phi = 0.5 * (2.0 * xy).atan2(xx - yy);
+        // atan(e_y/e_x) of (cos φ, sin φ): φ itself, with −π/2 taken as π/2.
+        if phi <= -std::f64::consts::FRAC_PI_2 {
+            std::f64::consts::FRAC_PI_2
+        } else {
+            phi
+        }
+    };
+    Invariants {
+        eigenvalues: ev,
+        theta,
+        nematic_order: ev[2],
+        ordering: ordering(&ev),
+    }
+}
+
+/// [`invariants`] of any symmetric tensor, by nalgebra's symmetric
+/// eigensolver (an iterative method).
+pub fn general_invariants(a: &SymTensor) -> Invariants {
     let eig = SymmetricEigen::new(a.to_matrix());
     let mut order = [0usize, 1, 2];
     order.sort_by(|&i, &j| eig.eigenvalues[i].total_cmp(&eig.eigenvalues[j]));

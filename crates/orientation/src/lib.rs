@@ -18,7 +18,7 @@ pub mod tensor;
 pub use balance::{NodeJacobian, OrientationBalance, WallCondition};
 pub use flows::{HomogeneousFlow, NamedFlow};
 pub use grid::{Grid, GridError};
-pub use invariants::{invariants, ordering, Invariants};
+pub use invariants::{general_invariants, in_plane_invariants, invariants, ordering, Invariants};
 pub use production::{
     deviatoric_magnitude, flow_production, flow_production_jacobian, homogeneous_equilibrium,
     production, production_jacobian, randomisation, randomisation_jacobian, shape_factor,

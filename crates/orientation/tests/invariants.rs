@@ -66,3 +66,59 @@ fn random_admissible_tensors_have_sorted_non_negative_eigenvalues_summing_to_one
         assert!((0.0..=1.0 + 1e-15).contains(&inv.ordering));
     }
 }
+
+/// The closed form of the in-plane tensors against the general eigensolver:
+/// random admissible tensors with their out-of-plane parts removed
+/// (renormalised to unit trace), the shipped flat bed and isotropic
+/// tensors, and in-plane tensors whose principal direction is along k.
+#[test]
+fn closed_form_in_plane_invariants_agree_with_the_general_eigensolver() {
+    let mut rng = Rng(11);
+    let mut cases: Vec<SymTensor> = (0..2000)
+        .map(|_| {
+            let mut c = rng.orientation().0;
+            c[4] = 0.0;
+            c[5] = 0.0;
+            SymTensor::from_components([c[0], c[1], c[2], c[3], 0.0, 0.0])
+        })
+        .collect();
+    cases.extend([
+        SymTensor::isotropic(),
+        SymTensor::flat_bed(),
+        SymTensor::from_components([0.2, 0.1, 0.7, 0.05, 0.0, 0.0]),
+        SymTensor::from_components([0.0, 1.0, 0.0, 0.0, 0.0, 0.0]),
+        SymTensor::from_components([0.5, 0.5, 0.0, 0.0, 0.0, 0.0]),
+    ]);
+    let mut worst = (0.0f64, 0.0f64);
+    for a in &cases {
+        let (closed, general) = (in_plane_invariants(a), general_invariants(a));
+        for k in 0..3 {
+            let d = (closed.eigenvalues[k] - general.eigenvalues[k]).abs();
+            worst.0 = worst.0.max(d);
+            assert!(d < 1e-14, "{a:?}: {:?} {:?}", closed, general);
+        }
+        assert!((closed.ordering - general.ordering).abs() < 1e-13);
+        assert_eq!(closed.theta.is_nan(), general.theta.is_nan(), "{a:?}");
+        if !closed.theta.is_nan() {
+            // θ is conditioned by the gap of the two largest eigenvalues.
+            let gap = closed.eigenvalues[2] - closed.eigenvalues[1];
+            let d = (closed.theta - general.theta).abs();
+            worst.1 = worst.1.max(d * gap);
+            assert!(
+                d * gap < 1e-14,
+                "{a:?}: θ {} vs {}",
+                closed.theta,
+                general.theta
+            );
+        }
+        // The dispatcher takes the closed form for these tensors.
+        assert_eq!(invariants(a).eigenvalues, closed.eigenvalues);
+    }
+    println!(
+        "worst |Δ eigenvalue| = {:.1e}, worst |Δθ| · gap = {:.1e}",
+        worst.0, worst.1
+    );
+    // A tensor with out-of-plane parts goes to the general solver.
+    let full = rng.orientation();
+    assert_eq!(invariants(&full), general_invariants(&full));
+}
