@@ -41,6 +41,9 @@ enum Command {
         /// Print nothing on success.
         #[arg(short, long)]
         quiet: bool,
+        /// Skip the error estimate (a second solve on half the cells).
+        #[arg(long)]
+        no_error_estimate: bool,
     },
     /// Run the cases of a sweep file in parallel: one HDF5 file per case and
     /// an index (see docs/figures.md).
@@ -81,6 +84,9 @@ enum Command {
         /// Continue the (interrupted or killed) run in OUT.h5 from its last snapshot.
         #[arg(long, value_name = "OUT.h5")]
         resume: Option<PathBuf>,
+        /// Skip the error estimate (a second solve on half the cells).
+        #[arg(long)]
+        no_error_estimate: bool,
     },
     /// Validate a scenario and print the numbers derived from it.
     Check {
@@ -109,7 +115,8 @@ fn main() -> ExitCode {
             output,
             force,
             quiet,
-        } => steady::run(&scenario, output, force, quiet),
+            no_error_estimate,
+        } => steady::run(&scenario, output, force, quiet, !no_error_estimate),
         Command::Sweep {
             sweep,
             output,
@@ -131,12 +138,14 @@ fn main() -> ExitCode {
             force,
             quiet,
             resume,
+            no_error_estimate,
         } => match run::run(run::Args {
             scenario,
             output,
             force,
             quiet,
             resume,
+            error_estimate: !no_error_estimate,
         }) {
             // 0, or 130/143 after a signal (the run reported it).
             Ok(code) => return code,

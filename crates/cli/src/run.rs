@@ -9,6 +9,7 @@
 //! up to its last flush.
 
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
+use rodflow::accuracy::with_error;
 use rodflow::hdf5::Fields;
 use rodflow::history::{Monitor, RunOutcome, RunRequest};
 use rodflow::orientation::invariants;
@@ -51,6 +52,8 @@ pub struct Args {
     pub quiet: bool,
     /// Continue the run in this file instead of starting from rest.
     pub resume: Option<PathBuf>,
+    /// Estimate the discretisation error of the steady end state.
+    pub error_estimate: bool,
 }
 
 /// Run `rodflow run`: the exit code of a run that ended (0, or 130/143
@@ -63,6 +66,7 @@ pub fn run(args: Args) -> Result<ExitCode, Failure> {
         force: args.force,
         resume: args.resume.clone(),
         stop_after_snapshots: stop_after_snapshots()?,
+        error_estimate: args.error_estimate,
     };
     let signal = install_signal_flags()?;
     let mut monitor = Cli {
@@ -144,8 +148,16 @@ fn report(args: &Args, outcome: &RunOutcome, signal: &AtomicUsize) -> Result<Exi
 fn summary_line(how: &str, outcome: &RunOutcome, fields: Fields) -> String {
     let (fin, stats, out) = (&outcome.fin, &outcome.stats, &outcome.path);
     let mut parts = Vec::new();
-    if let Some(surface) = fin.velocity.last().filter(|_| fields.velocity) {
-        parts.push(format!("surface velocity {surface:.4e} m/s"));
+    let estimate = outcome.error_estimate.as_ref();
+    if let Some(&surface) = fin.velocity.last().filter(|_| fields.velocity) {
+        let error = estimate.and_then(|e| {
+            e.error_of("surface_velocity_m_s")
+                .or(e.error_of("top_wall_velocity_m_s"))
+        });
+        parts.push(format!(
+            "surface velocity {}",
+            with_error(surface, "m/s", error)
+        ));
     }
     if let Some(i) = fin
         .orientation

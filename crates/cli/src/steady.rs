@@ -1,6 +1,7 @@
 //! `rodflow steady`: solve a scenario for its steady state and write `/steady`.
 
-use rodflow::solution::{output_path, resolution_warning, solve_scenario, write, Summary};
+use rodflow::accuracy::{estimate_error, with_error};
+use rodflow::solution::{output_path, resolution_warning, solve_scenario, write, Solved};
 use rodflow::{load, Failure, Problem};
 use std::path::{Path, PathBuf};
 
@@ -10,6 +11,7 @@ pub fn run(
     output: Option<PathBuf>,
     force: bool,
     quiet: bool,
+    error_estimate: bool,
 ) -> Result<(), Failure> {
     let scenario = load(scenario_path)?;
     let problem = Problem::of(&scenario).map_err(|e| Failure::scenario(scenario_path, e))?;
@@ -20,24 +22,46 @@ pub fn run(
             rodflow::hdf5::OutputError::Exists(out).to_string(),
         ));
     }
-    let solved = solve_scenario(&problem, &scenario)?;
+    let mut solved = solve_scenario(&problem, &scenario)?;
+    if error_estimate {
+        if let Err(e) = estimate_error(&scenario, &mut solved) {
+            eprintln!("rodflow: warning: no error estimate: {e}");
+        }
+    }
     write(&out, &scenario, &solved, force)?;
     if let Some(warning) = resolution_warning(&solved.layer) {
         eprintln!("rodflow: warning: {warning}");
     }
     if !quiet {
-        println!("{}", summary_line(&solved.summary, &out));
+        println!("{}", summary_line(&solved, &out));
     }
     Ok(())
 }
 
-/// The one-line summary printed on success.
-fn summary_line(s: &Summary, out: &Path) -> String {
-    let surface = if s.surface_velocity_m_s.is_nan() {
-        String::new()
-    } else {
-        format!("surface velocity {:.4e} m/s, ", s.surface_velocity_m_s)
-    };
+/// The one-line summary printed on success, with the estimated errors of
+/// the headline numbers where they were estimated.
+fn summary_line(solved: &Solved, out: &Path) -> String {
+    let s = &solved.summary;
+    let estimate = solved.profiles.error_estimate.as_ref();
+    let error = |name| estimate.and_then(|e| e.error_of(name));
+    let mut surface = String::new();
+    if !s.surface_velocity_m_s.is_nan() {
+        let e = error("surface_velocity_m_s").or(error("top_wall_velocity_m_s"));
+        surface = format!(
+            "surface velocity {}, ",
+            with_error(s.surface_velocity_m_s, "m/s", e)
+        );
+    }
+    // A Couette cell driven at a speed: the wall's stress is the result.
+    if let (Some(tau), Some(e)) = (
+        solved.profiles.top_shear_stress_pa,
+        error("top_shear_stress_pa"),
+    ) {
+        surface.push_str(&format!(
+            "top wall stress {}, ",
+            with_error(tau, "Pa", Some(e))
+        ));
+    }
     format!(
         "steady: {surface}bulk theta {:.3} deg, bulk a_3 {:.4}, \
          zeta {:.4}, {} Newton iterations, {:.1} ms, wrote {}",

@@ -136,6 +136,61 @@ fn steady_writes_the_documented_layout() {
             "unit trace"
         );
     }
+
+    // The admissibility check: the Dirichlet flat bed has the eigenvalue 0
+    // exactly at y = 0, the trace holds to round-off.
+    let attr = |name: &str| -> f64 { g.attr(name).unwrap().read_scalar().unwrap() };
+    assert_eq!(
+        (attr("eigenvalue_min"), attr("eigenvalue_min_y_m")),
+        (0.0, 0.0)
+    );
+    assert!(attr("trace_error_max") < 1e-14);
+    assert_eq!(attr("admissibility_tolerance"), 1e-9);
+
+    // The error estimate (on by default): on the summary line and as
+    // attributes, the same numbers. The bed is held at A_s: its a_3 has no
+    // discretisation error.
+    let error = attr("surface_velocity_m_s_error");
+    assert_eq!(attr("surface_velocity_m_s"), v[n - 1]);
+    assert!(
+        error.abs() > 0.0 && error.abs() < 1e-5 * v[n - 1],
+        "{error}"
+    );
+    assert!(
+        summary.contains(&format!("m/s ± {:.0e}", error.abs())),
+        "{summary}"
+    );
+    assert_eq!(attr("bed_a3_error"), 0.0);
+    assert!(attr("theta_max_deg_error").abs() < 1e-3);
+    let coarse: u64 = g
+        .attr("error_estimate_coarse_cells")
+        .unwrap()
+        .read_scalar()
+        .unwrap();
+    assert_eq!(coarse, 200);
+    assert!(string_attr(&g, "error_estimate_method").starts_with("Richardson"));
+
+    // Without it: no second solve, no attributes, no ±. (The file is
+    // closed first: rodflow never replaces a file a reader holds.)
+    drop((g, file));
+    let out = run(
+        &[
+            "steady",
+            scenario.to_str().unwrap(),
+            "-o",
+            out_path.to_str().unwrap(),
+            "--force",
+            "--no-error-estimate",
+        ],
+        &dir,
+    );
+    assert_eq!(out.status.code(), Some(0), "{}", stderr(&out));
+    assert!(!stdout(&out).contains('±'), "{}", stdout(&out));
+    let file = hdf5::File::open(&out_path).unwrap();
+    let g = file.group("steady").unwrap();
+    assert!(g.attr("surface_velocity_m_s_error").is_err());
+    assert!(g.attr("eigenvalue_min").is_ok(), "the check is always made");
+    drop((g, file));
     std::fs::remove_dir_all(&dir).unwrap();
 }
 

@@ -119,6 +119,37 @@ fn steady_run_writes_the_documented_layout() {
         let n: u64 = f.attr(name).unwrap().read_scalar().unwrap();
         assert!(n > 0, "{name}");
     }
+    // The admissibility check of the snapshots and of /steady: the flat
+    // Dirichlet-free bed keeps every eigenvalue in (0, 1), the trace is
+    // exact by construction (in-plane unknowns), p = 0 at the surface.
+    // Tolerance 10 (atol + rtol) = 1.00001e-5 for the transient, 10 × the
+    // Newton tolerance floored at 1e-9 for the steady solver.
+    for (group, tolerance) in [("transient", 10.0 * (1e-9 + 1e-6)), ("steady", 1e-9)] {
+        let g = f.group(group).unwrap();
+        let attr = |name: &str| -> f64 { g.attr(name).unwrap().read_scalar().unwrap() };
+        assert!((attr("admissibility_tolerance") - tolerance).abs() < 1e-15 * tolerance);
+        assert!(attr("trace_error_max") <= 1e-14, "{group}");
+        let (low, high) = (attr("eigenvalue_min"), attr("eigenvalue_max"));
+        assert!(low > 0.0 && low < 1.0 / 3.0, "{group}: {low}");
+        assert!(high > 1.0 / 3.0 && high < 1.0, "{group}: {high}");
+        assert_eq!(attr("pressure_min_pa"), 0.0, "{group}");
+        assert_eq!(
+            attr("pressure_min_y_m"),
+            *read(&f, "steady/y").last().unwrap()
+        );
+    }
+    // The error estimate of the steady end state (on by default).
+    let steady = f.group("steady").unwrap();
+    let error: f64 = steady
+        .attr("surface_velocity_m_s_error")
+        .unwrap()
+        .read_scalar()
+        .unwrap();
+    assert!(
+        summary.contains(&format!("m/s ± {:.0e}", error.abs())),
+        "{summary}"
+    );
+    drop(steady);
     let n = 51;
     let time = read(&f, "transient/time");
     let t_count = time.len();
@@ -556,4 +587,52 @@ fn a_file_open_in_a_reader_is_never_replaced() {
     assert_eq!(o.status.code(), Some(0), "{}", text(&o.stderr));
     let f = hdf5::File::open(&out).unwrap();
     assert_eq!(string_attr(&f, "status"), "steady");
+}
+
+/// A state that is not an orientation tensor is never continued as a
+/// result: a run stopped after 5 snapshots, its last snapshot edited to a
+/// tensor with the eigenvalue −0.05 at node 10 (trace kept), is refused on
+/// `--resume` with a diagnosis naming the height and the time, and the file
+/// says so.
+#[test]
+fn an_inadmissible_state_ends_the_run_with_a_diagnosis() {
+    let dir = temp_dir("inadmissible");
+    let s = scenario(&dir, "paper.json", 50, |_| {});
+    let out = dir.join("run.h5");
+    let o = rodflow(
+        &[&s, Path::new("-o"), &out],
+        &[],
+        &[("RODFLOW_STOP_AFTER_SNAPSHOTS", "5")],
+    );
+    assert_eq!(o.status.code(), Some(130), "{}", text(&o.stderr));
+    let (t_last, y_10) = {
+        let f = hdf5::File::open_rw(&out).unwrap();
+        let a = f.dataset("transient/A").unwrap();
+        let mut values: Vec<f64> = a.read_raw().unwrap();
+        let rows = a.shape()[0];
+        // Row-major (time, y, i, j): A_yy of node 10 in the last row, moved
+        // into A_xx so that the trace stays 1.
+        let at = |i: usize, j: usize| (rows - 1) * 51 * 9 + 10 * 9 + 3 * i + j;
+        let yy = values[at(1, 1)];
+        values[at(1, 1)] = -0.05;
+        values[at(0, 0)] += yy + 0.05;
+        a.write_raw(&values).unwrap();
+        (
+            *read(&f, "transient/time").last().unwrap(),
+            read(&f, "transient/y")[10],
+        )
+    };
+    let o = rodflow(&[&s], &["--resume", out.to_str().unwrap()], &[]);
+    assert_eq!(o.status.code(), Some(3), "{}", text(&o.stderr));
+    let err = text(&o.stderr);
+    let expected = format!(
+        "the smallest eigenvalue of A is -5.000e-2 (allowed ≥ −1.0e-5) at y = {y_10:.4e} m, \
+         t = {t_last:.4e} s"
+    );
+    assert!(err.contains("not a state of the model"), "{err}");
+    assert!(err.contains(&expected), "{err}\nexpected: {expected}");
+    let f = hdf5::File::open(&out).unwrap();
+    assert_eq!(string_attr(&f, "status"), "diagnosis");
+    assert!(string_attr(&f, "diagnosis").contains(&expected));
+    assert!(!f.link_exists("steady"));
 }

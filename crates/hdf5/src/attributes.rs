@@ -4,6 +4,8 @@
 
 use hdf5::types::VarLenUnicode;
 use hdf5::{Dataset, Group, Location};
+use model::accuracy::{ErrorEstimate, SCHEME_ORDER};
+use model::admissibility::Admissibility;
 use model::measures::BoundaryLayer;
 use orientation::invariants::{EIGENVALUE_GAP_TOL, IN_PLANE_TOL};
 use orientation::SymTensor;
@@ -130,3 +132,104 @@ pub const BOUNDARY_LAYER_ATTRIBUTES: [&str; 3] = [
     "boundary_layer_cells",
     "under_resolved",
 ];
+
+/// Names of the attributes written by [`write_admissibility`], each a
+/// worst value and the height (m) where it occurs (docs/output.md).
+pub const ADMISSIBILITY_ATTRIBUTES: [&str; 9] = [
+    "admissibility_tolerance",
+    "trace_error_max",
+    "trace_error_max_y_m",
+    "eigenvalue_min",
+    "eigenvalue_min_y_m",
+    "eigenvalue_max",
+    "eigenvalue_max_y_m",
+    "pressure_min_pa",
+    "pressure_min_y_m",
+];
+
+/// Write the worst values `worst` of a result checked against `tolerance`
+/// on `location` (the `/steady` or `/transient` group), replacing earlier
+/// ones. Fields the scene does not have (no pressure, no orientation) are
+/// left out.
+pub fn write_admissibility(
+    location: &Location,
+    worst: &Admissibility,
+    tolerance: f64,
+) -> hdf5::Result<()> {
+    let existing = location.attr_names()?;
+    for name in ADMISSIBILITY_ATTRIBUTES {
+        if existing.iter().any(|a| a == name) {
+            location.delete_attr(name)?;
+        }
+    }
+    let w = worst;
+    number_attr(location, ADMISSIBILITY_ATTRIBUTES[0], tolerance)?;
+    let pairs = [
+        (1, w.trace_error),
+        (3, w.eigenvalue_min),
+        (5, w.eigenvalue_max),
+        (7, w.pressure_min_pa),
+    ];
+    for (k, (value, height)) in pairs {
+        if value.is_finite() && height.is_finite() {
+            number_attr(location, ADMISSIBILITY_ATTRIBUTES[k], value)?;
+            number_attr(location, ADMISSIBILITY_ATTRIBUTES[k + 1], height)?;
+        }
+    }
+    Ok(())
+}
+
+/// The worst values stored by [`write_admissibility`] on `location`, if
+/// any (to merge a resumed run's with those of its earlier sessions).
+pub fn read_admissibility(location: &Location) -> Option<Admissibility> {
+    let read = |k: usize| -> Option<(f64, f64)> {
+        let value = location.attr(ADMISSIBILITY_ATTRIBUTES[k]).ok()?;
+        let height = location.attr(ADMISSIBILITY_ATTRIBUTES[k + 1]).ok()?;
+        Some((value.read_scalar().ok()?, height.read_scalar().ok()?))
+    };
+    location.attr(ADMISSIBILITY_ATTRIBUTES[0]).ok()?;
+    let empty = Admissibility::default();
+    Some(Admissibility {
+        trace_error: read(1).unwrap_or(empty.trace_error),
+        eigenvalue_min: read(3).unwrap_or(empty.eigenvalue_min),
+        eigenvalue_max: read(5).unwrap_or(empty.eigenvalue_max),
+        pressure_min_pa: read(7).unwrap_or(empty.pressure_min_pa),
+        ..empty
+    })
+}
+
+/// Write an error estimate on `location` (the `/steady` group): for each
+/// headline `<name>` its value (unless the group has it already) and
+/// `<name>_error`, the estimated error `Q_N − Q` with the value's units,
+/// and how it was estimated (`error_estimate_method`,
+/// `error_estimate_coarse_cells`).
+pub fn write_error_estimate(location: &Location, estimate: &ErrorEstimate) -> hdf5::Result<()> {
+    string_attr(
+        location,
+        "error_estimate_method",
+        &format!(
+            "Richardson extrapolation, order {SCHEME_ORDER}, from this grid ({} cells) and {} \
+             cells: <name>_error = (Q_coarse - Q_fine)/(r^2 - 1), r = {:.4}, estimates \
+             the discretisation error Q_fine - Q_exact of <name> on this grid, in its units",
+            estimate.cells,
+            estimate.coarse_cells,
+            estimate.cells as f64 / estimate.coarse_cells as f64
+        ),
+    )?;
+    number_attr(
+        location,
+        "error_estimate_coarse_cells",
+        estimate.coarse_cells as u64,
+    )?;
+    let existing = location.attr_names()?;
+    for q in &estimate.quantities {
+        let h = &q.headline;
+        if !existing.iter().any(|a| a == h.name) {
+            number_attr(location, h.name, h.value)?;
+        }
+        if q.error.is_finite() {
+            number_attr(location, &format!("{}_error", h.name), q.error)?;
+        }
+    }
+    Ok(())
+}

@@ -7,6 +7,8 @@
 use crate::attributes::*;
 use crate::in_use::{read_back, refuse_if_in_use};
 use crate::OutputError;
+use model::accuracy::ErrorEstimate;
+use model::admissibility::Checked;
 use model::measures::BoundaryLayer;
 use orientation::{invariants, SymTensor};
 use std::path::{Path, PathBuf};
@@ -39,6 +41,12 @@ pub struct SteadyProfiles {
     pub top_shear_stress_pa: Option<f64>,
     /// Newton iterations taken.
     pub iterations: usize,
+    /// The worst values of the admissibility check (written as attributes
+    /// of `/steady`), if the result was checked.
+    pub admissibility: Option<Checked>,
+    /// The estimated discretisation error of the headline numbers (written
+    /// as attributes of `/steady`), if estimated.
+    pub error_estimate: Option<ErrorEstimate>,
     /// Largest Newton update of the last iteration.
     pub last_update: f64,
 }
@@ -134,6 +142,12 @@ impl SteadyProfiles {
             number_attr(group, "top_shear_stress_pa", tau)?;
         }
         number_attr(group, "newton_iterations", self.iterations as u64)?;
+        if let Some(checked) = &self.admissibility {
+            write_admissibility(group, &checked.worst, checked.tolerance)?;
+        }
+        if let Some(estimate) = &self.error_estimate {
+            write_error_estimate(group, estimate)?;
+        }
         number_attr(group, "newton_last_update", self.last_update)?;
         let node = |name, units, long_name| Quantity {
             name,

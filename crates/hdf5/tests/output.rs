@@ -34,6 +34,8 @@ fn profiles(n: usize) -> SteadyProfiles {
         shear_rate_per_s: vec![2.0; n - 1],
         inertia_number: vec![1e-3; n - 1],
         iterations: 4,
+        admissibility: None,
+        error_estimate: None,
         last_update: 1e-12,
     }
 }

@@ -22,6 +22,8 @@
 //! A Couette cell driven at a wall speed `U` has `τ` as one more unknown,
 //! fixed by `v(h) = U`.
 
+pub mod accuracy;
+pub mod admissibility;
 pub mod measures;
 
 use orientation::{Grid, OrientationBalance, SymTensor};

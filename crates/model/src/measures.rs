@@ -90,6 +90,41 @@ pub fn theta_peak(heights_m: &[f64], nodes: &[Invariants]) -> (f64, f64) {
         .unwrap_or((f64::NAN, f64::NAN))
 }
 
+/// The `θ` peak between the nodes (degree): the vertex of the parabola
+/// through the largest nodal `θ` ([`theta_peak`]) and its two neighbours,
+/// the nodal value where the peak is at an end of the profile or a
+/// neighbour's `θ` is undefined. Smooth in the grid, unlike the nodal
+/// maximum, whose node jumps as the grid changes: the `θ` peak of the
+/// error estimate (docs/accuracy.md).
+pub fn theta_peak_between_nodes(heights_m: &[f64], nodes: &[Invariants]) -> f64 {
+    let (y_max, theta_max) = theta_peak(heights_m, nodes);
+    let Some(k) = heights_m.iter().position(|&y| y == y_max) else {
+        return theta_max;
+    };
+    if k == 0 || k + 1 >= nodes.len() {
+        return theta_max;
+    }
+    let (y0, y1, y2) = (heights_m[k - 1], heights_m[k], heights_m[k + 1]);
+    let (t0, t1, t2) = (
+        nodes[k - 1].theta.to_degrees(),
+        theta_max,
+        nodes[k + 1].theta.to_degrees(),
+    );
+    if !(t0.is_finite() && t2.is_finite()) {
+        return theta_max;
+    }
+    // Divided differences of the parabola t(y) through the three points.
+    let d01 = (t1 - t0) / (y1 - y0);
+    let d12 = (t2 - t1) / (y2 - y1);
+    let curvature = (d12 - d01) / (y2 - y0);
+    if curvature >= 0.0 {
+        return theta_max;
+    }
+    // t(y) = t1 + b (y − y1) + c (y − y1)² with b the slope at y1.
+    let b = d01 + curvature * (y1 - y0);
+    t1 - b * b / (4.0 * curvature)
+}
+
 /// The [`ProfileMeasures`] of invariants at the node heights (bed first).
 pub fn profile_measures(heights_m: &[f64], nodes: &[Invariants]) -> ProfileMeasures {
     let (theta_max_height_m, theta_max_deg) = theta_peak(heights_m, nodes);
@@ -203,6 +238,25 @@ mod tests {
         );
         // A tie goes to the highest node.
         assert_eq!(theta_peak(&y, &uniform).0, 0.3);
+        // Between the nodes: a parabola in y is recovered exactly.
+        let y = [0.0, 0.1, 0.25, 0.3, 0.5];
+        let theta = |y: f64| 20.0 - 300.0 * (y - 0.21) * (y - 0.21);
+        let tilted = |deg: f64| {
+            // Uniaxial along (cos θ, sin θ, 0) with eigenvalues 0.7, 0.2, 0.1.
+            let (c, s) = (deg.to_radians().cos(), deg.to_radians().sin());
+            SymTensor::from_components([
+                0.2 + 0.5 * c * c,
+                0.2 + 0.5 * s * s,
+                0.1,
+                0.5 * c * s,
+                0.0,
+                0.0,
+            ])
+        };
+        let a: Vec<SymTensor> = y.iter().map(|&y| tilted(theta(y))).collect();
+        let peak = theta_peak_between_nodes(&y, &of(&a));
+        assert!((peak - 20.0).abs() < 1e-9, "{peak}");
+        assert!(theta_peak(&y, &of(&a)).1 < 20.0);
         let flat = of(&[SymTensor::flat_bed(); 4]);
         let m = profile_measures(&y, &flat);
         assert!(m.theta_max_deg.is_nan() && m.theta_max_height_m.is_nan());

@@ -5,11 +5,14 @@
 //! the run on a write error or when the caller's [`Monitor`] asks; the
 //! outcome says how the run ended, and the file says so too.
 
+use crate::accuracy::estimate_error;
 use crate::failure::diagnosis_sentence;
 use crate::problem::Problem;
-use crate::settings::transient_options;
-use crate::solution::{output_path, resolution_warning};
+use crate::settings::{transient_admissibility_tolerance, transient_options};
+use crate::solution::{inadmissible_sentence, output_path, resolution_warning};
 use crate::Failure;
+use model::accuracy::ErrorEstimate;
+use model::admissibility::{Admissibility, Violation};
 use model::measures::profile_measures;
 use orientation::{invariants, HomogeneousFlow, Invariants, SymTensor};
 use rodflow_hdf5::{
@@ -36,6 +39,10 @@ pub struct RunRequest {
     /// Stop (as if asked by the monitor) once this many snapshots were
     /// written: a reproducible interruption for tests.
     pub stop_after_snapshots: Option<usize>,
+    /// After a steady ending, estimate the discretisation error of the
+    /// steady result from a solve on half the cells
+    /// ([`crate::accuracy::estimate_error`]).
+    pub error_estimate: bool,
 }
 
 /// The caller's view of a run while it goes.
@@ -72,6 +79,9 @@ pub struct RunOutcome {
     /// Warnings for the user (an under-resolved boundary layer, a failed
     /// steady solve after a steady ending).
     pub warnings: Vec<String>,
+    /// The error estimate of the steady result, after a steady ending with
+    /// [`RunRequest::error_estimate`].
+    pub error_estimate: Option<ErrorEstimate>,
 }
 
 /// Run `scenario` (read from `scenario_path`) in time as `request` says,
@@ -151,6 +161,25 @@ pub fn run(
         }
     };
     let options = transient_options(scenario);
+    let tolerance = transient_admissibility_tolerance(scenario);
+    let mut admissibility = SnapshotCheck {
+        tolerance,
+        worst: file.stored_admissibility().unwrap_or_default(),
+        violation: None,
+    };
+    // A resumed state is checked like every snapshot before it is used.
+    if let Some(start) = &initial {
+        admissibility.see(start, fields, &heights);
+        if let Some(v) = admissibility.violation.take() {
+            let sentence = format!(
+                "cannot resume: the stored state {}",
+                inadmissible_sentence(&v)
+            );
+            let _ = file.set_status(&RunStatus::Diagnosis(sentence.clone()));
+            let _ = file.close();
+            return Err(Failure::Diagnosis(sentence));
+        }
+    }
     monitor.start(initial.as_ref().map_or(0.0, |s| s.time), options.t_end);
     let mut recorder = Recorder {
         file: &mut file,
@@ -160,6 +189,7 @@ pub fn run(
         stop_after: request.stop_after_snapshots,
         snapshots_seen: 0,
         error: None,
+        admissibility,
     };
     let result = match problem {
         Problem::Layer(layer) => transient::run(layer, initial, &options, &mut recorder),
@@ -171,17 +201,29 @@ pub fn run(
             run_homogeneous(&flow, Some(start), &options, &mut recorder)
         }
     };
-    let outcome = match (result, recorder.error.take()) {
-        (_, Some(e)) => Err(Failure::Other(e.to_string())),
-        (Err(e), None) => Err(solver_failure(&e)),
-        (Ok(done), None) => Ok(done),
+    let mut admissibility = std::mem::take(&mut recorder.admissibility);
+    let violation = admissibility.violation.take();
+    let outcome = match (result, recorder.error.take(), violation) {
+        (_, Some(e), _) => Err(Failure::Other(e.to_string())),
+        (_, None, Some(v)) => Err(Failure::Diagnosis(inadmissible_sentence(&v))),
+        (Err(e), None, None) => Err(solver_failure(&e)),
+        (Ok(done), None, None) => Ok(done),
     };
-    let (fin, ending, stats) = match outcome {
+    // The worst values over the snapshots, whatever the ending.
+    let recorded = file.write_admissibility(&admissibility.worst, tolerance);
+    let done = match outcome.and_then(|done| {
+        recorded.map_err(|e| Failure::Other(e.to_string()))?;
+        Ok(done)
+    }) {
         Ok(done) => done,
         Err(failure) => {
             // Never leave `running` behind for a run that is over; if even
             // that write fails, the failure's message is all there is.
-            let _ = file.set_status(&RunStatus::Failed(failure.message().to_owned()));
+            let status = match &failure {
+                Failure::Diagnosis(m) => RunStatus::Diagnosis(m.clone()),
+                other => RunStatus::Failed(other.message().to_owned()),
+            };
+            let _ = file.set_status(&status);
             let _ = file.close();
             return Err(failure);
         }
@@ -190,25 +232,25 @@ pub fn run(
         &mut file,
         problem.layer(),
         scenario,
-        fin,
-        ending,
-        stats,
+        done,
         fields,
+        request.error_estimate,
     );
     let closed = file.close().map_err(|e| Failure::Other(e.to_string()));
     ended.and_then(|outcome| closed.map(|()| outcome))
 }
 
-/// Record how the run ended: the work counters, the final state's boundary
-/// layer, `/steady` after a steady ending, and the status.
+/// Record how the run ended (`done`: the final state, the ending, the work
+/// counters): the counters, the final state's boundary layer, `/steady`
+/// (with its error estimate if `error_estimate`) after a steady ending, and
+/// the status.
 fn finish(
     file: &mut TransientFile,
     problem: Option<&model::Layer>,
     scenario: &Scenario,
-    fin: Snapshot,
-    ending: Ending,
-    stats: RunStats,
+    (fin, ending, stats): (Snapshot, Ending, RunStats),
     fields: Fields,
+    error_estimate: bool,
 ) -> Result<RunOutcome, Failure> {
     let write_failure = |e: OutputError| Failure::Other(e.to_string());
     file.write_statistics(&RunStatistics {
@@ -229,6 +271,7 @@ fn finish(
         }
     }
     let mut diagnosis = None;
+    let mut estimate = None;
     let status = match &ending {
         Ending::Steady => {
             // The steady solver's own solution beside the history; a failure
@@ -236,7 +279,15 @@ fn finish(
             // end state is its equilibrium: there is no separate solver.)
             if let Some(problem) = problem {
                 match crate::solution::solve(problem, scenario) {
-                    Ok(solved) => file.write_steady(&solved.profiles).map_err(write_failure)?,
+                    Ok(mut solved) => {
+                        if error_estimate {
+                            match estimate_error(scenario, &mut solved) {
+                                Ok(_) => estimate = solved.profiles.error_estimate.clone(),
+                                Err(e) => warnings.push(format!("no error estimate: {e}")),
+                            }
+                        }
+                        file.write_steady(&solved.profiles).map_err(write_failure)?
+                    }
                     Err(e) => warnings.push(format!(
                         "/steady not written: the steady solver failed: {}",
                         e.message()
@@ -265,6 +316,7 @@ fn finish(
         fields,
         diagnosis,
         warnings,
+        error_estimate: estimate,
     })
 }
 
@@ -298,6 +350,38 @@ struct Recorder<'a> {
     snapshots_seen: usize,
     /// The first write error; the run is stopped and reported as failed.
     error: Option<OutputError>,
+    /// The admissibility check of every snapshot.
+    admissibility: SnapshotCheck,
+}
+
+/// The admissibility check of a run's snapshots (docs/model.md Sec. 7.1):
+/// the worst values so far and the first violation, which stops the run.
+#[derive(Default)]
+struct SnapshotCheck {
+    tolerance: f64,
+    worst: Admissibility,
+    violation: Option<Violation>,
+}
+
+impl SnapshotCheck {
+    /// Check `snapshot`, keeping its worst values and its violation.
+    fn see(&mut self, snapshot: &Snapshot, fields: Fields, heights: &[f64]) {
+        let (v, p): (&[f64], &[f64]) = if fields.velocity {
+            (&snapshot.velocity, &snapshot.pressure)
+        } else {
+            (&[], &[])
+        };
+        let a: &[SymTensor] = if fields.orientation {
+            &snapshot.orientation
+        } else {
+            &[]
+        };
+        let this = Admissibility::of(heights, v, p, a, snapshot.time);
+        self.worst.merge(&this);
+        if self.violation.is_none() {
+            self.violation = this.violation(self.tolerance);
+        }
+    }
 }
 
 impl transient::Observer for Recorder<'_> {
@@ -326,6 +410,12 @@ impl transient::Observer for Recorder<'_> {
             return ControlFlow::Break(());
         }
         self.snapshots_seen += 1;
+        // The state is in the file; a violation ends the run with a
+        // diagnosis that names it, never as a result.
+        self.admissibility.see(snapshot, self.fields, self.heights);
+        if self.admissibility.violation.is_some() {
+            return ControlFlow::Break(());
+        }
         ControlFlow::Continue(())
     }
 

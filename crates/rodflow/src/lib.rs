@@ -23,6 +23,7 @@
 //! in code, the orientation law to its equilibrium). Run one with
 //! `cargo run --release -p rodflow --example steady`.
 
+pub mod accuracy;
 pub mod check;
 mod failure;
 pub mod history;

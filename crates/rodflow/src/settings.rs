@@ -1,6 +1,7 @@
 //! Scenario → solver settings: the one mapping of the `numerics` and
 //! `transient` sections onto the solvers' options.
 
+use rodflow_scenario::scenario::BED_TRACE_TOL;
 use rodflow_scenario::Scenario;
 use steady::NewtonOptions;
 use transient::TransientOptions;
@@ -47,6 +48,22 @@ pub fn transient_options(scenario: &Scenario) -> TransientOptions {
         snapshot_times: t.snapshot_times_s.clone().unwrap_or_default(),
         ..TransientOptions::default()
     }
+}
+
+/// How far a steady result may be from an admissible state
+/// (`model::admissibility`, docs/model.md Sec. 7.1): ten times the Newton
+/// tolerance on the update of `A`, and never below
+/// [`BED_TRACE_TOL`], the trace error a wall tensor may have.
+pub fn steady_admissibility_tolerance(scenario: &Scenario) -> f64 {
+    (10.0 * scenario.numerics.newton_tolerance).max(BED_TRACE_TOL)
+}
+
+/// How far a snapshot of a run may be from an admissible state: ten times
+/// the integrator's error scale `atol + rtol` of an `A` component (at most
+/// 1 in size), and never below [`BED_TRACE_TOL`].
+pub fn transient_admissibility_tolerance(scenario: &Scenario) -> f64 {
+    let t = &scenario.transient;
+    (10.0 * (t.atol + t.rtol)).max(BED_TRACE_TOL)
 }
 
 #[cfg(test)]

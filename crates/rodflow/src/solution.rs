@@ -2,8 +2,9 @@
 
 use crate::failure::diagnosis_sentence;
 use crate::problem::Problem;
-use crate::settings::{newton_options, transient_options};
+use crate::settings::{newton_options, steady_admissibility_tolerance, transient_options};
 use crate::Failure;
+use model::admissibility::{Admissibility, Checked, Violation};
 use model::measures::{boundary_layer_thickness, theta_peak, BoundaryLayer, MIN_LAYER_CELLS};
 use model::{Geometry, Layer};
 use orientation::{invariants, Invariants};
@@ -104,7 +105,8 @@ pub fn solve(problem: &Layer, scenario: &Scenario) -> Result<Solved, Failure> {
     let solution = steady::solve(problem, &newton_options(scenario))
         .map_err(|e| explain(&e, problem, scenario))?;
     let solve_ms = start.elapsed().as_secs_f64() * 1e3;
-    let profiles = profiles(problem, &solution);
+    let mut profiles = profiles(problem, &solution);
+    profiles.admissibility = Some(admissible(&profiles, scenario)?);
     let summary = summarise(problem, &profiles, solve_ms)?;
     let layer = problem.bed_layer(&profiles.orientation);
     Ok(Solved {
@@ -153,7 +155,13 @@ pub fn solve_homogeneous(scene: &HomogeneousScene, scenario: &Scenario) -> Resul
         inertia_number: Vec::new(),
         top_shear_stress_pa: None,
         iterations: 0,
+        admissibility: None,
+        error_estimate: None,
         last_update: 0.0,
+    };
+    let profiles = SteadyProfiles {
+        admissibility: Some(admissible(&profiles, scenario)?),
+        ..profiles
     };
     let layer = model::measures::boundary_layer(&profiles.heights_m, &[inv]);
     Ok(Solved {
@@ -250,8 +258,33 @@ fn profiles(problem: &Layer, s: &SteadySolution) -> SteadyProfiles {
         shear_rate_per_s: s.shear_rate.clone(),
         inertia_number: s.inertia_number.clone(),
         iterations: s.iterations,
+        admissibility: None,
+        error_estimate: None,
         last_update: s.last_update,
     }
+}
+
+/// The admissibility check of a steady result (docs/model.md Sec. 7.1):
+/// its worst values, or the diagnosis that it is not a state of the model.
+fn admissible(p: &SteadyProfiles, scenario: &Scenario) -> Result<Checked, Failure> {
+    Admissibility::of(
+        &p.heights_m,
+        &p.velocity_m_s,
+        &p.pressure_pa,
+        &p.orientation,
+        f64::NAN,
+    )
+    .check(steady_admissibility_tolerance(scenario))
+    .map_err(|v| Failure::Diagnosis(inadmissible_sentence(&v)))
+}
+
+/// The diagnosis of a result that is not a state of the model.
+pub fn inadmissible_sentence(v: &Violation) -> String {
+    format!(
+        "the result is not a state of the model: {v}; it is not written as a result \
+         (docs/model.md Sec. 7.1 — a parameter set outside the model's range, or a \
+         solver tolerance too loose for it)"
+    )
 }
 
 /// The summary numbers of a solution.

@@ -11,10 +11,13 @@ use super::layout::{
     STEPS_GROUP, STEP_COLUMNS, TIME, TRANSIENT_GROUP,
 };
 use super::records::{Fields, RunStatistics, RunStatus, SnapshotFields, StepRecord};
-use crate::attributes::{number_attr, write_boundary_layer};
+use crate::attributes::{
+    number_attr, read_admissibility, write_admissibility, write_boundary_layer,
+};
 use crate::in_use::{read_back, refuse_if_in_use};
 use crate::steady::{write_steady_group, SteadyProfiles};
 use crate::OutputError;
+use model::admissibility::Admissibility;
 use model::measures::BoundaryLayer;
 use orientation::{invariants, Invariants};
 use std::path::{Path, PathBuf};
@@ -266,6 +269,29 @@ impl TransientFile {
         }
         write_steady_group(&self.file, profiles)?;
         self.flush()
+    }
+
+    /// Write the worst values of the admissibility check over the run's
+    /// snapshots (attributes of `/transient`, docs/output.md), replacing
+    /// earlier ones.
+    pub fn write_admissibility(
+        &mut self,
+        worst: &Admissibility,
+        tolerance: f64,
+    ) -> Result<(), OutputError> {
+        let result = self
+            .file
+            .group(TRANSIENT_GROUP)
+            .and_then(|g| write_admissibility(&g, worst, tolerance));
+        result.map_err(|e| self.hdf5_error(e))?;
+        self.flush()
+    }
+
+    /// The worst values written by an earlier session of this run
+    /// ([`TransientFile::write_admissibility`]), if any.
+    pub fn stored_admissibility(&self) -> Option<Admissibility> {
+        let group = self.file.group(TRANSIENT_GROUP).ok()?;
+        read_admissibility(&group)
     }
 
     /// Write the buffered step records, flush and close the file, then
