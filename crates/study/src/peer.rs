@@ -238,6 +238,29 @@ pub fn compare(
     })
 }
 
+/// The wall time (s) of one run of the peer's `solve_ivp` on `scenario`
+/// with `config`'s settings (its result file goes to `workdir/peer.json`).
+pub fn peer_wall_time(
+    scenario_path: &Path,
+    scenario: &Scenario,
+    config: &PeerConfig,
+    workdir: &Path,
+) -> Result<f64, String> {
+    let times: Vec<String> = config
+        .snapshot_times
+        .iter()
+        .map(|t| t.to_string())
+        .collect();
+    run_peer(
+        scenario_path,
+        scenario,
+        config,
+        &times,
+        &workdir.join("peer.json"),
+    )
+    .map(|r| r.wall_time_s)
+}
+
 /// One run of the peer, its result read back from `out`.
 fn run_peer(
     scenario_path: &Path,

@@ -64,6 +64,9 @@ pub struct TransientFile {
     pub(super) pending: Vec<StepRecord>,
     /// The root `status` last written.
     pub(super) status: &'static str,
+    /// The datasets appended to, opened once (opening a dataset by name
+    /// and closing it again cost more than the append itself).
+    pub(super) open: Option<OpenDatasets>,
     /// Why the file cannot grow any more, once a reservation failed.
     pub(super) full: Option<String>,
 }
@@ -140,6 +143,7 @@ impl TransientFile {
             steps_written: 0,
             pending: Vec::new(),
             status: RunStatus::Running.name(),
+            open: None,
             full: None,
         };
         if let Err(e) = created.reserve() {
@@ -182,20 +186,17 @@ impl TransientFile {
         }
         let inv: Vec<Invariants> = s.orientation.iter().map(invariants).collect();
         let k = self.snapshots;
-        let result = (|| {
-            let group = self.file.group(TRANSIENT_GROUP)?;
-            for series in recorded_series(f) {
-                let ds = group.dataset(series.quantity.name)?;
+        let result = self.opened().and_then(|open| {
+            for (series, ds) in recorded_series(f).zip(&open.series) {
                 let tail: Vec<usize> = std::iter::once(n)
                     .chain(series.tail.iter().copied())
                     .collect();
-                append_rows(&ds, k, &(series.row)(s, &inv), &tail)?;
+                append_rows(ds, k, &(series.row)(s, &inv), &tail)?;
             }
             // `time` last: a reader (and resume) takes the shortest series as
             // the number of complete snapshots.
-            append_rows(&group.dataset(TIME.name)?, k, &[s.time_s], &[])?;
-            Ok(())
-        })();
+            append_rows(&open.time, k, &[s.time_s], &[])
+        });
         result.map_err(|e| self.hdf5_error(e))?;
         self.snapshots += 1;
         self.write_pending()?;
@@ -359,6 +360,26 @@ impl TransientFile {
         })
     }
 
+    /// The datasets appended to, opened on first use.
+    fn opened(&mut self) -> hdf5::Result<&OpenDatasets> {
+        if self.open.is_none() {
+            let group = self.file.group(TRANSIENT_GROUP)?;
+            let steps = group.group(STEPS_GROUP)?;
+            self.open = Some(OpenDatasets {
+                series: recorded_series(self.fields)
+                    .map(|series| group.dataset(series.quantity.name))
+                    .collect::<hdf5::Result<_>>()?,
+                time: group.dataset(TIME.name)?,
+                step_columns: STEP_COLUMNS
+                    .iter()
+                    .map(|column| steps.dataset(column.quantity.name))
+                    .collect::<hdf5::Result<_>>()?,
+                steps,
+            });
+        }
+        Ok(self.open.as_ref().expect("just opened"))
+    }
+
     /// `source` as the error of writing this file.
     pub(super) fn hdf5_error(&self, source: hdf5::Error) -> OutputError {
         OutputError::Hdf5 {
@@ -378,19 +399,33 @@ impl TransientFile {
             return self.check_room();
         }
         let k = self.steps_written;
-        let result = (|| {
-            let steps = self.file.group(TRANSIENT_GROUP)?.group(STEPS_GROUP)?;
-            for column in &STEP_COLUMNS {
-                let values: Vec<f64> = self.pending.iter().map(column.value).collect();
-                append_rows(&steps.dataset(column.quantity.name)?, k, &values, &[])?;
+        let pending = std::mem::take(&mut self.pending);
+        let result = self.opened().and_then(|open| {
+            for (column, ds) in STEP_COLUMNS.iter().zip(&open.step_columns) {
+                let values: Vec<f64> = pending.iter().map(column.value).collect();
+                append_rows(ds, k, &values, &[])?;
             }
-            resize_steps(&steps, k + self.pending.len())
-        })();
+            resize_steps(&open.steps, k + pending.len())
+        });
+        self.pending = pending;
         result.map_err(|e| self.hdf5_error(e))?;
         self.steps_written += self.pending.len();
         self.pending.clear();
         Ok(())
     }
+}
+
+/// The datasets of `/transient` a run appends to.
+#[derive(Debug)]
+pub(super) struct OpenDatasets {
+    /// The node series of [`recorded_series`], in its order.
+    series: Vec<hdf5::Dataset>,
+    /// The snapshot times.
+    time: hdf5::Dataset,
+    /// `/transient/steps`.
+    steps: hdf5::Group,
+    /// The step columns, in the order of [`STEP_COLUMNS`].
+    step_columns: Vec<hdf5::Dataset>,
 }
 
 impl Drop for TransientFile {

@@ -180,6 +180,7 @@ impl TransientFile {
             steps_written: 0,
             pending: Vec::new(),
             status: RunStatus::Running.name(),
+            open: None,
             full: None,
         };
         let t_last = last.as_ref().map_or(f64::NEG_INFINITY, |s| s.time_s);
