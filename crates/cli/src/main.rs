@@ -44,6 +44,11 @@ enum Command {
         /// Skip the error estimate (a second solve on half the cells).
         #[arg(long)]
         no_error_estimate: bool,
+        /// Also write the derivatives of the profiles with respect to these
+        /// parameters (dotted paths, comma-separated, e.g.
+        /// orientation.alpha_bar,orientation.nu_bar_s) to /steady/sensitivities.
+        #[arg(long, value_name = "PARAMS", value_delimiter = ',')]
+        sensitivities: Vec<String>,
     },
     /// Run the cases of a sweep file in parallel: one HDF5 file per case and
     /// an index (see docs/figures.md).
@@ -116,7 +121,17 @@ fn main() -> ExitCode {
             force,
             quiet,
             no_error_estimate,
-        } => steady::run(&scenario, output, force, quiet, !no_error_estimate),
+            sensitivities,
+        } => steady::run(
+            &scenario,
+            output,
+            steady::Options {
+                force,
+                quiet,
+                error_estimate: !no_error_estimate,
+                sensitivities,
+            },
+        ),
         Command::Sweep {
             sweep,
             output,

@@ -1,18 +1,32 @@
 //! `rodflow steady`: solve a scenario for its steady state and write `/steady`.
 
 use rodflow::accuracy::{estimate_error, with_error};
+use rodflow::sensitivity::sensitivities;
 use rodflow::solution::{output_path, resolution_warning, solve_scenario, write, Solved};
 use rodflow::{load, Failure, Problem};
 use std::path::{Path, PathBuf};
 
+/// The options of `rodflow steady`.
+#[derive(Debug)]
+pub struct Options {
+    /// Overwrite an existing output file.
+    pub force: bool,
+    /// Print nothing on success.
+    pub quiet: bool,
+    /// Estimate the discretisation error (a second solve on half the cells).
+    pub error_estimate: bool,
+    /// Parameters to write the sensitivities to (dotted paths).
+    pub sensitivities: Vec<String>,
+}
+
 /// Run the steady solve of `scenario_path`.
-pub fn run(
-    scenario_path: &Path,
-    output: Option<PathBuf>,
-    force: bool,
-    quiet: bool,
-    error_estimate: bool,
-) -> Result<(), Failure> {
+pub fn run(scenario_path: &Path, output: Option<PathBuf>, options: Options) -> Result<(), Failure> {
+    let Options {
+        force,
+        quiet,
+        error_estimate,
+        sensitivities: parameters,
+    } = options;
     let scenario = load(scenario_path)?;
     let problem = Problem::of(&scenario).map_err(|e| Failure::scenario(scenario_path, e))?;
     let out = output_path(scenario_path, output, &scenario);
@@ -27,6 +41,11 @@ pub fn run(
         if let Err(e) = estimate_error(&scenario, &mut solved) {
             eprintln!("rodflow: warning: no error estimate: {e}");
         }
+    }
+    if !parameters.is_empty() {
+        let tau = solved.profiles.top_shear_stress_pa.unwrap_or(0.0);
+        solved.profiles.sensitivities =
+            sensitivities(&scenario, &solved.profiles.orientation, tau, &parameters)?;
     }
     write(&out, &scenario, &solved, force)?;
     if let Some(warning) = resolution_warning(&solved.layer) {

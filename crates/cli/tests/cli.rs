@@ -540,3 +540,94 @@ fn more_invalid_input_exits_2_naming_the_field() {
     );
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+/// `--sensitivities`: one group per parameter under `/steady/sensitivities`
+/// with the field's units per the parameter's; the surface velocity's
+/// derivative matches two solves at slopes ±0.01° around the paper's 30°
+/// (their difference quotient is exact to O(0.01²) of the curvature: 1e-4
+/// relative here). An unknown parameter is refused with exit 2.
+#[test]
+fn sensitivities_are_written_with_units() {
+    let dir = temp_dir("sensitivities");
+    let out = dir.join("s.h5");
+    let scenario = paper("alpha-0.01_nu-0.05.json");
+    let o = run(
+        &[
+            "steady",
+            scenario.to_str().unwrap(),
+            "-o",
+            out.to_str().unwrap(),
+            "--no-error-estimate",
+            "--sensitivities",
+            "geometry.slope_deg,orientation.alpha_bar",
+        ],
+        &dir,
+    );
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    let file = hdf5::File::open(&out).unwrap();
+    let g = file
+        .group("steady/sensitivities/geometry.slope_deg")
+        .unwrap();
+    assert_eq!(string_attr(&g, "parameter_units"), "degree");
+    let value: f64 = g.attr("value").unwrap().read_scalar().unwrap();
+    assert_eq!(value, 30.0);
+    for (name, units) in [
+        ("v", "m/s/degree"),
+        ("p", "Pa/degree"),
+        ("A", "1/degree"),
+        ("theta", "degree/degree"),
+        ("nematic_order", "1/degree"),
+        ("ordering", "1/degree"),
+    ] {
+        let ds = g.dataset(name).unwrap();
+        assert_eq!(string_attr(&ds, "units"), units, "{name}");
+    }
+    let dv: Vec<f64> = g.dataset("v").unwrap().read_raw().unwrap();
+    let a = file
+        .group("steady/sensitivities/orientation.alpha_bar")
+        .unwrap();
+    assert_eq!(string_attr(&a.dataset("v").unwrap(), "units"), "m/s");
+    drop((g, a, file));
+
+    let surface = |slope: f64| -> f64 {
+        let s = edited(&dir, "/geometry/slope_deg", json!(slope));
+        let o = run(
+            &[
+                "steady",
+                s.to_str().unwrap(),
+                "-o",
+                "fd.h5",
+                "--force",
+                "--no-error-estimate",
+            ],
+            &dir,
+        );
+        assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+        let f = hdf5::File::open(dir.join("fd.h5")).unwrap();
+        let v: Vec<f64> = f.dataset("steady/v").unwrap().read_raw().unwrap();
+        *v.last().unwrap()
+    };
+    let fd = (surface(30.01) - surface(29.99)) / 0.02;
+    let exact = *dv.last().unwrap();
+    assert!((exact - fd).abs() < 1e-4 * fd.abs(), "{exact} vs {fd}");
+
+    let o = run(
+        &[
+            "steady",
+            scenario.to_str().unwrap(),
+            "-o",
+            "x.h5",
+            "--sensitivities",
+            "numerics.cells",
+        ],
+        &dir,
+    );
+    assert_eq!(o.status.code(), Some(2));
+    assert!(
+        stderr(&o).contains("`numerics.cells` is not one of"),
+        "{}",
+        stderr(&o)
+    );
+    assert!(!dir.join("x.h5").exists());
+    std::fs::remove_dir_all(&dir).unwrap();
+}

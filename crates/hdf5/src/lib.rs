@@ -10,7 +10,7 @@ pub mod transient;
 
 pub use error::OutputError;
 pub use in_use::refuse_if_in_use;
-pub use steady::{write_steady, SteadyProfiles};
+pub use steady::{write_steady, SensitivityProfiles, SteadyProfiles};
 pub use transient::{
     Fields, ResumeError, RunStatistics, RunStatus, SnapshotFields, StepRecord, StoredSnapshot,
     TransientFile,

@@ -47,6 +47,9 @@ pub struct SteadyProfiles {
     /// The estimated discretisation error of the headline numbers (written
     /// as attributes of `/steady`), if estimated.
     pub error_estimate: Option<ErrorEstimate>,
+    /// Derivatives of the profiles with respect to parameters (written to
+    /// `/steady/sensitivities/<parameter>`), if asked for.
+    pub sensitivities: Vec<SensitivityProfiles>,
     /// Largest Newton update of the last iteration.
     pub last_update: f64,
 }
@@ -85,6 +88,101 @@ pub fn write_steady_group(file: &hdf5::File, profiles: &SteadyProfiles) -> Resul
             path: PathBuf::from(file.filename()),
             source,
         })
+}
+
+/// The derivatives of the steady node profiles with respect to one scalar
+/// scenario parameter, each in the profile's units per the parameter's.
+#[derive(Clone, Debug, PartialEq)]
+pub struct SensitivityProfiles {
+    /// The parameter's dotted path in the scenario, e.g. `orientation.alpha_bar`.
+    pub parameter: String,
+    /// The parameter's units (UDUNITS spelling, `"1"` dimensionless).
+    pub parameter_units: String,
+    /// The parameter's value.
+    pub value: f64,
+    /// `dv/dθ` at the nodes.
+    pub velocity: Vec<f64>,
+    /// `dp/dθ` at the nodes.
+    pub pressure: Vec<f64>,
+    /// `dA/dθ` at the nodes (symmetric, traceless).
+    pub orientation: Vec<SymTensor>,
+    /// `dθ_A/dθ` of the angle in degrees (NaN where the angle is undefined).
+    pub theta_deg: Vec<f64>,
+    /// `da_3/dθ`.
+    pub nematic_order: Vec<f64>,
+    /// `dζ/dθ`.
+    pub ordering: Vec<f64>,
+}
+
+impl SensitivityProfiles {
+    /// Write `/steady/sensitivities/<parameter>` into `steady` (the group
+    /// holding the dimension scale `y`).
+    fn write(
+        &self,
+        sensitivities: &hdf5::Group,
+        steady: &hdf5::Group,
+        n: usize,
+    ) -> hdf5::Result<()> {
+        use crate::dimensions::attach;
+        let group = sensitivities.create_group(&self.parameter)?;
+        string_attr(&group, "parameter", &self.parameter)?;
+        string_attr(&group, "parameter_units", &self.parameter_units)?;
+        number_attr(&group, "value", self.value)?;
+        // UDUNITS spelling of the field's units per the parameter's.
+        let per = |units: &str| match (units, self.parameter_units.as_str()) {
+            (u, "1") => u.to_owned(),
+            ("1", p) => format!("1/{p}"),
+            (u, p) => format!("{u}/{p}"),
+        };
+        let matrices = row_major_matrices(&self.orientation);
+        let series = [
+            ("v", "m/s", "velocity", &self.velocity, vec![n]),
+            ("p", "Pa", "pressure", &self.pressure, vec![n]),
+            ("A", "1", "orientation tensor", &matrices, vec![n, 3, 3]),
+            (
+                "theta",
+                "degree",
+                "angle theta of a_3",
+                &self.theta_deg,
+                vec![n],
+            ),
+            (
+                "nematic_order",
+                "1",
+                "nematic order a_3",
+                &self.nematic_order,
+                vec![n],
+            ),
+            ("ordering", "1", "ordering zeta", &self.ordering, vec![n]),
+        ];
+        for (name, units, what, data, shape) in series {
+            if data.is_empty() {
+                continue;
+            }
+            let long_name = format!(
+                "derivative of the {what} with respect to {}",
+                self.parameter
+            );
+            let ds = dataset_with_units(
+                &group,
+                &Quantity {
+                    name,
+                    units: &per(units),
+                    long_name: &long_name,
+                    coordinates: HEIGHTS,
+                },
+                data,
+                &shape,
+            )?;
+            let dims: &[&str] = if shape.len() == 3 {
+                &[HEIGHTS, crate::dimensions::ROW, crate::dimensions::COLUMN]
+            } else {
+                &[HEIGHTS]
+            };
+            attach(steady, &ds, dims)?;
+        }
+        Ok(())
+    }
 }
 
 const HEIGHTS: &str = "y";
@@ -191,7 +289,14 @@ impl SteadyProfiles {
         if !self.shear_rate_per_s.is_empty() {
             self.write_faces(group, n)?;
         }
-        write_dimensions(group, !self.orientation.is_empty())
+        write_dimensions(group, !self.orientation.is_empty())?;
+        if !self.sensitivities.is_empty() {
+            let all = group.create_group("sensitivities")?;
+            for sensitivity in &self.sensitivities {
+                sensitivity.write(&all, group, n)?;
+            }
+        }
+        Ok(())
     }
 
     /// The face datasets of `/steady`.

@@ -36,6 +36,7 @@ fn profiles(n: usize) -> SteadyProfiles {
         iterations: 4,
         admissibility: None,
         error_estimate: None,
+        sensitivities: Vec::new(),
         last_update: 1e-12,
     }
 }

@@ -28,6 +28,7 @@ pub mod check;
 mod failure;
 pub mod history;
 pub mod problem;
+pub mod sensitivity;
 pub mod settings;
 pub mod solution;
 pub mod sweep;

@@ -157,6 +157,7 @@ pub fn solve_homogeneous(scene: &HomogeneousScene, scenario: &Scenario) -> Resul
         iterations: 0,
         admissibility: None,
         error_estimate: None,
+        sensitivities: Vec::new(),
         last_update: 0.0,
     };
     let profiles = SteadyProfiles {
@@ -260,6 +261,7 @@ fn profiles(problem: &Layer, s: &SteadySolution) -> SteadyProfiles {
         iterations: s.iterations,
         admissibility: None,
         error_estimate: None,
+        sensitivities: Vec::new(),
         last_update: s.last_update,
     }
 }

@@ -3,6 +3,7 @@
 //! and the values to vary), with the sweep's index. Nothing here knows of
 //! grids, solvers or HDF5.
 
+pub mod field_path;
 pub mod scenario;
 pub mod sweep;
 

@@ -26,6 +26,7 @@
 #![warn(missing_docs)]
 
 mod block;
+pub mod sensitivity;
 
 use block::BlockTridiagonal;
 use model::{Layer, LocatedDiagnosis, VelocityField};
@@ -202,18 +203,24 @@ fn solve_at_stress(
     if !problem.physics.orientation {
         return finish(problem, a, tau, 0, 0.0);
     }
-    let rates = if problem.feedback() {
-        FaceRates::Coupled { tau }
-    } else {
-        // η = 0: the rates are the isotropic inversion's, whatever A is.
-        let iso = vec![SymTensor::isotropic(); problem.grid().cells() + 1];
-        let faces = problem
-            .steady_face_shear(&iso, tau)
-            .map_err(SteadyError::Diagnosis)?;
-        FaceRates::fixed(faces.iter().map(|f| SQRT_2 * f.rate).collect())
-    };
+    let rates = rates_at_stress(problem, tau)?;
     let (a, iterations, last_update) = newton(problem, a, rates, options)?;
     finish(problem, a, tau, iterations, last_update)
+}
+
+/// The face rates of the orientation balance at top shear stress `tau`:
+/// coupled to `A`, or (η = 0) the isotropic inversion's, whatever `A` is.
+fn rates_at_stress(problem: &Layer, tau: f64) -> Result<FaceRates, SteadyError> {
+    if problem.feedback() {
+        return Ok(FaceRates::Coupled { tau });
+    }
+    let iso = vec![SymTensor::isotropic(); problem.grid().cells() + 1];
+    let faces = problem
+        .steady_face_shear(&iso, tau)
+        .map_err(SteadyError::Diagnosis)?;
+    Ok(FaceRates::fixed(
+        faces.iter().map(|f| SQRT_2 * f.rate).collect(),
+    ))
 }
 
 /// The steady state with a prescribed velocity: Newton on the orientation

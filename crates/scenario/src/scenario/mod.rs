@@ -143,4 +143,32 @@ impl Scenario {
         // cannot occur in a validated scenario (serde_json would write null).
         serde_json::to_string_pretty(self).expect("scenario types serialise infallibly")
     }
+
+    /// The number at the dotted field path `key` (e.g.
+    /// `orientation.alpha_bar`) of the canonical scenario; `None` where
+    /// the scenario does not set that field to a number (e.g. `grains.lambda`
+    /// of a scenario that gives the grain length instead).
+    pub fn number_at(&self, key: &str) -> Option<f64> {
+        let value: serde_json::Value =
+            serde_json::to_value(self).expect("scenario types serialise infallibly");
+        crate::field_path::get_field(&value, key).and_then(serde_json::Value::as_f64)
+    }
+
+    /// This scenario with the number at `key` set to `value`, validated
+    /// like a file (an error names the field and its allowed range).
+    pub fn with_number(&self, key: &str, value: f64) -> Result<Scenario, ScenarioError> {
+        let invalid = |rule: String| ScenarioError::Invalid {
+            field: key.to_owned(),
+            value: value.to_string(),
+            rule,
+        };
+        crate::field_path::check_field_path(key).map_err(invalid)?;
+        let mut json: serde_json::Value =
+            serde_json::to_value(self).expect("scenario types serialise infallibly");
+        let number = serde_json::Number::from_f64(value)
+            .ok_or_else(|| invalid("must be a finite number".to_owned()))?;
+        crate::field_path::set_field(&mut json, key, serde_json::Value::Number(number))
+            .map_err(invalid)?;
+        Scenario::from_json_str(&json.to_string())
+    }
 }

@@ -31,6 +31,7 @@ pub use index::{
     SweepIndex,
 };
 
+use crate::field_path::{check_field_path, set_field};
 use crate::scenario::{Scenario, ScenarioError};
 use serde::de::{MapAccess, Visitor};
 use serde::{Deserialize, Deserializer, Serialize};
@@ -394,42 +395,6 @@ impl SweepFile {
 
 /// Most cases a sweep may have (a guard against typos in huge products).
 pub const MAX_CASES: usize = 1_000_000;
-
-/// A dotted field path: non-empty segments of letters, digits and `_`.
-fn check_field_path(key: &str) -> Result<(), String> {
-    let ok = !key.is_empty()
-        && key
-            .split('.')
-            .all(|s| !s.is_empty() && s.chars().all(|c| c.is_ascii_alphanumeric() || c == '_'));
-    if ok {
-        Ok(())
-    } else {
-        Err(format!(
-            "`{key}` is not a dotted field path such as `orientation.alpha_bar`"
-        ))
-    }
-}
-
-/// Write `v` at the dotted `key` of `target`, creating missing objects on the way.
-fn set_field(target: &mut Value, key: &str, v: Value) -> Result<(), String> {
-    let mut node = target;
-    let mut walked = String::new();
-    for segment in key.split('.') {
-        let Value::Object(map) = node else {
-            let at = if walked.is_empty() { "." } else { &walked };
-            return Err(format!("cannot set it: `{at}` is not an object"));
-        };
-        if !walked.is_empty() {
-            walked.push('.');
-        }
-        walked.push_str(segment);
-        node = map
-            .entry(segment.to_owned())
-            .or_insert_with(|| Value::Object(Default::default()));
-    }
-    *node = v;
-    Ok(())
-}
 
 /// Column labels of the vary entries in case names: the last path segment,
 /// or the whole path (dots as `_`) where two entries share it.
