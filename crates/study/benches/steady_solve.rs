@@ -2,7 +2,9 @@
 //! at 400 cells, single thread. Baselines in the same process: the same
 //! scenario at 100 cells (the scaling with cells), and with `α = 0` on the
 //! same grid (the homogeneous model: what the coupling through orientational
-//! diffusion costs).
+//! diffusion costs). Beside them, on the 400-cell paper case: the
+//! sensitivities to one parameter and to two (`rodflow::sensitivity`),
+//! which start from the converged solution.
 
 use criterion::{criterion_group, criterion_main, Criterion};
 use rodflow::Scenario;
@@ -31,6 +33,36 @@ fn bench(c: &mut Criterion) {
         };
         group.bench_function(label, |b| {
             b.iter(|| steady::solve(black_box(&problem), &options).expect("flows"))
+        });
+    }
+    let mut s = base.clone();
+    s.numerics.cells = 400;
+    let layer = rodflow::problem::layer(&s).expect("valid");
+    let options = rodflow::settings::newton_options(&s);
+    let solution = steady::solve(&layer, &options).expect("flows");
+    for (label, parameters) in [
+        (
+            "sensitivity_alpha_bar/400",
+            vec!["orientation.alpha_bar".to_owned()],
+        ),
+        (
+            "sensitivity_alpha_bar_nu_bar/400",
+            vec![
+                "orientation.alpha_bar".to_owned(),
+                "orientation.nu_bar_s".to_owned(),
+            ],
+        ),
+    ] {
+        group.bench_function(label, |b| {
+            b.iter(|| {
+                rodflow::sensitivity::sensitivities(
+                    black_box(&s),
+                    &solution.orientation,
+                    0.0,
+                    &parameters,
+                )
+                .expect("sensitivities")
+            })
         });
     }
     group.finish();
