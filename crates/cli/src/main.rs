@@ -7,6 +7,7 @@
 //! Errors go to stderr, prefixed `rodflow: error:`.
 
 mod check;
+mod fit;
 mod run;
 mod steady;
 mod sweep;
@@ -93,6 +94,21 @@ enum Command {
         #[arg(long)]
         no_error_estimate: bool,
     },
+    /// Fit scenario parameters to measured profiles (weighted least squares
+    /// with exact sensitivities); writes OUTDIR/fit.json and OUTDIR/best.json.
+    Fit {
+        /// Fit file (JSON, see docs/calibration.md).
+        fit: PathBuf,
+        /// Output directory [default: the fit file's stem, here].
+        #[arg(short, long, value_name = "OUTDIR")]
+        output: Option<PathBuf>,
+        /// Overwrite fit.json and best.json if they exist.
+        #[arg(long)]
+        force: bool,
+        /// Print nothing on success.
+        #[arg(short, long)]
+        quiet: bool,
+    },
     /// Validate a scenario and print the numbers derived from it.
     Check {
         /// Scenario file (JSON, see docs/scenarios.md).
@@ -166,6 +182,12 @@ fn main() -> ExitCode {
             Ok(code) => return code,
             Err(failure) => Err(failure),
         },
+        Command::Fit {
+            fit,
+            output,
+            force,
+            quiet,
+        } => fit::run(&fit, output, force, quiet),
         Command::Check { scenario } => check::run(&scenario),
     };
     match result {

@@ -631,3 +631,72 @@ fn sensitivities_are_written_with_units() {
     assert!(!dir.join("x.h5").exists());
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+/// `rodflow fit` on the shipped worked example (scenarios/fit: synthetic
+/// data of the dense case at ᾱ = 0.004, ν̄ = 0.03 with noise of 1e-3,
+/// scripts/make_fit_example.py): the report and the fitted scenario, the
+/// truth within the reported 2σ; a bad fit file exits 2 naming the field,
+/// a start without steady flow exits 3.
+#[test]
+fn fit_writes_the_report_and_the_fitted_scenario() {
+    let dir = temp_dir("fit");
+    let fit_file = repo().join("scenarios/fit/fit.json");
+    let out = run(&["fit", fit_file.to_str().unwrap(), "-o", "out"], &dir);
+    assert_eq!(out.status.code(), Some(0), "{}", stderr(&out));
+    let printed = stdout(&out);
+    assert!(printed.starts_with("fit: converged, chi2 "), "{printed}");
+    let report: Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.join("out/fit.json")).unwrap()).unwrap();
+    assert_eq!(report["status"], "converged");
+    assert_eq!(report["dof"], 55);
+    for (k, truth) in [0.004, 0.03].iter().enumerate() {
+        let p = &report["parameters"][k];
+        let (v, s) = (p["value"].as_f64().unwrap(), p["sigma"].as_f64().unwrap());
+        assert!((v - truth).abs() < 2.0 * s, "{}: {v} ± {s}", p["name"]);
+        assert!(printed.contains(p["name"].as_str().unwrap()));
+    }
+    let best = rodflow::Scenario::from_path(&dir.join("out/best.json")).unwrap();
+    assert_eq!(
+        best.number_at("orientation.alpha_bar"),
+        report["parameters"][0]["value"].as_f64()
+    );
+    // Existing outputs need --force.
+    let again = run(&["fit", fit_file.to_str().unwrap(), "-o", "out"], &dir);
+    assert_eq!(again.status.code(), Some(1));
+    assert!(stderr(&again).contains("--force"));
+
+    let bad = scenario_file(
+        &dir,
+        "bad.json",
+        &format!(
+            r#"{{"scenario": "{}", "parameters": {{}}, "data": [{{"file": "x.csv"}}]}}"#,
+            paper("alpha-0.01_nu-0.05.json").display()
+        ),
+    );
+    let out = run(&["fit", bad.to_str().unwrap()], &dir);
+    assert_eq!(out.status.code(), Some(2));
+    assert!(
+        stderr(&out).contains("parameters: at least one parameter"),
+        "{}",
+        stderr(&out)
+    );
+
+    std::fs::write(
+        dir.join("p.csv"),
+        "y_bar,quantity,value,sigma\n0.5,v,0.01,0.001\n",
+    )
+    .unwrap();
+    let flat = scenario_file(
+        &dir,
+        "flat.json",
+        &format!(
+            r#"{{"scenario": "{}", "data": [{{"file": "p.csv"}}],
+                "parameters": {{"geometry.slope_deg": {{"initial": 1, "min": 0.5, "max": 60}}}}}}"#,
+            paper("alpha-0.01_nu-0.05.json").display()
+        ),
+    );
+    let out = run(&["fit", flat.to_str().unwrap(), "-o", "flat"], &dir);
+    assert_eq!(out.status.code(), Some(3), "{}", stderr(&out));
+    assert!(stderr(&out).contains("no steady flow at the initial parameters"));
+    std::fs::remove_dir_all(&dir).unwrap();
+}

@@ -26,6 +26,7 @@
 pub mod accuracy;
 pub mod check;
 mod failure;
+pub mod fit;
 pub mod history;
 pub mod problem;
 pub mod sensitivity;
