@@ -1,6 +1,8 @@
 //! `rodflow fit`: calibrate scenario parameters against measured profiles
-//! ([`rodflow::fit`]), print the table and write `fit.json` and `best.json`.
+//! ([`rodflow::fit`]), print the table and write `fit.json`, `best.json` and
+//! `fit.h5`.
 
+use rodflow::fit::profile::{scans, Scan};
 use rodflow::fit::{fit, refuse_existing, write, Fit, Problem};
 use rodflow::Failure;
 use std::path::{Path, PathBuf};
@@ -18,15 +20,16 @@ pub fn run(path: &Path, output: Option<PathBuf>, force: bool, quiet: bool) -> Re
     // Fail before the fit, not after it.
     refuse_existing(&dir, force)?;
     let result = fit(&problem)?;
-    write(&dir, &problem, &result, force)?;
+    let scans = scans(&problem, &result)?;
+    write(&dir, &problem, &result, &scans, force)?;
     if !quiet {
-        print!("{}", table(&result, &dir));
+        print!("{}", table(&result, &scans, &dir));
     }
     Ok(())
 }
 
 /// The printed report.
-fn table(f: &Fit, dir: &Path) -> String {
+fn table(f: &Fit, scans: &[Scan], dir: &Path) -> String {
     let mut out = format!(
         "fit: {}, chi2 {:.4e} for {} degrees of freedom, {} iterations, {} solves, {:.3} s\n",
         f.status.name(),
@@ -38,11 +41,19 @@ fn table(f: &Fit, dir: &Path) -> String {
     );
     let width = f.names.iter().map(|n| n.len()).max().unwrap_or(9).max(9);
     out.push_str(&format!(
-        "  {:width$}  {:>14}  {:>12}\n",
-        "parameter", "value", "sigma"
+        "  {:width$}  {:>14}  {:>12}  {:>27}\n",
+        "parameter", "value", "sigma", "profile-likelihood 68 %"
     ));
     for ((name, v), s) in f.names.iter().zip(&f.values).zip(&f.sigmas) {
-        out.push_str(&format!("  {name:width$}  {v:>14.6e}  {s:>12.3e}\n"));
+        let interval = scans
+            .iter()
+            .find(|scan| &scan.parameter == name)
+            .map_or(String::from("-"), |scan| {
+                format!("[{:.4e}, {:.4e}]", scan.interval[0], scan.interval[1])
+            });
+        out.push_str(&format!(
+            "  {name:width$}  {v:>14.6e}  {s:>12.3e}  {interval:>27}\n"
+        ));
     }
     if f.names.len() > 1 {
         out.push_str("  correlation:\n");
@@ -52,9 +63,10 @@ fn table(f: &Fit, dir: &Path) -> String {
         }
     }
     out.push_str(&format!(
-        "wrote {} and {}\n",
+        "wrote {}, {} and {}\n",
         dir.join("fit.json").display(),
-        dir.join("best.json").display()
+        dir.join("best.json").display(),
+        dir.join("fit.h5").display()
     ));
     out
 }

@@ -95,14 +95,14 @@ enum Command {
         no_error_estimate: bool,
     },
     /// Fit scenario parameters to measured profiles (weighted least squares
-    /// with exact sensitivities); writes OUTDIR/fit.json and OUTDIR/best.json.
+    /// with exact sensitivities); writes OUTDIR/fit.json, best.json and fit.h5.
     Fit {
         /// Fit file (JSON, see docs/calibration.md).
         fit: PathBuf,
         /// Output directory [default: the fit file's stem, here].
         #[arg(short, long, value_name = "OUTDIR")]
         output: Option<PathBuf>,
-        /// Overwrite fit.json and best.json if they exist.
+        /// Overwrite fit.json, best.json and fit.h5 if they exist.
         #[arg(long)]
         force: bool,
         /// Print nothing on success.

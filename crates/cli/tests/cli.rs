@@ -655,6 +655,16 @@ fn fit_writes_the_report_and_the_fitted_scenario() {
         assert!((v - truth).abs() < 2.0 * s, "{}: {v} ± {s}", p["name"]);
         assert!(printed.contains(p["name"].as_str().unwrap()));
     }
+    let scans = report["profile_likelihood"].as_array().unwrap();
+    assert_eq!(scans.len(), 2);
+    for scan in scans {
+        let interval = scan["interval_68"].as_array().unwrap();
+        assert!(interval.iter().all(|x| x.is_f64()), "{scan}");
+    }
+    let h5 = hdf5::File::open(dir.join("out/fit.h5")).unwrap();
+    assert_eq!(string_attr(&h5, "status"), "converged");
+    assert_eq!(h5.dataset("data_0/y").unwrap().shape(), vec![57]);
+    drop(h5);
     let best = rodflow::Scenario::from_path(&dir.join("out/best.json")).unwrap();
     assert_eq!(
         best.number_at("orientation.alpha_bar"),

@@ -4,11 +4,13 @@
 pub mod attributes;
 pub mod dimensions;
 mod error;
+pub mod fit;
 pub mod in_use;
 pub mod steady;
 pub mod transient;
 
 pub use error::OutputError;
+pub use fit::{write_fit, FitRecord};
 pub use in_use::refuse_if_in_use;
 pub use steady::{write_steady, SensitivityProfiles, SteadyProfiles};
 pub use transient::{

@@ -190,7 +190,7 @@ const FACE_HEIGHTS: &str = "y_face";
 
 impl SteadyProfiles {
     /// Node count, after checking that all arrays fit together.
-    fn check(&self) -> Result<usize, OutputError> {
+    pub(crate) fn check(&self) -> Result<usize, OutputError> {
         let n = self.heights_m.len();
         let node_arrays = [
             ("velocity_m_s", self.velocity_m_s.len()),
@@ -226,8 +226,8 @@ impl SteadyProfiles {
     }
 
     /// Create `/steady` in `file` and fill it (after [`Self::check`]).
-    fn write_group(&self, file: &hdf5::File) -> hdf5::Result<()> {
-        let group = &file.create_group("steady")?;
+    pub(crate) fn write_group(&self, parent: &hdf5::Group) -> hdf5::Result<()> {
+        let group = &parent.create_group("steady")?;
         let n = self.heights_m.len();
         let h = self.heights_m[n - 1];
         string_attr(group, "geometry", &self.geometry)?;
@@ -422,7 +422,7 @@ fn write_dimensions(group: &hdf5::Group, orientation: bool) -> hdf5::Result<()> 
 
 /// Create `path` through a temporary file filled by `fill`; publish it only
 /// if `fill` succeeded.
-fn write_atomically(
+pub(crate) fn write_atomically(
     path: &Path,
     force: bool,
     fill: impl FnOnce(&hdf5::File) -> hdf5::Result<()>,

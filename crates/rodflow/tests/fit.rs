@@ -107,6 +107,26 @@ fn noise_free_synthetic_data_give_the_parameters_back() {
         assert!((got - want).abs() < 1e-4 * want, "{got} vs {want}");
     }
     assert!(f.sigmas.iter().all(|s| s.is_finite() && *s > 0.0));
+    // The profile likelihood: χ² re-fitted along each parameter. Near the
+    // optimum the model is close to linear in ᾱ and ν̄ here, so χ² + 1 is
+    // crossed about one σ of the covariance away on either side.
+    let scans = rodflow::fit::profile::scans(&problem, &f).unwrap();
+    assert_eq!(scans.len(), 2);
+    for (k, scan) in scans.iter().enumerate() {
+        let [lo, hi] = scan.interval;
+        println!(
+            "{}: 68 % interval [{lo:.6e}, {hi:.6e}], σ {:.3e}",
+            scan.parameter, f.sigmas[k]
+        );
+        for half in [f.values[k] - lo, hi - f.values[k]] {
+            assert!(
+                (half / f.sigmas[k] - 1.0).abs() < 0.2,
+                "{}: {half:e}",
+                scan.parameter
+            );
+        }
+        assert!(scan.chi2.iter().all(|&c| c >= f.chi2 * (1.0 - 1e-9)));
+    }
     std::fs::remove_dir_all(&dir).unwrap();
 }
 

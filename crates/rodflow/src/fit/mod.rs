@@ -18,6 +18,10 @@
 //! and the normal equations of a few parameters need nothing more.
 
 pub mod input;
+pub mod profile;
+mod report;
+
+pub use report::{output_files, refuse_existing, write};
 
 use crate::problem::layer;
 use crate::sensitivity::sensitivities;
@@ -178,6 +182,10 @@ pub struct Fit {
     pub best: Scenario,
     /// Per data set, the model at its points and the weighted residuals.
     pub residuals: Vec<Vec<(f64, f64)>>,
+    /// Per data set, its points' heights (m).
+    pub heights: Vec<Vec<f64>>,
+    /// Per data set, the fitted steady profiles.
+    pub profiles: Vec<SteadyProfiles>,
 }
 
 /// The weighted residuals `(model − value)/σ` of every point and their
@@ -186,6 +194,9 @@ struct Evaluation {
     residual: DVector<f64>,
     jacobian: DMatrix<f64>,
     model: Vec<Vec<f64>>,
+    /// Per data set, the points' heights (m) and the solved profiles.
+    heights: Vec<Vec<f64>>,
+    profiles: Vec<SteadyProfiles>,
 }
 
 fn evaluate(problem: &Problem, theta: &[f64]) -> Result<Evaluation, Failure> {
@@ -194,6 +205,8 @@ fn evaluate(problem: &Problem, theta: &[f64]) -> Result<Evaluation, Failure> {
     let mut residual = DVector::zeros(total);
     let mut jacobian = DMatrix::zeros(total, names.len());
     let mut model = Vec::with_capacity(problem.data.len());
+    let mut heights = Vec::with_capacity(problem.data.len());
+    let mut profiles = Vec::with_capacity(problem.data.len());
     let mut row = 0;
     for set in &problem.data {
         let scenario = with_parameters(&set.scenario, &problem.parameters, theta)?;
@@ -204,11 +217,13 @@ fn evaluate(problem: &Problem, theta: &[f64]) -> Result<Evaluation, Failure> {
         let sens = sensitivities(&scenario, &p.orientation, tau, &names)?;
         let h = *p.heights_m.last().expect("nodes");
         let mut values = Vec::with_capacity(set.points.len());
+        let mut ys = Vec::with_capacity(set.points.len());
         for point in &set.points {
             let y = match point.height {
                 Height::Metres(y) => y,
                 Height::Fraction(f) => f * h,
             };
+            ys.push(y);
             if y > h * (1.0 + 1e-12) {
                 return Err(Failure::Input(format!(
                     "{}: a point at y = {y} m lies above the layer (h = {h} m)",
@@ -226,6 +241,8 @@ fn evaluate(problem: &Problem, theta: &[f64]) -> Result<Evaluation, Failure> {
             row += 1;
         }
         model.push(values);
+        heights.push(ys);
+        profiles.push(solved.profiles);
     }
     if residual
         .iter()
@@ -242,6 +259,8 @@ fn evaluate(problem: &Problem, theta: &[f64]) -> Result<Evaluation, Failure> {
         residual,
         jacobian,
         model,
+        heights,
+        profiles,
     })
 }
 
@@ -456,102 +475,7 @@ pub fn fit(problem: &Problem) -> Result<Fit, Failure> {
         solves,
         wall_time_s: start.elapsed().as_secs_f64(),
         residuals,
+        heights: current.heights,
+        profiles: current.profiles,
     })
-}
-
-impl Fit {
-    /// The report as JSON (`fit.json`).
-    pub fn to_json(&self, problem: &Problem) -> serde_json::Value {
-        let parameters: Vec<serde_json::Value> = self
-            .names
-            .iter()
-            .zip(&self.values)
-            .zip(&self.sigmas)
-            .zip(&problem.parameters)
-            .map(|(((name, v), s), (_, b))| {
-                serde_json::json!({
-                    "name": name, "value": v, "sigma": finite(*s),
-                    "min": b.min, "max": b.max, "initial": b.initial,
-                })
-            })
-            .collect();
-        let correlation: Vec<Vec<serde_json::Value>> = self
-            .correlation
-            .iter()
-            .map(|r| r.iter().map(|&c| finite(c)).collect())
-            .collect();
-        let data: Vec<serde_json::Value> = problem
-            .data
-            .iter()
-            .zip(&self.residuals)
-            .map(|(set, res)| {
-                serde_json::json!({
-                    "file": set.file.display().to_string(),
-                    "points": set.points.len(),
-                    "model": res.iter().map(|r| r.0).collect::<Vec<_>>(),
-                    "weighted_residual": res.iter().map(|r| r.1).collect::<Vec<_>>(),
-                })
-            })
-            .collect();
-        serde_json::json!({
-            "status": self.status.name(),
-            "parameters": parameters,
-            "correlation": correlation,
-            "chi2": self.chi2,
-            "dof": self.dof,
-            "reduced_chi2": if self.dof > 0 { finite(self.chi2 / self.dof as f64) } else { serde_json::Value::Null },
-            "sigma_scaled_by_reduced_chi2": problem.scale_sigma,
-            "iterations": self.iterations,
-            "solves": self.solves,
-            "wall_time_s": self.wall_time_s,
-            "data": data,
-        })
-    }
-}
-
-/// The files [`write`] makes in `dir`: `fit.json` (the report) and
-/// `best.json` (the fitted scenario, ready for `rodflow run`).
-pub fn output_files(dir: &Path) -> [PathBuf; 2] {
-    [dir.join("fit.json"), dir.join("best.json")]
-}
-
-/// An error if one of the [`output_files`] of `dir` exists and not `force`.
-pub fn refuse_existing(dir: &Path, force: bool) -> Result<(), Failure> {
-    match output_files(dir).iter().find(|f| f.exists()) {
-        Some(existing) if !force => Err(Failure::Other(format!(
-            "output file {} exists; use --force to overwrite it",
-            existing.display()
-        ))),
-        _ => Ok(()),
-    }
-}
-
-/// Write the report and the fitted scenario into `dir` (created if
-/// missing); existing files are an error unless `force`.
-pub fn write(
-    dir: &Path,
-    problem: &Problem,
-    fit: &Fit,
-    force: bool,
-) -> Result<[PathBuf; 2], Failure> {
-    refuse_existing(dir, force)?;
-    let files = output_files(dir);
-    std::fs::create_dir_all(dir)
-        .map_err(|e| Failure::Other(format!("cannot create {}: {e}", dir.display())))?;
-    let report =
-        serde_json::to_string_pretty(&fit.to_json(problem)).expect("a JSON value serialises");
-    for (file, text) in files.iter().zip([report, fit.best.to_json()]) {
-        std::fs::write(file, text + "\n")
-            .map_err(|e| Failure::Other(format!("cannot write {}: {e}", file.display())))?;
-    }
-    Ok(files)
-}
-
-/// A number as JSON, `null` where it is not finite.
-fn finite(x: f64) -> serde_json::Value {
-    if x.is_finite() {
-        serde_json::json!(x)
-    } else {
-        serde_json::Value::Null
-    }
 }
