@@ -326,3 +326,51 @@ fn a_start_without_steady_flow_is_a_diagnosis() {
     }
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+/// Two data sets at different slopes (each with its `overrides`) share the
+/// fitted parameters: noise-free profiles at 28° and 32° give ᾱ and ν̄
+/// back to 1e-4, as one set does.
+#[test]
+fn data_sets_at_several_slopes_share_the_parameters() {
+    let dir = temp_dir("slopes");
+    let mut base = shipped("paper-dense/alpha-0.01_nu-0.05.json");
+    base.numerics.cells = 800;
+    std::fs::write(dir.join("base.json"), base.to_json()).unwrap();
+    for slope in [28.0, 32.0] {
+        let truth = base
+            .with_number("geometry.slope_deg", slope)
+            .unwrap()
+            .with_number("orientation.alpha_bar", 0.004)
+            .unwrap()
+            .with_number("orientation.nu_bar_s", 0.03)
+            .unwrap();
+        std::fs::write(
+            dir.join(format!("at-{slope}.csv")),
+            synthetic(&truth, 1e-4, &|_| 0.0),
+        )
+        .unwrap();
+    }
+    let path = dir.join("fit.json");
+    std::fs::write(
+        &path,
+        r#"{"scenario": "base.json",
+            "parameters": {"orientation.alpha_bar": {"initial": 0.01, "min": 1e-5, "max": 0.1},
+                           "orientation.nu_bar_s": {"initial": 0.05, "min": 1e-4, "max": 1}},
+            "data": [{"file": "at-28.csv", "overrides": {"geometry.slope_deg": 28}},
+                     {"file": "at-32.csv", "overrides": {"geometry.slope_deg": 32}}]}"#,
+    )
+    .unwrap();
+    let problem = Problem::read(&path).unwrap();
+    assert_eq!(problem.data.len(), 2);
+    let f = fit(&problem).unwrap();
+    println!(
+        "{:?}: {:?} ± {:?}, {} solves",
+        f.status, f.values, f.sigmas, f.solves
+    );
+    assert_eq!(f.status, Status::Converged);
+    assert_eq!(f.dof, 2 * 57 - 2);
+    for (got, want) in f.values.iter().zip([0.004, 0.03]) {
+        assert!((got - want).abs() < 1e-4 * want, "{got} vs {want}");
+    }
+    std::fs::remove_dir_all(&dir).unwrap();
+}

@@ -125,12 +125,19 @@ fn incline_sensitivities_equal_differences_of_the_solver() {
 #[test]
 fn couette_sensitivities_include_the_wall_stress() {
     // Driven at a speed: the wall stress is an unknown that moves with
-    // every parameter; the drive itself is a parameter too.
+    // every parameter; the drive itself (and the normal stress) are
+    // parameters too.
     let scenario = shipped("scenes/couette-two-walls.json", 100);
     for parameter in [
         "geometry.top_wall_speed_m_s",
+        "geometry.normal_stress_pa",
         "orientation.alpha_bar",
+        "orientation.nu_bar_s",
+        "grains.lambda",
+        "grains.psi",
         "rheology.eta",
+        "rheology.friction.mu_s",
+        "rheology.friction.mu_1",
     ] {
         check("couette", &scenario, parameter);
     }
