@@ -374,3 +374,39 @@ fn data_sets_at_several_slopes_share_the_parameters() {
     }
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+/// The line search backs off from parameters with no steady flow: from a
+/// slope of 22° towards data made at 70°, near the top of the flow window
+/// (1.04°–76.9°, `rodflow check`), the first steps overshoot into slopes
+/// that run away. Each is a rejected step, and the fit still reaches 70°
+/// (same grid, no noise: to 1e-9).
+#[test]
+fn steps_into_slopes_without_steady_flow_are_rejected_not_fatal() {
+    let dir = temp_dir("runaway");
+    let mut base = shipped("paper/alpha-0.01_nu-0.05.json");
+    base.numerics.cells = 100;
+    let truth = base.with_number("geometry.slope_deg", 70.0).unwrap();
+    let solved = solve(&layer(&truth).unwrap(), &truth).unwrap();
+    let v = &solved.profiles.velocity_m_s;
+    let (top, mid) = (v[v.len() - 1], v[v.len() / 2]);
+    let csv = format!(
+        "y_bar,quantity,value,sigma\n1.0,v,{top:.17e},{:e}\n0.5,v,{mid:.17e},{:e}\n",
+        1e-4 * top,
+        1e-4 * top
+    );
+    let path = write_fit(
+        &dir,
+        &base.with_number("geometry.slope_deg", 22.0).unwrap(),
+        &csv,
+        r#""geometry.slope_deg": {"initial": 22, "min": 1, "max": 89}"#,
+    );
+    let f = fit(&Problem::read(&path).unwrap()).unwrap();
+    println!(
+        "{:?}: {:?}, {} steps without steady flow rejected",
+        f.status, f.values, f.no_flow_steps
+    );
+    assert_eq!(f.status, Status::Converged);
+    assert!(f.no_flow_steps > 0);
+    assert!((f.values[0] - 70.0).abs() < 1e-9 * 70.0, "{}", f.values[0]);
+    std::fs::remove_dir_all(&dir).unwrap();
+}

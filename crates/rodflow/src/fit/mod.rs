@@ -176,6 +176,8 @@ pub struct Fit {
     pub iterations: usize,
     /// Steady solves (each with its sensitivities).
     pub solves: usize,
+    /// Trial steps rejected because no steady flow exists there.
+    pub no_flow_steps: usize,
     /// Wall time (s).
     pub wall_time_s: f64,
     /// The fitted base scenario.
@@ -352,6 +354,7 @@ pub fn fit(problem: &Problem) -> Result<Fit, Failure> {
     let mut chi2 = current.residual.norm_squared();
     let mut lambda = 1e-3;
     let mut iterations = 0;
+    let mut no_flow_steps = 0;
     let mut converged = false;
     while iterations < MAX_ITERATIONS && !converged {
         iterations += 1;
@@ -384,7 +387,10 @@ pub fn fit(problem: &Problem) -> Result<Fit, Failure> {
                     break;
                 }
                 // A worse χ², or no steady flow there: a rejected step.
-                Ok(_) | Err(Failure::Diagnosis(_)) => {
+                rejected @ (Ok(_) | Err(Failure::Diagnosis(_))) => {
+                    if rejected.is_err() {
+                        no_flow_steps += 1;
+                    }
                     lambda *= 4.0;
                     if lambda > 1e16 {
                         converged = true;
@@ -473,6 +479,7 @@ pub fn fit(problem: &Problem) -> Result<Fit, Failure> {
         dof,
         iterations,
         solves,
+        no_flow_steps,
         wall_time_s: start.elapsed().as_secs_f64(),
         residuals,
         heights: current.heights,

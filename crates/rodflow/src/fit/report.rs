@@ -51,6 +51,7 @@ impl Fit {
             "sigma_scaled_by_reduced_chi2": problem.scale_sigma,
             "iterations": self.iterations,
             "solves": self.solves,
+            "no_flow_steps": self.no_flow_steps,
             "wall_time_s": self.wall_time_s,
             "data": data,
             "profile_likelihood": scans.iter().map(|scan| serde_json::json!({
