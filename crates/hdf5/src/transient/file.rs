@@ -32,6 +32,20 @@ pub const STEP_BATCH: usize = 50;
 /// [`TransientFile`].
 pub const END_RESERVE_BYTES: u64 = 64 * 1024;
 
+/// The file options of a growing file: no raw-data chunk cache, so that
+/// every append's data reaches the file inside its `H5Dwrite`, before the
+/// flush that writes the metadata pointing at it. With a cache, the data
+/// of an open dataset would wait for that same flush, in an order HDF5
+/// does not promise, and a run killed during the flush could leave a
+/// snapshot row that is allocated but unwritten (its time 0). Each append
+/// writes whole chunks (one snapshot per chunk), so the cache saves
+/// nothing.
+pub(super) fn growing_file() -> hdf5::FileBuilder {
+    let mut builder = hdf5::File::with_options();
+    builder.with_fapl(|fapl| fapl.chunk_cache(0, 0, 1.0));
+    builder
+}
+
 /// An open transient result file, positioned to append.
 ///
 /// # Faults
@@ -120,9 +134,9 @@ impl TransientFile {
         }
         // Without force, create_excl fails if the file appeared meanwhile.
         let file = if force {
-            hdf5::File::create(path)
+            growing_file().create(path)
         } else {
-            hdf5::File::create_excl(path)
+            growing_file().create_excl(path)
         }
         .map_err(|e| {
             if !force && path.exists() {

@@ -5,7 +5,7 @@
 //! A refusal is a [`ResumeError`] that says why, down to the first field in
 //! which the scenarios differ.
 
-use super::file::TransientFile;
+use super::file::{growing_file, TransientFile};
 use super::layout::{
     read_string_attr, recorded_series, remove_attr, resize_steps, Layout, STEPS_GROUP,
     STEP_COLUMNS, TIME, TRANSIENT_GROUP,
@@ -139,7 +139,7 @@ impl TransientFile {
             return Err(ResumeError::Missing(path.to_owned()));
         }
         refuse_if_in_use(path).map_err(ResumeError::Output)?;
-        let file = hdf5::File::open_rw(path).map_err(|source| ResumeError::Unreadable {
+        let file = growing_file().open_rw(path).map_err(|source| ResumeError::Unreadable {
             path: path.to_owned(),
             source,
         })?;
