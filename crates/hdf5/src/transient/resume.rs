@@ -139,10 +139,12 @@ impl TransientFile {
             return Err(ResumeError::Missing(path.to_owned()));
         }
         refuse_if_in_use(path).map_err(ResumeError::Output)?;
-        let file = growing_file().open_rw(path).map_err(|source| ResumeError::Unreadable {
-            path: path.to_owned(),
-            source,
-        })?;
+        let file = growing_file()
+            .open_rw(path)
+            .map_err(|source| ResumeError::Unreadable {
+                path: path.to_owned(),
+                source,
+            })?;
         let not_transient = |reason: String| ResumeError::NotTransient {
             path: path.to_owned(),
             reason,
