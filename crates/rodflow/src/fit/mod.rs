@@ -201,6 +201,9 @@ struct Evaluation {
     profiles: Vec<SteadyProfiles>,
 }
 
+/// A quantity's node profile and its derivative in each parameter.
+type FieldAndDerivatives = (Vec<f64>, Vec<Vec<f64>>);
+
 fn evaluate(problem: &Problem, theta: &[f64]) -> Result<Evaluation, Failure> {
     let names: Vec<String> = problem.parameters.iter().map(|(n, _)| n.clone()).collect();
     let total: usize = problem.data.iter().map(|d| d.points.len()).sum();
@@ -218,6 +221,9 @@ fn evaluate(problem: &Problem, theta: &[f64]) -> Result<Evaluation, Failure> {
         let tau = p.top_shear_stress_pa.unwrap_or(0.0);
         let sens = sensitivities(&scenario, &p.orientation, tau, &names)?;
         let h = *p.heights_m.last().expect("nodes");
+        // Each quantity's node profile (and its derivatives) once per data
+        // set, not once per point.
+        let mut fields: Vec<Option<FieldAndDerivatives>> = vec![None; QUANTITIES.len()];
         let mut values = Vec::with_capacity(set.points.len());
         let mut ys = Vec::with_capacity(set.points.len());
         for point in &set.points {
@@ -233,12 +239,15 @@ fn evaluate(problem: &Problem, theta: &[f64]) -> Result<Evaluation, Failure> {
                 )));
             }
             let q = QUANTITIES[point.quantity];
-            let m = interpolate(&p.heights_m, &steady_field(p, q), y);
+            let (field, derivatives) = fields[point.quantity].get_or_insert_with(|| {
+                let derivatives = sens.iter().map(|s| sensitivity_field(s, q)).collect();
+                (steady_field(p, q), derivatives)
+            });
+            let m = interpolate(&p.heights_m, field, y);
             values.push(m);
             residual[row] = (m - point.value) / point.sigma;
-            for (j, s) in sens.iter().enumerate() {
-                jacobian[(row, j)] =
-                    interpolate(&p.heights_m, &sensitivity_field(s, q), y) / point.sigma;
+            for (j, d) in derivatives.iter().enumerate() {
+                jacobian[(row, j)] = interpolate(&p.heights_m, d, y) / point.sigma;
             }
             row += 1;
         }
