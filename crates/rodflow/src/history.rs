@@ -169,7 +169,7 @@ pub fn run(
     };
     // A resumed state is checked like every snapshot before it is used.
     if let Some(start) = &initial {
-        admissibility.see(start, fields, &heights);
+        admissibility.see(&recorded(start, fields), &heights);
         if let Some(v) = admissibility.violation.take() {
             let sentence = format!(
                 "cannot resume: the stored state {}",
@@ -364,23 +364,40 @@ struct SnapshotCheck {
 }
 
 impl SnapshotCheck {
-    /// Check `snapshot`, keeping its worst values and its violation.
-    fn see(&mut self, snapshot: &Snapshot, fields: Fields, heights: &[f64]) {
-        let (v, p): (&[f64], &[f64]) = if fields.velocity {
-            (&snapshot.velocity, &snapshot.pressure)
-        } else {
-            (&[], &[])
-        };
-        let a: &[SymTensor] = if fields.orientation {
-            &snapshot.orientation
-        } else {
-            &[]
-        };
-        let this = Admissibility::of(heights, v, p, a, snapshot.time);
+    /// Check a snapshot's recorded fields, keeping its worst values and its
+    /// violation.
+    fn see(&mut self, s: &SnapshotFields, heights: &[f64]) {
+        let this = Admissibility::of(
+            heights,
+            s.velocity_m_s,
+            s.pressure_pa,
+            s.orientation,
+            s.time_s,
+        );
         self.worst.merge(&this);
         if self.violation.is_none() {
             self.violation = this.violation(self.tolerance);
         }
+    }
+}
+
+/// The fields of `snapshot` that the scene has (`fields`; the driver fills
+/// in the others), as recorded and checked.
+fn recorded(snapshot: &Snapshot, fields: Fields) -> SnapshotFields<'_> {
+    let (v, p): (&[f64], &[f64]) = if fields.velocity {
+        (&snapshot.velocity, &snapshot.pressure)
+    } else {
+        (&[], &[])
+    };
+    SnapshotFields {
+        time_s: snapshot.time,
+        velocity_m_s: v,
+        pressure_pa: p,
+        orientation: if fields.orientation {
+            &snapshot.orientation
+        } else {
+            &[]
+        },
     }
 }
 
@@ -389,22 +406,7 @@ impl transient::Observer for Recorder<'_> {
         if self.error.is_some() {
             return ControlFlow::Break(());
         }
-        // Only the fields the scene has (the driver fills in the others).
-        let (v, p): (&[f64], &[f64]) = if self.fields.velocity {
-            (&snapshot.velocity, &snapshot.pressure)
-        } else {
-            (&[], &[])
-        };
-        let fields = SnapshotFields {
-            time_s: snapshot.time,
-            velocity_m_s: v,
-            pressure_pa: p,
-            orientation: if self.fields.orientation {
-                &snapshot.orientation
-            } else {
-                &[]
-            },
-        };
+        let fields = recorded(snapshot, self.fields);
         if let Err(e) = self.file.append_snapshot(&fields) {
             self.error = Some(e);
             return ControlFlow::Break(());
@@ -412,7 +414,7 @@ impl transient::Observer for Recorder<'_> {
         self.snapshots_seen += 1;
         // The state is in the file; a violation ends the run with a
         // diagnosis that names it, never as a result.
-        self.admissibility.see(snapshot, self.fields, self.heights);
+        self.admissibility.see(&fields, self.heights);
         if self.admissibility.violation.is_some() {
             return ControlFlow::Break(());
         }
