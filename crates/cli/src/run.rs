@@ -150,10 +150,7 @@ fn summary_line(how: &str, outcome: &RunOutcome, fields: Fields) -> String {
     let mut parts = Vec::new();
     let estimate = outcome.error_estimate.as_ref();
     if let Some(&surface) = fin.velocity.last().filter(|_| fields.velocity) {
-        let error = estimate.and_then(|e| {
-            e.error_of("surface_velocity_m_s")
-                .or(e.error_of("top_wall_velocity_m_s"))
-        });
+        let error = estimate.and_then(|e| e.top_velocity_error());
         parts.push(format!(
             "surface velocity {}",
             with_error(surface, "m/s", error)

@@ -1,6 +1,7 @@
 //! `rodflow steady`: solve a scenario for its steady state and write `/steady`.
 
 use rodflow::accuracy::{estimate_error, with_error};
+use rodflow::model::accuracy::TOP_SHEAR_STRESS;
 use rodflow::sensitivity::sensitivities;
 use rodflow::solution::{output_path, resolution_warning, solve_scenario, write, Solved};
 use rodflow::{load, Failure, Problem};
@@ -65,17 +66,14 @@ fn summary_line(solved: &Solved, out: &Path) -> String {
     let error = |name| estimate.and_then(|e| e.error_of(name));
     let mut surface = String::new();
     if !s.surface_velocity_m_s.is_nan() {
-        let e = error("surface_velocity_m_s").or(error("top_wall_velocity_m_s"));
+        let e = estimate.and_then(|e| e.top_velocity_error());
         surface = format!(
             "surface velocity {}, ",
             with_error(s.surface_velocity_m_s, "m/s", e)
         );
     }
     // A Couette cell driven at a speed: the wall's stress is the result.
-    if let (Some(tau), Some(e)) = (
-        solved.profiles.top_shear_stress_pa,
-        error("top_shear_stress_pa"),
-    ) {
+    if let (Some(tau), Some(e)) = (solved.profiles.top_shear_stress_pa, error(TOP_SHEAR_STRESS)) {
         surface.push_str(&format!(
             "top wall stress {}, ",
             with_error(tau, "Pa", Some(e))

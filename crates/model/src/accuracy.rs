@@ -8,6 +8,19 @@
 /// 1.999 in docs/accuracy.md).
 pub const SCHEME_ORDER: f64 = 2.0;
 
+/// Headline name of an incline's surface velocity (m/s).
+pub const SURFACE_VELOCITY: &str = "surface_velocity_m_s";
+/// Headline name of the top wall's speed of a Couette cell driven by a
+/// stress (m/s).
+pub const TOP_WALL_VELOCITY: &str = "top_wall_velocity_m_s";
+/// Headline name of the top wall's shear stress of a Couette cell driven
+/// at a speed (Pa).
+pub const TOP_SHEAR_STRESS: &str = "top_shear_stress_pa";
+/// Headline name of `a_3` at the bed.
+pub const BED_A3: &str = "bed_a3";
+/// Headline name of the `θ` peak (degree).
+pub const THETA_MAX: &str = "theta_max_deg";
+
 /// One headline number of a result: a name (its HDF5 attribute), units and
 /// the value on the result's grid.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -75,6 +88,13 @@ impl ErrorEstimate {
             coarse_cells,
             quantities,
         }
+    }
+
+    /// The estimated error of the velocity at the top of the layer (m/s):
+    /// an incline's surface or a stress-driven wall, if estimated.
+    pub fn top_velocity_error(&self) -> Option<f64> {
+        self.error_of(SURFACE_VELOCITY)
+            .or_else(|| self.error_of(TOP_WALL_VELOCITY))
     }
 
     /// The estimated error of the headline `name`, if estimated.

@@ -13,7 +13,10 @@
 use crate::problem::Problem;
 use crate::solution::{solve, Solved};
 use crate::Failure;
-use model::accuracy::{ErrorEstimate, Headline};
+use model::accuracy::{
+    ErrorEstimate, Headline, BED_A3, SURFACE_VELOCITY, THETA_MAX, TOP_SHEAR_STRESS,
+    TOP_WALL_VELOCITY,
+};
 use model::measures::theta_peak_between_nodes;
 use model::{CouetteDrive, Geometry, Layer};
 use orientation::{invariants, Invariants};
@@ -32,17 +35,17 @@ pub fn headlines(layer: &Layer, p: &SteadyProfiles) -> Vec<Headline> {
             drive: CouetteDrive::Speed(_),
             ..
         } => p.top_shear_stress_pa.map(|tau| Headline {
-            name: "top_shear_stress_pa",
+            name: TOP_SHEAR_STRESS,
             units: "Pa",
             value: tau,
         }),
         Geometry::Couette { .. } => p.velocity_m_s.last().map(|&v| Headline {
-            name: "top_wall_velocity_m_s",
+            name: TOP_WALL_VELOCITY,
             units: "m/s",
             value: v,
         }),
         Geometry::Incline { .. } => p.velocity_m_s.last().map(|&v| Headline {
-            name: "surface_velocity_m_s",
+            name: SURFACE_VELOCITY,
             units: "m/s",
             value: v,
         }),
@@ -51,14 +54,14 @@ pub fn headlines(layer: &Layer, p: &SteadyProfiles) -> Vec<Headline> {
     if layer.physics.orientation && !p.orientation.is_empty() {
         let nodes: Vec<Invariants> = p.orientation.iter().map(invariants).collect();
         out.push(Headline {
-            name: "bed_a3",
+            name: BED_A3,
             units: "1",
             value: nodes[0].nematic_order,
         });
         let theta_max_deg = theta_peak_between_nodes(&p.heights_m, &nodes);
         if theta_max_deg.is_finite() {
             out.push(Headline {
-                name: "theta_max_deg",
+                name: THETA_MAX,
                 units: "degree",
                 value: theta_max_deg,
             });
