@@ -79,6 +79,23 @@ struct Partial {
     pressure: Vec<f64>,
 }
 
+impl Partial {
+    /// `self += k other`: the chain rule through another unknown.
+    fn add_scaled(&mut self, other: &Partial, k: f64) {
+        for (t, o) in self.orientation.iter_mut().zip(&other.orientation) {
+            *t += o * k;
+        }
+        for (t, o) in self
+            .velocity
+            .iter_mut()
+            .chain(self.pressure.iter_mut())
+            .zip(other.velocity.iter().chain(&other.pressure))
+        {
+            *t += o * k;
+        }
+    }
+}
+
 /// The derivative of the solution along a change of the problem from
 /// `minus` to `plus` over `2 step` (layers and top stresses at `θ ∓ step`)
 /// at the fixed orientation `a`, solved with the Jacobian of `base`.
@@ -182,15 +199,7 @@ fn sensitivity(
             (plus.top_speed().unwrap_or(speed) - minus.top_speed().unwrap_or(speed)) / (2.0 * step);
         let top = |p: &Partial| *p.velocity.last().expect("nodes");
         let dtau = (speed_rate - top(&total)) / top(&by_tau);
-        for (t, b) in total.orientation.iter_mut().zip(&by_tau.orientation) {
-            *t += b * dtau;
-        }
-        for (t, b) in total.velocity.iter_mut().zip(&by_tau.velocity) {
-            *t += b * dtau;
-        }
-        for (t, b) in total.pressure.iter_mut().zip(&by_tau.pressure) {
-            *t += b * dtau;
-        }
+        total.add_scaled(&by_tau, dtau);
     }
     // The invariants along the total derivative.
     let along = |sign: f64| -> Vec<orientation::Invariants> {
