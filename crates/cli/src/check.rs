@@ -1,7 +1,7 @@
 //! `rodflow check`: validate a scenario and print the numbers derived from it,
 //! the bulk orientation and the window of slopes where a steady flow exists.
 
-use rodflow::check::{flow_window, regime, transient_size, Regime};
+use rodflow::check::{report, Regime};
 use rodflow::load;
 use rodflow::orientation::WallCondition;
 use rodflow::orientation::{invariants, SymTensor};
@@ -18,24 +18,24 @@ pub fn run(path: &Path) -> Result<(), Failure> {
     if let Some(name) = &scenario.name {
         println!("  name: {name}");
     }
-    let problem = match scene {
-        Problem::Homogeneous(h) => {
-            print_homogeneous(&h);
-            return Ok(());
-        }
-        Problem::Layer(l) => l,
-    };
-    let d = scenario.derived().map_err(input)?;
-    print_derived(&d, scenario.geometry.slope_deg);
-    let (unknowns, nonzeros) = transient_size(&problem, &scenario);
-    println!(
-        "  physics: {}; transient unknowns: {unknowns}, Jacobian non-zeros: {nonzeros}",
-        describe_effects(&d.effects),
-    );
-    if !d.effects.orientation {
+    if let Problem::Homogeneous(h) = scene {
+        print_homogeneous(&h);
         return Ok(());
     }
-    let bulk = rodflow::bulk_orientation(&problem).map_err(|e| Failure::Other(e.to_string()))?;
+    let Some(report) = report(&scenario)? else {
+        return Ok(());
+    };
+    let d = &report.derived;
+    print_derived(d, scenario.geometry.slope_deg);
+    println!(
+        "  physics: {}; transient unknowns: {}, Jacobian non-zeros: {}",
+        describe_effects(&d.effects),
+        report.unknowns,
+        report.jacobian_nonzeros
+    );
+    let Some(bulk) = report.bulk else {
+        return Ok(());
+    };
     let inv = invariants(&bulk);
     println!(
         "  bulk orientation (homogeneous equilibrium): theta = {:.4} deg, a_3 = {:.6}, zeta = {:.6}",
@@ -44,8 +44,8 @@ pub fn run(path: &Path) -> Result<(), Failure> {
         inv.ordering
     );
     // The slope as given (the radians of `Derived` would print 29.999999999999996).
-    if let Some(slope_deg) = scenario.geometry.slope_deg {
-        print_window(&d, slope_deg, &bulk);
+    if let (Some(slope_deg), Some(window)) = (scenario.geometry.slope_deg, report.window) {
+        print_window(slope_deg, window);
     }
     Ok(())
 }
@@ -137,14 +137,13 @@ fn describe_wall(wall: &WallCondition, h: f64) -> String {
     }
 }
 
-fn print_window(d: &Derived, slope_deg: f64, bulk: &SymTensor) {
-    let here = regime(&d.rheology, slope_deg.to_radians(), bulk);
+fn print_window(slope_deg: f64, (window, here): (Option<(f64, f64)>, Regime)) {
     let verdict = match here {
         Regime::Flowing => "flows",
         Regime::Static => "static (too gentle)",
         Regime::Runaway => "runaway (too steep)",
     };
-    match flow_window(&d.rheology, bulk) {
+    match window {
         Some((lo, hi)) => println!(
             "  flow window (bulk orientation): {:.4} deg < slope < {:.4} deg; \
              at {slope_deg} deg the bulk {verdict}",

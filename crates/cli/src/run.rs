@@ -128,7 +128,7 @@ fn report(args: &Args, outcome: &RunOutcome, signal: &AtomicUsize) -> Result<Exi
                 outcome
                     .diagnosis
                     .clone()
-                    .unwrap_or_else(|| located.to_string()),
+                    .unwrap_or_else(|| rodflow::Diagnosis::located(located, None)),
             )),
             None,
         ),

@@ -1,9 +1,9 @@
 //! `rodflow steady`: solve a scenario for its steady state and write `/steady`.
 
-use rodflow::accuracy::{estimate_error, with_error};
+use rodflow::accuracy::with_error;
 use rodflow::model::accuracy::TOP_SHEAR_STRESS;
-use rodflow::sensitivity::sensitivities;
-use rodflow::solution::{output_path, resolution_warning, solve_scenario, write, Solved};
+use rodflow::solution::{output_path, write, Solved};
+use rodflow::solve::{steady, SteadyRequest, SteadyResult};
 use rodflow::{load, Failure, Problem};
 use std::path::{Path, PathBuf};
 
@@ -37,19 +37,13 @@ pub fn run(scenario_path: &Path, output: Option<PathBuf>, options: Options) -> R
             rodflow::hdf5::OutputError::Exists(out).to_string(),
         ));
     }
-    let mut solved = solve_scenario(&problem, &scenario)?;
-    if error_estimate {
-        if let Err(e) = estimate_error(&scenario, &mut solved) {
-            eprintln!("rodflow: warning: no error estimate: {e}");
-        }
-    }
-    if !parameters.is_empty() {
-        let tau = solved.profiles.top_shear_stress_pa.unwrap_or(0.0);
-        solved.profiles.sensitivities =
-            sensitivities(&scenario, &solved.profiles.orientation, tau, &parameters)?;
-    }
+    let request = SteadyRequest {
+        error_estimate,
+        sensitivities: parameters,
+    };
+    let SteadyResult { solved, warnings } = steady(&scenario, &problem, &request)?;
     write(&out, &scenario, &solved, force)?;
-    if let Some(warning) = resolution_warning(&solved.layer) {
+    for warning in warnings {
         eprintln!("rodflow: warning: {warning}");
     }
     if !quiet {

@@ -2,6 +2,7 @@
 //! `long_name` and `coordinates` on every dataset, the root attributes, and
 //! the boundary layer's resolution (docs/output.md).
 
+use crate::described::{Attribute, Value};
 use hdf5::types::VarLenUnicode;
 use hdf5::{Dataset, Group, Location};
 use model::accuracy::{ErrorEstimate, SCHEME_ORDER};
@@ -60,12 +61,32 @@ pub fn number_attr<T: hdf5::H5Type>(location: &Location, name: &str, value: T) -
     location.new_attr::<T>().create(name)?.write_scalar(&value)
 }
 
+/// Write `attributes` on `location`.
+pub fn write_attributes(location: &Location, attributes: &[Attribute]) -> hdf5::Result<()> {
+    for (name, value) in attributes {
+        match value {
+            Value::Real(x) => number_attr(location, name, *x)?,
+            Value::Count(k) => number_attr(location, name, *k)?,
+            Value::Flag(f) => number_attr(location, name, u8::from(*f))?,
+            Value::Text(t) => string_attr(location, name, t)?,
+        }
+    }
+    Ok(())
+}
+
 /// Attach the CF-style attributes of `quantity` to a dataset (for fixed and
 /// extendable datasets alike).
 pub fn annotate(dataset: &Dataset, quantity: &Quantity) -> hdf5::Result<()> {
-    string_attr(dataset, "units", quantity.units)?;
-    string_attr(dataset, "long_name", quantity.long_name)?;
-    string_attr(dataset, "coordinates", quantity.coordinates)
+    write_attributes(dataset, &quantity_attributes(quantity))
+}
+
+/// The CF-style attributes of `quantity`: `units`, `long_name`, `coordinates`.
+pub fn quantity_attributes(quantity: &Quantity) -> Vec<Attribute> {
+    vec![
+        text("units", quantity.units),
+        text("long_name", quantity.long_name),
+        text("coordinates", quantity.coordinates),
+    ]
 }
 
 /// A fixed-size `f64` dataset of the given shape (row-major `data`) with its
@@ -87,9 +108,27 @@ pub fn dataset_with_units(
 
 /// Root attributes shared by every kind of run.
 pub fn root_attributes(file: &hdf5::File, scenario_json: &str, status: &str) -> hdf5::Result<()> {
-    string_attr(file, "scenario", scenario_json)?;
-    string_attr(file, "rodflow_version", RODFLOW_VERSION)?;
-    string_attr(file, "status", status)
+    write_attributes(file, &root_attribute_list(scenario_json, status))
+}
+
+/// The root attributes of every result: `scenario` (its JSON text),
+/// `rodflow_version` and `status`.
+pub fn root_attribute_list(scenario_json: &str, status: &str) -> Vec<Attribute> {
+    vec![
+        text("scenario", scenario_json),
+        text("rodflow_version", RODFLOW_VERSION),
+        text("status", status),
+    ]
+}
+
+/// A text attribute.
+fn text(name: &str, value: &str) -> Attribute {
+    (name.to_owned(), Value::Text(value.to_owned()))
+}
+
+/// A real attribute.
+fn real(name: &str, value: f64) -> Attribute {
+    (name.to_owned(), Value::Real(value))
 }
 
 /// The tensors as full 3×3 matrices, row-major, one after the other (the
@@ -117,13 +156,17 @@ pub fn write_boundary_layer(file: &hdf5::File, layer: &BoundaryLayer) -> hdf5::R
             file.delete_attr(name)?;
         }
     }
-    number_attr(file, BOUNDARY_LAYER_ATTRIBUTES[0], layer.thickness_m)?;
-    number_attr(file, BOUNDARY_LAYER_ATTRIBUTES[1], layer.cells as u64)?;
-    number_attr(
-        file,
-        BOUNDARY_LAYER_ATTRIBUTES[2],
-        u8::from(layer.under_resolved()),
-    )
+    write_attributes(file, &boundary_layer_attributes(layer))
+}
+
+/// The attributes [`write_boundary_layer`] writes.
+pub fn boundary_layer_attributes(layer: &BoundaryLayer) -> Vec<Attribute> {
+    let [thickness, cells, under] = BOUNDARY_LAYER_ATTRIBUTES;
+    vec![
+        real(thickness, layer.thickness_m),
+        (cells.to_owned(), Value::Count(layer.cells as u64)),
+        (under.to_owned(), Value::Flag(layer.under_resolved())),
+    ]
 }
 
 /// Names of the root attributes written by [`write_boundary_layer`].
@@ -162,8 +205,14 @@ pub fn write_admissibility(
             location.delete_attr(name)?;
         }
     }
+    write_attributes(location, &admissibility_attributes(worst, tolerance))
+}
+
+/// The attributes [`write_admissibility`] writes: the tolerance, and each
+/// worst value with its height where the scene has the field.
+pub fn admissibility_attributes(worst: &Admissibility, tolerance: f64) -> Vec<Attribute> {
     let w = worst;
-    number_attr(location, ADMISSIBILITY_ATTRIBUTES[0], tolerance)?;
+    let mut list = vec![real(ADMISSIBILITY_ATTRIBUTES[0], tolerance)];
     let pairs = [
         (1, w.trace_error),
         (3, w.eigenvalue_min),
@@ -172,11 +221,11 @@ pub fn write_admissibility(
     ];
     for (k, (value, height)) in pairs {
         if value.is_finite() && height.is_finite() {
-            number_attr(location, ADMISSIBILITY_ATTRIBUTES[k], value)?;
-            number_attr(location, ADMISSIBILITY_ATTRIBUTES[k + 1], height)?;
+            list.push(real(ADMISSIBILITY_ATTRIBUTES[k], value));
+            list.push(real(ADMISSIBILITY_ATTRIBUTES[k + 1], height));
         }
     }
-    Ok(())
+    list
 }
 
 /// The worst values stored by [`write_admissibility`] on `location`, if
@@ -204,32 +253,42 @@ pub fn read_admissibility(location: &Location) -> Option<Admissibility> {
 /// and how it was estimated (`error_estimate_method`,
 /// `error_estimate_coarse_cells`).
 pub fn write_error_estimate(location: &Location, estimate: &ErrorEstimate) -> hdf5::Result<()> {
-    string_attr(
-        location,
-        "error_estimate_method",
-        &format!(
-            "Richardson extrapolation, order {SCHEME_ORDER}, from this grid ({} cells) and {} \
+    let existing = location.attr_names()?;
+    let has = |name: &str| existing.iter().any(|a| a == name);
+    write_attributes(location, &error_estimate_attributes(estimate, has))
+}
+
+/// The attributes [`write_error_estimate`] writes on a group that already
+/// has the attributes for which `has` is true.
+pub fn error_estimate_attributes(
+    estimate: &ErrorEstimate,
+    has: impl Fn(&str) -> bool,
+) -> Vec<Attribute> {
+    let mut list = vec![
+        text(
+            "error_estimate_method",
+            &format!(
+                "Richardson extrapolation, order {SCHEME_ORDER}, from this grid ({} cells) and {} \
              cells: <name>_error = (Q_coarse - Q_fine)/(r^2 - 1), r = {:.4}, estimates \
              the discretisation error Q_fine - Q_exact of <name> on this grid, in its units",
-            estimate.cells,
-            estimate.coarse_cells,
-            estimate.cells as f64 / estimate.coarse_cells as f64
+                estimate.cells,
+                estimate.coarse_cells,
+                estimate.cells as f64 / estimate.coarse_cells as f64
+            ),
         ),
-    )?;
-    number_attr(
-        location,
-        "error_estimate_coarse_cells",
-        estimate.coarse_cells as u64,
-    )?;
-    let existing = location.attr_names()?;
+        (
+            "error_estimate_coarse_cells".to_owned(),
+            Value::Count(estimate.coarse_cells as u64),
+        ),
+    ];
     for q in &estimate.quantities {
         let h = &q.headline;
-        if !existing.iter().any(|a| a == h.name) {
-            number_attr(location, h.name, h.value)?;
+        if !has(h.name) {
+            list.push(real(h.name, h.value));
         }
         if q.error.is_finite() {
-            number_attr(location, &format!("{}_error", h.name), q.error)?;
+            list.push(real(&format!("{}_error", h.name), q.error));
         }
     }
-    Ok(())
+    list
 }

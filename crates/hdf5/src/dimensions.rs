@@ -11,8 +11,7 @@
 //! `DIMENSION_LIST` that the format defines; writing them by hand would need
 //! object references, which hdf5-metno 0.15 cannot write into attributes.
 
-use crate::attributes::string_attr;
-use hdf5::types::VarLenUnicode;
+use crate::described::{Data, Value, Variable};
 use hdf5::{Dataset, Extent, Group, SimpleExtents};
 use hdf5_sys::h5::{herr_t, htri_t};
 use hdf5_sys::h5i::hid_t;
@@ -61,6 +60,16 @@ pub fn set_scale(dataset: &Dataset, name: &str) -> hdf5::Result<()> {
 /// Attach the scales named `dimensions` (datasets of `group`, one per
 /// dimension of `dataset`, in order) to `dataset`.
 pub fn attach(group: &Group, dataset: &Dataset, dimensions: &[&str]) -> hdf5::Result<()> {
+    attach_scales(&[group], dataset, dimensions)
+}
+
+/// Attach the scales named `dimensions` to `dataset`, each looked up in the
+/// first of `scopes` (innermost first) that holds it.
+pub fn attach_scales(
+    scopes: &[&Group],
+    dataset: &Dataset,
+    dimensions: &[&str],
+) -> hdf5::Result<()> {
     if dimensions.len() != dataset.ndim() {
         return Err(hdf5::Error::from(format!(
             "{} has {} dimensions, given {dimensions:?}",
@@ -69,7 +78,10 @@ pub fn attach(group: &Group, dataset: &Dataset, dimensions: &[&str]) -> hdf5::Re
         )));
     }
     for (index, name) in dimensions.iter().enumerate() {
-        let scale = group.dataset(name)?;
+        let scope = scopes.iter().find(|g| g.link_exists(name)).ok_or_else(|| {
+            hdf5::Error::from(format!("no dimension scale {name} for {}", dataset.name()))
+        })?;
+        let scale = scope.dataset(name)?;
         // SAFETY: both ids are valid open datasets for the call, `index` is
         // below the dataset's rank (checked above); hdf5's lock serialises it.
         let status = hdf5::sync::sync(|| unsafe {
@@ -108,44 +120,44 @@ pub fn bare_dimension(
     Ok(dataset)
 }
 
-/// The tensor dimensions `i` and `j` of `group` (string coordinates `x`,
-/// `y`, `z`), and, if `eigenvalues`, the eigenvalue index (integers 0, 1,
-/// 2, smallest first).
-pub fn tensor_dimensions(group: &Group, eigenvalues: bool) -> hdf5::Result<()> {
-    let labels: Vec<VarLenUnicode> = AXES
-        .iter()
-        .map(|a| a.parse().expect("axis labels are plain ASCII"))
-        .collect();
-    for (name, long_name) in [
-        (
+/// The coordinates of the tensor dimensions `i` and `j` (labels `x`, `y`,
+/// `z`), and, if `eigenvalues`, of the eigenvalue index (integers 0, 1, 2,
+/// smallest first).
+pub fn tensor_coordinates(eigenvalues: bool) -> Vec<Variable> {
+    let text = |s: &str| Value::Text(s.to_owned());
+    let axis = |name: &str, long_name: &str| Variable {
+        name: name.to_owned(),
+        dimensions: vec![name.to_owned()],
+        shape: vec![AXES.len()],
+        data: Data::Text(AXES.iter().map(|a| (*a).to_owned()).collect()),
+        attributes: vec![("long_name".to_owned(), text(long_name))],
+    };
+    let mut coordinates = vec![
+        axis(
             ROW,
             "row of the orientation tensor: axis x (down-slope), y (normal to the bed) or z (across)",
         ),
-        (
+        axis(
             COLUMN,
             "column of the orientation tensor: axis x (down-slope), y (normal to the bed) or z (across)",
         ),
-    ] {
-        let axis = group
-            .new_dataset::<VarLenUnicode>()
-            .shape([AXES.len()])
-            .create(name)?;
-        axis.write_raw(&labels)?;
-        string_attr(&axis, "long_name", long_name)?;
-        set_scale(&axis, name)?;
-    }
+    ];
     if eigenvalues {
-        let index = group.new_dataset::<i32>().shape([3]).create(EIGENVALUE)?;
-        index.write_raw(&[0, 1, 2])?;
-        string_attr(
-            &index,
-            "long_name",
-            "index of the eigenvalues of A, ascending (0 the smallest, 2 the largest, a_3)",
-        )?;
-        string_attr(&index, "units", "1")?;
-        set_scale(&index, EIGENVALUE)?;
+        coordinates.push(Variable {
+            name: EIGENVALUE.to_owned(),
+            dimensions: vec![EIGENVALUE.to_owned()],
+            shape: vec![3],
+            data: Data::Integer(vec![0, 1, 2]),
+            attributes: vec![
+                (
+                    "long_name".to_owned(),
+                    text("index of the eigenvalues of A, ascending (0 the smallest, 2 the largest, a_3)"),
+                ),
+                ("units".to_owned(), text("1")),
+            ],
+        });
     }
-    Ok(())
+    coordinates
 }
 
 /// Attach its dimensions to every dataset of `table` (name, dimensions in

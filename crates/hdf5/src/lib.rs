@@ -2,10 +2,12 @@
 //! nothing of the solvers: callers hand it plain profiles and records.
 
 pub mod attributes;
+pub mod described;
 pub mod dimensions;
 mod error;
 pub mod fit;
 pub mod in_use;
+pub mod render;
 pub mod steady;
 pub mod transient;
 
@@ -14,6 +16,6 @@ pub use fit::{write_fit, FitRecord};
 pub use in_use::refuse_if_in_use;
 pub use steady::{write_steady, SensitivityProfiles, SteadyProfiles};
 pub use transient::{
-    Fields, ResumeError, RunStatistics, RunStatus, SnapshotFields, StepRecord, StoredSnapshot,
-    TransientFile,
+    Fields, History, ResumeError, RunStatistics, RunStatus, SnapshotFields, StepRecord,
+    StoredSnapshot, TransientFile, TransientMemory,
 };

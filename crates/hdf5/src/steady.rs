@@ -5,7 +5,10 @@
 //! (partial) result file; an existing file is kept unless `force` is set.
 
 use crate::attributes::*;
+use crate::described::{Attribute, Data, Described, Value, Variable};
+use crate::dimensions::{tensor_coordinates, COLUMN, EIGENVALUE, ROW};
 use crate::in_use::{read_back, refuse_if_in_use};
+use crate::render::write_group;
 use crate::OutputError;
 use model::accuracy::ErrorEstimate;
 use model::admissibility::Checked;
@@ -68,14 +71,32 @@ pub fn write_steady(
     force: bool,
 ) -> Result<(), OutputError> {
     let n = profiles.check()?;
+    let described = describe_steady_file(scenario_json, profiles, layer);
     write_atomically(path, force, |file| {
-        root_attributes(file, scenario_json, "steady")?;
-        if let Some(layer) = layer {
-            write_boundary_layer(file, layer)?;
-        }
-        profiles.write_group(file)
+        write_attributes(file, &described.attributes)?;
+        described
+            .groups
+            .iter()
+            .try_for_each(|g| write_group(file, g).map(|_| ()))
     })?;
     read_back(path, "steady", "steady", HEIGHTS, n)
+}
+
+/// A steady file as data: the root attributes (the scenario, the version,
+/// `status = "steady"`, the boundary layer's resolution if given) and the
+/// `/steady` group, checked as for [`write_steady`].
+pub fn describe_steady_file(
+    scenario_json: &str,
+    profiles: &SteadyProfiles,
+    layer: Option<&BoundaryLayer>,
+) -> Described {
+    let mut root = Described::named("/");
+    root.attributes = root_attribute_list(scenario_json, "steady");
+    if let Some(layer) = layer {
+        root.attributes.extend(boundary_layer_attributes(layer));
+    }
+    root.groups.push(profiles.describe());
+    root
 }
 /// Write the `/steady` group of `profiles` into an open file (used by
 /// [`write_steady`], and by the transient writer after a steady ending so
@@ -115,47 +136,36 @@ pub struct SensitivityProfiles {
 }
 
 impl SensitivityProfiles {
-    /// Write `/steady/sensitivities/<parameter>` into `steady` (the group
-    /// holding the dimension scale `y`).
-    fn write(
-        &self,
-        sensitivities: &hdf5::Group,
-        steady: &hdf5::Group,
-        n: usize,
-    ) -> hdf5::Result<()> {
-        use crate::dimensions::attach;
-        let group = sensitivities.create_group(&self.parameter)?;
-        string_attr(&group, "parameter", &self.parameter)?;
-        string_attr(&group, "parameter_units", &self.parameter_units)?;
-        number_attr(&group, "value", self.value)?;
+    /// The group `/steady/sensitivities/<parameter>`, whose variables have
+    /// the dimensions of `/steady`.
+    fn describe(&self, n: usize) -> Described {
         // UDUNITS spelling of the field's units per the parameter's.
         let per = |units: &str| match (units, self.parameter_units.as_str()) {
             (u, "1") => u.to_owned(),
             ("1", p) => format!("1/{p}"),
             (u, p) => format!("{u}/{p}"),
         };
+        let mut group = Described::named(&self.parameter);
+        group.attributes = vec![
+            text("parameter", &self.parameter),
+            text("parameter_units", &self.parameter_units),
+            ("value".to_owned(), Value::Real(self.value)),
+        ];
         let matrices = row_major_matrices(&self.orientation);
-        let series = [
-            ("v", "m/s", "velocity", &self.velocity, vec![n]),
-            ("p", "Pa", "pressure", &self.pressure, vec![n]),
-            ("A", "1", "orientation tensor", &matrices, vec![n, 3, 3]),
-            (
-                "theta",
-                "degree",
-                "angle theta of a_3",
-                &self.theta_deg,
-                vec![n],
-            ),
+        let series: [(&str, &str, &str, &[f64]); 6] = [
+            ("v", "m/s", "velocity", &self.velocity),
+            ("p", "Pa", "pressure", &self.pressure),
+            ("A", "1", "orientation tensor", &matrices),
+            ("theta", "degree", "angle theta of a_3", &self.theta_deg),
             (
                 "nematic_order",
                 "1",
                 "nematic order a_3",
                 &self.nematic_order,
-                vec![n],
             ),
-            ("ordering", "1", "ordering zeta", &self.ordering, vec![n]),
+            ("ordering", "1", "ordering zeta", &self.ordering),
         ];
-        for (name, units, what, data, shape) in series {
+        for (name, units, what, data) in series {
             if data.is_empty() {
                 continue;
             }
@@ -163,25 +173,45 @@ impl SensitivityProfiles {
                 "derivative of the {what} with respect to {}",
                 self.parameter
             );
-            let ds = dataset_with_units(
-                &group,
-                &Quantity {
-                    name,
-                    units: &per(units),
-                    long_name: &long_name,
-                    coordinates: HEIGHTS,
-                },
-                data,
-                &shape,
-            )?;
-            let dims: &[&str] = if shape.len() == 3 {
-                &[HEIGHTS, crate::dimensions::ROW, crate::dimensions::COLUMN]
-            } else {
-                &[HEIGHTS]
+            let quantity = Quantity {
+                name,
+                units: &per(units),
+                long_name: &long_name,
+                coordinates: HEIGHTS,
             };
-            attach(steady, &ds, dims)?;
+            group.variables.push(if name == "A" {
+                tensor_variable(&quantity, data, n)
+            } else {
+                node_variable(&quantity, data)
+            });
         }
-        Ok(())
+        group
+    }
+}
+
+/// A text attribute.
+fn text(name: &str, value: &str) -> Attribute {
+    (name.to_owned(), Value::Text(value.to_owned()))
+}
+
+/// A variable over the nodes `[y]` with the attributes of `quantity`.
+fn node_variable(quantity: &Quantity, data: &[f64]) -> Variable {
+    variable(quantity, &[quantity.coordinates], vec![data.len()], data)
+}
+
+/// A tensor over the nodes `[y, i, j]`.
+fn tensor_variable(quantity: &Quantity, data: &[f64], n: usize) -> Variable {
+    variable(quantity, &[HEIGHTS, ROW, COLUMN], vec![n, 3, 3], data)
+}
+
+/// A real variable with the CF-style attributes of `quantity`.
+fn variable(quantity: &Quantity, dimensions: &[&str], shape: Vec<usize>, data: &[f64]) -> Variable {
+    Variable {
+        name: quantity.name.to_owned(),
+        dimensions: dimensions.iter().map(|d| (*d).to_owned()).collect(),
+        shape,
+        data: Data::Real(data.to_vec()),
+        attributes: quantity_attributes(quantity),
     }
 }
 
@@ -190,7 +220,7 @@ const FACE_HEIGHTS: &str = "y_face";
 
 impl SteadyProfiles {
     /// Node count, after checking that all arrays fit together.
-    pub(crate) fn check(&self) -> Result<usize, OutputError> {
+    pub fn check(&self) -> Result<usize, OutputError> {
         let n = self.heights_m.len();
         let node_arrays = [
             ("velocity_m_s", self.velocity_m_s.len()),
@@ -227,110 +257,118 @@ impl SteadyProfiles {
 
     /// Create `/steady` in `file` and fill it (after [`Self::check`]).
     pub(crate) fn write_group(&self, parent: &hdf5::Group) -> hdf5::Result<()> {
-        let group = &parent.create_group("steady")?;
+        write_group(parent, &self.describe()).map(|_| ())
+    }
+
+    /// The `/steady` group as data (docs/output.md): what [`write_steady`]
+    /// writes, for front ends that keep the result in memory. The arrays
+    /// must fit together (as [`Self::check`] asks before writing).
+    pub fn describe(&self) -> Described {
         let n = self.heights_m.len();
         let h = self.heights_m[n - 1];
-        string_attr(group, "geometry", &self.geometry)?;
+        let mut group = Described::named("steady");
+        let attributes = &mut group.attributes;
+        attributes.push(text("geometry", &self.geometry));
         if n > 1 {
-            number_attr(group, "height_m", h)?;
+            attributes.push(("height_m".to_owned(), Value::Real(h)));
         } else {
-            string_attr(group, "coordinates", SINGLE_POINT)?;
+            attributes.push(text("coordinates", SINGLE_POINT));
         }
         if let Some(tau) = self.top_shear_stress_pa {
-            number_attr(group, "top_shear_stress_pa", tau)?;
+            attributes.push(("top_shear_stress_pa".to_owned(), Value::Real(tau)));
         }
-        number_attr(group, "newton_iterations", self.iterations as u64)?;
+        attributes.push((
+            "newton_iterations".to_owned(),
+            Value::Count(self.iterations as u64),
+        ));
         if let Some(checked) = &self.admissibility {
-            write_admissibility(group, &checked.worst, checked.tolerance)?;
+            attributes.extend(admissibility_attributes(&checked.worst, checked.tolerance));
         }
         if let Some(estimate) = &self.error_estimate {
-            write_error_estimate(group, estimate)?;
+            let names: Vec<String> = attributes.iter().map(|(n, _)| n.clone()).collect();
+            let has = |name: &str| names.iter().any(|a| a == name);
+            attributes.extend(error_estimate_attributes(estimate, has));
         }
-        number_attr(group, "newton_last_update", self.last_update)?;
+        attributes.push((
+            "newton_last_update".to_owned(),
+            Value::Real(self.last_update),
+        ));
         let node = |name, units, long_name| Quantity {
             name,
             units,
             long_name,
             coordinates: HEIGHTS,
         };
-        let y_bar: Vec<f64> = self.heights_m.iter().map(|y| y / h).collect();
-
-        let one = [n];
+        let variables = &mut group.variables;
         if n == 1 {
-            dataset_with_units(group, &node("y", "m", SINGLE_POINT), &self.heights_m, &one)?;
+            variables.push(node_variable(
+                &node("y", "m", SINGLE_POINT),
+                &self.heights_m,
+            ));
         } else {
-            dataset_with_units(
-                group,
+            let y_bar: Vec<f64> = self.heights_m.iter().map(|y| y / h).collect();
+            variables.push(node_variable(
                 &node("y", "m", "height above the bed"),
                 &self.heights_m,
-                &one,
-            )?;
-            dataset_with_units(
-                group,
+            ));
+            variables.push(node_variable(
                 &node("y_bar", "1", "height over layer height, y/h"),
                 &y_bar,
-                &one,
-            )?;
+            ));
         }
         if !self.velocity_m_s.is_empty() {
-            dataset_with_units(
-                group,
+            variables.push(node_variable(
                 &node("v", "m/s", VELOCITY_LONG_NAME),
                 &self.velocity_m_s,
-                &one,
-            )?;
+            ));
         }
         if !self.pressure_pa.is_empty() {
-            dataset_with_units(group, &node("p", "Pa", "pressure"), &self.pressure_pa, &one)?;
+            variables.push(node_variable(
+                &node("p", "Pa", "pressure"),
+                &self.pressure_pa,
+            ));
         }
         if !self.orientation.is_empty() {
-            self.write_orientation(group, n)?;
+            self.describe_orientation(variables, n);
         }
         if !self.shear_rate_per_s.is_empty() {
-            self.write_faces(group, n)?;
+            self.describe_faces(variables);
         }
-        write_dimensions(group, !self.orientation.is_empty())?;
+        if !self.orientation.is_empty() {
+            variables.extend(tensor_coordinates(true));
+        }
         if !self.sensitivities.is_empty() {
-            let all = group.create_group("sensitivities")?;
-            for sensitivity in &self.sensitivities {
-                sensitivity.write(&all, group, n)?;
-            }
+            let mut all = Described::named("sensitivities");
+            all.groups = self.sensitivities.iter().map(|s| s.describe(n)).collect();
+            group.groups.push(all);
         }
-        Ok(())
+        group
     }
 
-    /// The face datasets of `/steady`.
-    fn write_faces(&self, group: &hdf5::Group, n: usize) -> hdf5::Result<()> {
+    /// The face variables of `/steady`.
+    fn describe_faces(&self, variables: &mut Vec<Variable>) {
         let face = |name, units, long_name| Quantity {
             name,
             units,
             long_name,
             coordinates: FACE_HEIGHTS,
         };
-        let faces = [n - 1];
-        dataset_with_units(
-            group,
+        variables.push(node_variable(
             &face("y_face", "m", "height above the bed of the cell faces"),
             &self.face_heights_m,
-            &faces,
-        )?;
-        dataset_with_units(
-            group,
+        ));
+        variables.push(node_variable(
             &face("shear_rate", "1/s", "shear rate dv/dy at the faces"),
             &self.shear_rate_per_s,
-            &faces,
-        )?;
-        dataset_with_units(
-            group,
+        ));
+        variables.push(node_variable(
             &face("inertia_number", "1", "inertia number I at the faces"),
             &self.inertia_number,
-            &faces,
-        )?;
-        Ok(())
+        ));
     }
 
-    /// The orientation datasets of `/steady`.
-    fn write_orientation(&self, group: &hdf5::Group, n: usize) -> hdf5::Result<()> {
+    /// The orientation variables of `/steady`.
+    fn describe_orientation(&self, variables: &mut Vec<Variable>, n: usize) {
         let node = |name, units, long_name| Quantity {
             name,
             units,
@@ -343,81 +381,40 @@ impl SteadyProfiles {
         let nematic: Vec<f64> = inv.iter().map(|i| i.nematic_order).collect();
         let ordering: Vec<f64> = inv.iter().map(|i| i.ordering).collect();
         let eigen: Vec<f64> = inv.iter().flat_map(|i| i.eigenvalues).collect();
-        let one = [n];
-        dataset_with_units(
-            group,
+        variables.push(tensor_variable(
             &node("A", "1", "orientation tensor"),
             &matrices,
-            &[n, 3, 3],
-        )?;
-        let theta_ds = dataset_with_units(
-            group,
+            n,
+        ));
+        let mut theta = node_variable(
             &node(
                 "theta",
                 "degree",
                 "angle of the principal direction a_3 to the incline",
             ),
             &theta,
-            &one,
-        )?;
-        string_attr(&theta_ds, "comment", &theta_nan_note())?;
-        dataset_with_units(
-            group,
+        );
+        theta.attributes.push(text("comment", &theta_nan_note()));
+        variables.push(theta);
+        variables.push(node_variable(
             &node(
                 "nematic_order",
                 "1",
                 "nematic order a_3 (largest eigenvalue of A)",
             ),
             &nematic,
-            &one,
-        )?;
-        dataset_with_units(
-            group,
+        ));
+        variables.push(node_variable(
             &node("ordering", "1", "ordering zeta"),
             &ordering,
-            &one,
-        )?;
-        dataset_with_units(
-            group,
+        ));
+        variables.push(variable(
             &node("eigenvalues", "1", "eigenvalues of A, ascending"),
+            &[HEIGHTS, EIGENVALUE],
+            vec![n, 3],
             &eigen,
-            &[n, 3],
-        )?;
-        Ok(())
+        ));
     }
-}
-
-/// Make `y` and `y_face` (where present) the dimension scales of `/steady`,
-/// add the tensor dimensions if it has an orientation, and attach every
-/// dataset's dimensions in order (docs/output.md, "Dimensions").
-fn write_dimensions(group: &hdf5::Group, orientation: bool) -> hdf5::Result<()> {
-    use crate::dimensions::{
-        attach_present, set_scale, tensor_dimensions, COLUMN, EIGENVALUE, ROW,
-    };
-    set_scale(&group.dataset(HEIGHTS)?, HEIGHTS)?;
-    if group.link_exists(FACE_HEIGHTS) {
-        set_scale(&group.dataset(FACE_HEIGHTS)?, FACE_HEIGHTS)?;
-    }
-    if orientation {
-        tensor_dimensions(group, true)?;
-    }
-    let node: &[&str] = &[HEIGHTS];
-    let face: &[&str] = &[FACE_HEIGHTS];
-    attach_present(
-        group,
-        &[
-            ("y_bar", node),
-            ("v", node),
-            ("p", node),
-            ("A", &[HEIGHTS, ROW, COLUMN]),
-            ("theta", node),
-            ("nematic_order", node),
-            ("ordering", node),
-            ("eigenvalues", &[HEIGHTS, EIGENVALUE]),
-            ("shear_rate", face),
-            ("inertia_number", face),
-        ],
-    )
 }
 
 /// Create `path` through a temporary file filled by `fill`; publish it only

@@ -90,8 +90,9 @@ pub fn estimate_error(scenario: &Scenario, solved: &mut Solved) -> Result<bool, 
         return Ok(false);
     };
     let on_coarse = solve(&coarse_layer, &coarse).map_err(|e| match e {
-        Failure::Diagnosis(m) => Failure::Other(format!(
-            "the error estimate's solve on {coarse_cells} cells failed: {m}"
+        Failure::Diagnosis(d) => Failure::Other(format!(
+            "the error estimate's solve on {coarse_cells} cells failed: {}",
+            d.message
         )),
         other => other,
     })?;

@@ -70,6 +70,55 @@ pub fn transient_size(layer: &Layer, scenario: &Scenario) -> (usize, usize) {
     (sys.len(), sys.jacobian_nonzeros())
 }
 
+/// The numbers `rodflow check` reports for a layer scenario, computed once
+/// for every front end (the CLI prints them, Python returns them).
+#[derive(Clone, Debug)]
+pub struct Report {
+    /// The scenario's numbers in SI units.
+    pub derived: rodflow_scenario::scenario::Derived,
+    /// Unknowns of the transient system.
+    pub unknowns: usize,
+    /// Non-zeros of its Jacobian.
+    pub jacobian_nonzeros: usize,
+    /// The bulk orientation (the homogeneous equilibrium of the layer's
+    /// shear), if the orientation evolves.
+    pub bulk: Option<SymTensor>,
+    /// The open range of slopes (rad) where the bulk flows steadily, and
+    /// the regime at the scenario's slope, for an incline with orientation.
+    pub window: Option<(Option<(f64, f64)>, Regime)>,
+}
+
+/// The [`Report`] of a layer scenario; `None` for a homogeneous scene.
+pub fn report(scenario: &Scenario) -> Result<Option<Report>, crate::Failure> {
+    use crate::Failure;
+    let input = |e: rodflow_scenario::ScenarioError| Failure::Input(e.to_string());
+    let layer = match crate::Problem::of(scenario).map_err(input)? {
+        crate::Problem::Homogeneous(_) => return Ok(None),
+        crate::Problem::Layer(l) => l,
+    };
+    let derived = scenario.derived().map_err(input)?;
+    let (unknowns, jacobian_nonzeros) = transient_size(&layer, scenario);
+    let bulk = if derived.effects.orientation {
+        Some(steady::bulk_orientation(&layer).map_err(|e| Failure::Other(e.to_string()))?)
+    } else {
+        None
+    };
+    let window = match (bulk, derived.slope_rad) {
+        (Some(bulk), Some(gamma)) => Some((
+            flow_window(&derived.rheology, &bulk),
+            regime(&derived.rheology, gamma, &bulk),
+        )),
+        _ => None,
+    };
+    Ok(Some(Report {
+        derived,
+        unknowns,
+        jacobian_nonzeros,
+        bulk,
+        window,
+    }))
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

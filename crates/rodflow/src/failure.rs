@@ -7,21 +7,96 @@ use rodflow_scenario::ScenarioError;
 use std::path::Path;
 
 /// A failed command.
-#[derive(Debug, Clone, PartialEq, Eq)]
+#[derive(Debug, Clone, PartialEq)]
 pub enum Failure {
     /// Invalid input (scenario, sweep or resumed file, command line).
     Input(String),
-    /// No steady flow exists: a physical diagnosis.
-    Diagnosis(String),
+    /// The request is physically impossible, or the result is not a state
+    /// of the model: a diagnosis.
+    Diagnosis(Diagnosis),
     /// Anything else: I/O, a solver that did not converge.
     Other(String),
+}
+
+/// What kind of diagnosis, by name (`Diagnosis.kind` in Python).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum DiagnosisKind {
+    /// The stress ratio is at or below the static friction: no flow.
+    Static,
+    /// The friction cannot carry the load: the flow accelerates.
+    Runaway,
+    /// No shear where the orientation needs one.
+    NoShear,
+    /// The law does not settle (e.g. a homogeneous flow that tumbles).
+    Unsettled,
+    /// The result is not a state of the model (docs/model.md Sec. 7.1).
+    Inadmissible,
+}
+
+impl DiagnosisKind {
+    /// The kind's name: `static`, `runaway`, `no_shear`, `unsettled`, `inadmissible`.
+    pub fn name(self) -> &'static str {
+        match self {
+            DiagnosisKind::Static => "static",
+            DiagnosisKind::Runaway => "runaway",
+            DiagnosisKind::NoShear => "no_shear",
+            DiagnosisKind::Unsettled => "unsettled",
+            DiagnosisKind::Inadmissible => "inadmissible",
+        }
+    }
+}
+
+/// A diagnosis: its kind, the height it names, and the sentence for the user.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Diagnosis {
+    /// What kind.
+    pub kind: DiagnosisKind,
+    /// Where (m above the bed), if it happens at one height.
+    pub height_m: Option<f64>,
+    /// The sentence.
+    pub message: String,
+}
+
+impl Diagnosis {
+    /// A diagnosis of `kind` at `height_m`.
+    pub fn new(kind: DiagnosisKind, height_m: Option<f64>, message: impl Into<String>) -> Self {
+        Self {
+            kind,
+            height_m,
+            message: message.into(),
+        }
+    }
+
+    /// The same diagnosis with its sentence rewritten by `f`.
+    pub fn reworded(self, f: impl FnOnce(&str) -> String) -> Self {
+        Self {
+            message: f(&self.message),
+            ..self
+        }
+    }
+
+    /// The diagnosis of a located failure of the shear rheology in
+    /// `problem` (its sentence names the height and a hint; without a
+    /// layer, the bare location).
+    pub fn located(located: &LocatedDiagnosis, problem: Option<&Layer>) -> Self {
+        let kind = match located.diagnosis {
+            ShearDiagnosis::Static { .. } => DiagnosisKind::Static,
+            ShearDiagnosis::Runaway { .. } => DiagnosisKind::Runaway,
+        };
+        let sentence = match problem {
+            Some(problem) => diagnosis_sentence(located, problem),
+            None => located.to_string(),
+        };
+        Self::new(kind, Some(located.height), sentence)
+    }
 }
 
 impl Failure {
     /// The message, without a prefix.
     pub fn message(&self) -> &str {
         match self {
-            Failure::Input(m) | Failure::Diagnosis(m) | Failure::Other(m) => m,
+            Failure::Input(m) | Failure::Other(m) => m,
+            Failure::Diagnosis(d) => &d.message,
         }
     }
 

@@ -6,18 +6,18 @@
 //! outcome says how the run ended, and the file says so too.
 
 use crate::accuracy::estimate_error;
-use crate::failure::diagnosis_sentence;
+use crate::failure::Diagnosis;
 use crate::problem::Problem;
 use crate::settings::{transient_admissibility_tolerance, transient_options};
-use crate::solution::{inadmissible_sentence, output_path, resolution_warning};
+use crate::solution::{inadmissible, output_path, resolution_warning};
 use crate::Failure;
 use model::accuracy::ErrorEstimate;
 use model::admissibility::{Admissibility, Violation};
 use model::measures::profile_measures;
 use orientation::{invariants, HomogeneousFlow, Invariants, SymTensor};
 use rodflow_hdf5::{
-    Fields, OutputError, ResumeError, RunStatistics, RunStatus, SnapshotFields, StepRecord,
-    TransientFile,
+    Fields, History, OutputError, ResumeError, RunStatistics, RunStatus, SnapshotFields,
+    StepRecord, TransientFile, TransientMemory,
 };
 use rodflow_scenario::Scenario;
 use std::ops::ControlFlow;
@@ -74,8 +74,8 @@ pub struct RunOutcome {
     pub path: PathBuf,
     /// The fields the scene has.
     pub fields: Fields,
-    /// The diagnosis in words, with the height, after a diagnosis.
-    pub diagnosis: Option<String>,
+    /// The diagnosis, with its height and sentence, after a diagnosis.
+    pub diagnosis: Option<Diagnosis>,
     /// Warnings for the user (an under-resolved boundary layer, a failed
     /// steady solve after a steady ending).
     pub warnings: Vec<String>,
@@ -125,16 +125,7 @@ pub fn run(
     monitor: &mut dyn Monitor,
 ) -> Result<RunOutcome, Failure> {
     let heights = problem.heights_m();
-    let fields = match problem {
-        Problem::Layer(p) => Fields {
-            velocity: true,
-            orientation: p.physics.orientation,
-        },
-        Problem::Homogeneous(_) => Fields {
-            velocity: false,
-            orientation: true,
-        },
-    };
+    let fields = fields_of(problem);
     let json = scenario.to_json();
     let (mut file, initial) = match &request.resume {
         Some(path) => {
@@ -161,28 +152,134 @@ pub fn run(
         }
     };
     let options = transient_options(scenario);
+    let output = file.path().to_owned();
+    let recorded = record(
+        &mut file, scenario, problem, initial, &options, request, monitor,
+    );
+    let closed = file.close().map_err(|e| Failure::Other(e.to_string()));
+    let (ending, fin, stats, diagnosis, warnings, error_estimate) = recorded?;
+    closed?;
+    Ok(RunOutcome {
+        ending,
+        fin,
+        stats,
+        path: output,
+        fields,
+        diagnosis,
+        warnings,
+        error_estimate,
+    })
+}
+
+/// A run's history kept in memory, and how the run ended.
+#[derive(Clone, Debug)]
+pub struct MemoryRun {
+    /// How the run ended (its `path` is empty).
+    pub outcome: RunOutcome,
+    /// The history, laid out as the file `rodflow run` writes.
+    pub history: TransientMemory,
+}
+
+/// Run `scenario` from rest, keeping the history in memory (no file): the
+/// run of [`run`], with the steady result after a steady ending (and its
+/// error estimate if `error_estimate`). `Err` is a run that could not start
+/// or failed; a diagnosis is `Err(Failure::Diagnosis)`.
+pub fn run_in_memory(
+    scenario: &Scenario,
+    problem: &Problem,
+    error_estimate: bool,
+    monitor: &mut dyn Monitor,
+) -> Result<MemoryRun, Failure> {
+    let heights = problem.heights_m();
+    let fields = fields_of(problem);
+    let mut history = TransientMemory::new(&scenario.to_json(), &heights, fields);
+    let options = transient_options(scenario);
+    let request = RunRequest {
+        error_estimate,
+        ..RunRequest::default()
+    };
+    let (ending, fin, stats, diagnosis, warnings, error_estimate) = record(
+        &mut history,
+        scenario,
+        problem,
+        None,
+        &options,
+        &request,
+        monitor,
+    )?;
+    Ok(MemoryRun {
+        outcome: RunOutcome {
+            ending,
+            fin,
+            stats,
+            path: PathBuf::new(),
+            fields,
+            diagnosis,
+            warnings,
+            error_estimate,
+        },
+        history,
+    })
+}
+
+/// The node fields a problem's run records.
+fn fields_of(problem: &Problem) -> Fields {
+    match problem {
+        Problem::Layer(p) => Fields {
+            velocity: true,
+            orientation: p.physics.orientation,
+        },
+        Problem::Homogeneous(_) => Fields {
+            velocity: false,
+            orientation: true,
+        },
+    }
+}
+
+/// What [`record`] returns: the ending, the final state, the counters,
+/// the diagnosis, the warnings and the error estimate.
+type Recorded = (
+    Ending,
+    Snapshot,
+    RunStats,
+    Option<Diagnosis>,
+    Vec<String>,
+    Option<ErrorEstimate>,
+);
+
+/// Integrate from `initial` (rest if `None`) with `options`, recording
+/// into `history` and checking every snapshot; record how the run ended.
+/// On a failure the history's status says so.
+fn record(
+    history: &mut dyn History,
+    scenario: &Scenario,
+    problem: &Problem,
+    initial: Option<Snapshot>,
+    options: &transient::TransientOptions,
+    request: &RunRequest,
+    monitor: &mut dyn Monitor,
+) -> Result<Recorded, Failure> {
+    let heights = problem.heights_m();
+    let fields = fields_of(problem);
     let tolerance = transient_admissibility_tolerance(scenario);
     let mut admissibility = SnapshotCheck {
         tolerance,
-        worst: file.stored_admissibility().unwrap_or_default(),
+        worst: history.stored_admissibility().unwrap_or_default(),
         violation: None,
     };
     // A resumed state is checked like every snapshot before it is used.
     if let Some(start) = &initial {
         admissibility.see(&recorded(start, fields), &heights);
         if let Some(v) = admissibility.violation.take() {
-            let sentence = format!(
-                "cannot resume: the stored state {}",
-                inadmissible_sentence(&v)
-            );
-            let _ = file.set_status(&RunStatus::Diagnosis(sentence.clone()));
-            let _ = file.close();
-            return Err(Failure::Diagnosis(sentence));
+            let diagnosis =
+                inadmissible(&v).reworded(|m| format!("cannot resume: the stored state {m}"));
+            let _ = history.set_status(&RunStatus::Diagnosis(diagnosis.message.clone()));
+            return Err(Failure::Diagnosis(diagnosis));
         }
     }
     monitor.start(initial.as_ref().map_or(0.0, |s| s.time), options.t_end);
     let mut recorder = Recorder {
-        file: &mut file,
+        history: &mut *history,
         fields,
         heights: &heights,
         monitor,
@@ -192,52 +289,49 @@ pub fn run(
         admissibility,
     };
     let result = match problem {
-        Problem::Layer(layer) => transient::run(layer, initial, &options, &mut recorder),
-        Problem::Homogeneous(h) => {
-            let flow = HomogeneousFlow::new(h.velocity_gradient, h.shape)
-                .map_err(|e| Failure::Input(format!("{}: {e}", scenario_path.display())))?;
-            let start =
-                initial.map_or((0.0, h.initial_orientation), |s| (s.time, s.orientation[0]));
-            run_homogeneous(&flow, Some(start), &options, &mut recorder)
-        }
+        Problem::Layer(layer) => transient::run(layer, initial, options, &mut recorder),
+        Problem::Homogeneous(h) => HomogeneousFlow::new(h.velocity_gradient, h.shape)
+            .map_err(|e| TransientError::BadOption(e.to_string()))
+            .and_then(|flow| {
+                let start =
+                    initial.map_or((0.0, h.initial_orientation), |s| (s.time, s.orientation[0]));
+                run_homogeneous(&flow, Some(start), options, &mut recorder)
+            }),
     };
     let mut admissibility = std::mem::take(&mut recorder.admissibility);
     let violation = admissibility.violation.take();
     let outcome = match (result, recorder.error.take(), violation) {
         (_, Some(e), _) => Err(Failure::Other(e.to_string())),
-        (_, None, Some(v)) => Err(Failure::Diagnosis(inadmissible_sentence(&v))),
+        (_, None, Some(v)) => Err(Failure::Diagnosis(inadmissible(&v))),
         (Err(e), None, None) => Err(solver_failure(&e)),
         (Ok(done), None, None) => Ok(done),
     };
     // The worst values over the snapshots, whatever the ending.
-    let recorded = file.write_admissibility(&admissibility.worst, tolerance);
-    let done = match outcome.and_then(|done| {
-        recorded.map_err(|e| Failure::Other(e.to_string()))?;
-        Ok(done)
-    }) {
-        Ok(done) => done,
-        Err(failure) => {
-            // Never leave `running` behind for a run that is over; if even
-            // that write fails, the failure's message is all there is.
-            let status = match &failure {
-                Failure::Diagnosis(m) => RunStatus::Diagnosis(m.clone()),
-                other => RunStatus::Failed(other.message().to_owned()),
-            };
-            let _ = file.set_status(&status);
-            let _ = file.close();
-            return Err(failure);
-        }
-    };
-    let ended = finish(
-        &mut file,
-        problem.layer(),
-        scenario,
-        done,
-        fields,
-        request.error_estimate,
-    );
-    let closed = file.close().map_err(|e| Failure::Other(e.to_string()));
-    ended.and_then(|outcome| closed.map(|()| outcome))
+    let written = history.write_admissibility(&admissibility.worst, tolerance);
+    let ended = outcome
+        .and_then(|done| {
+            written.map_err(|e| Failure::Other(e.to_string()))?;
+            Ok(done)
+        })
+        .and_then(|done| {
+            finish(
+                history,
+                problem.layer(),
+                scenario,
+                done,
+                request.error_estimate,
+            )
+        });
+    if let Err(failure) = &ended {
+        // Never leave `running` behind for a run that is over; if even
+        // that write fails, the failure's message is all there is.
+        let status = match failure {
+            Failure::Diagnosis(d) => RunStatus::Diagnosis(d.message.clone()),
+            other => RunStatus::Failed(other.message().to_owned()),
+        };
+        let _ = history.set_status(&status);
+    }
+    ended
 }
 
 /// Record how the run ended (`done`: the final state, the ending, the work
@@ -245,13 +339,12 @@ pub fn run(
 /// (with its error estimate if `error_estimate`) after a steady ending, and
 /// the status.
 fn finish(
-    file: &mut TransientFile,
+    file: &mut dyn History,
     problem: Option<&model::Layer>,
     scenario: &Scenario,
     (fin, ending, stats): (Snapshot, Ending, RunStats),
-    fields: Fields,
     error_estimate: bool,
-) -> Result<RunOutcome, Failure> {
+) -> Result<Recorded, Failure> {
     let write_failure = |e: OutputError| Failure::Other(e.to_string());
     file.write_statistics(&RunStatistics {
         steps: stats.steps as u64,
@@ -299,25 +392,14 @@ fn finish(
         Ending::TEnd => RunStatus::TEnd,
         Ending::Interrupted => RunStatus::Interrupted,
         Ending::Diagnosis(located) => {
-            let sentence = match problem {
-                Some(problem) => diagnosis_sentence(located, problem),
-                None => located.to_string(),
-            };
-            diagnosis = Some(sentence.clone());
-            RunStatus::Diagnosis(sentence)
+            let located = Diagnosis::located(located, problem);
+            let status = RunStatus::Diagnosis(located.message.clone());
+            diagnosis = Some(located);
+            status
         }
     };
     file.set_status(&status).map_err(write_failure)?;
-    Ok(RunOutcome {
-        ending,
-        fin,
-        stats,
-        path: file.path().to_owned(),
-        fields,
-        diagnosis,
-        warnings,
-        error_estimate: estimate,
-    })
+    Ok((ending, fin, stats, diagnosis, warnings, estimate))
 }
 
 /// A file that cannot be resumed is invalid input, except when preparing
@@ -342,7 +424,7 @@ fn solver_failure(e: &TransientError) -> Failure {
 /// the run when the monitor asks, after `stop_after` snapshots, or on a
 /// write error.
 struct Recorder<'a> {
-    file: &'a mut TransientFile,
+    history: &'a mut dyn History,
     fields: Fields,
     heights: &'a [f64],
     monitor: &'a mut dyn Monitor,
@@ -407,7 +489,7 @@ impl transient::Observer for Recorder<'_> {
             return ControlFlow::Break(());
         }
         let fields = recorded(snapshot, self.fields);
-        if let Err(e) = self.file.append_snapshot(&fields) {
+        if let Err(e) = self.history.append_snapshot(&fields) {
             self.error = Some(e);
             return ControlFlow::Break(());
         }
@@ -430,7 +512,7 @@ impl transient::Observer for Recorder<'_> {
             surface_velocity_m_s: info.surface_velocity,
             orientation: profile_measures(self.heights, &nodes),
         };
-        if let Err(e) = self.file.push_step(record) {
+        if let Err(e) = self.history.push_step(record) {
             self.error = Some(e);
             return ControlFlow::Break(());
         }

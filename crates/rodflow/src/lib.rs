@@ -32,9 +32,10 @@ pub mod problem;
 pub mod sensitivity;
 pub mod settings;
 pub mod solution;
+pub mod solve;
 pub mod sweep;
 
-pub use failure::{diagnosis_sentence, significant, Failure};
+pub use failure::{diagnosis_sentence, significant, Diagnosis, DiagnosisKind, Failure};
 pub use problem::Problem;
 
 pub use model;

@@ -1,6 +1,6 @@
 //! The steady solution of a scenario, its summary numbers and its file.
 
-use crate::failure::diagnosis_sentence;
+use crate::failure::{Diagnosis, DiagnosisKind};
 use crate::problem::Problem;
 use crate::settings::{newton_options, steady_admissibility_tolerance, transient_options};
 use crate::Failure;
@@ -134,11 +134,15 @@ pub fn solve_homogeneous(scene: &HomogeneousScene, scenario: &Scenario) -> Resul
     )
     .map_err(|e| Failure::Other(e.to_string()))?;
     if ending != transient::Ending::Steady {
-        return Err(Failure::Diagnosis(format!(
-            "no steady orientation by t_end = {} s: the homogeneous law does not settle in this \
-             velocity gradient (a rotation-dominated flow with psi = 0 tumbles for ever); \
-             `rodflow run` follows it in time",
-            options.t_end
+        return Err(Failure::Diagnosis(Diagnosis::new(
+            DiagnosisKind::Unsettled,
+            None,
+            format!(
+                "no steady orientation by t_end = {} s: the homogeneous law does not settle in \
+                 this velocity gradient (a rotation-dominated flow with psi = 0 tumbles for \
+                 ever); `rodflow run` follows it in time",
+                options.t_end
+            ),
         )));
     }
     let a = fin.orientation[0];
@@ -229,10 +233,14 @@ pub fn output_path(scenario_path: &Path, output: Option<PathBuf>, scenario: &Sce
 fn explain(error: &SteadyError, problem: &Layer, scenario: &Scenario) -> Failure {
     let numerics = &scenario.numerics;
     match error {
-        SteadyError::Diagnosis(located) => Failure::Diagnosis(diagnosis_sentence(located, problem)),
-        SteadyError::NoShear { .. } => {
-            Failure::Diagnosis(format!("no steady orientation: {error}"))
+        SteadyError::Diagnosis(located) => {
+            Failure::Diagnosis(Diagnosis::located(located, Some(problem)))
         }
+        SteadyError::NoShear { .. } => Failure::Diagnosis(Diagnosis::new(
+            DiagnosisKind::NoShear,
+            None,
+            format!("no steady orientation: {error}"),
+        )),
         SteadyError::NotConverged { .. } => Failure::Other(format!(
             "steady solve failed: {error}; raising numerics.max_newton_iterations \
              (now {}) or numerics.cells (now {}) may help",
@@ -277,7 +285,16 @@ fn admissible(p: &SteadyProfiles, scenario: &Scenario) -> Result<Checked, Failur
         f64::NAN,
     )
     .check(steady_admissibility_tolerance(scenario))
-    .map_err(|v| Failure::Diagnosis(inadmissible_sentence(&v)))
+    .map_err(|v| Failure::Diagnosis(inadmissible(&v)))
+}
+
+/// The diagnosis of a result that is not a state of the model.
+pub fn inadmissible(v: &Violation) -> Diagnosis {
+    Diagnosis::new(
+        DiagnosisKind::Inadmissible,
+        Some(v.height_m),
+        inadmissible_sentence(v),
+    )
 }
 
 /// The diagnosis of a result that is not a state of the model.

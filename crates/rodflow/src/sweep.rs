@@ -188,7 +188,9 @@ fn run_case(case: &Case, solver: Solver, out_dir: &Path, force: bool) -> IndexRo
             wall_time_ms,
             file: Some(file),
         },
-        Err(Failure::Diagnosis(m)) => failed_row(case, CaseStatus::Diagnosis, m, wall_time_ms),
+        Err(Failure::Diagnosis(d)) => {
+            failed_row(case, CaseStatus::Diagnosis, d.message, wall_time_ms)
+        }
         Err(other) => failed_row(
             case,
             CaseStatus::Error,

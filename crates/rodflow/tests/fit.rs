@@ -316,10 +316,13 @@ fn a_start_without_steady_flow_is_a_diagnosis() {
         r#""geometry.slope_deg": {"initial": 1, "min": 0.5, "max": 60}"#,
     );
     match fit(&Problem::read(&path).unwrap()) {
-        Err(rodflow::Failure::Diagnosis(m)) => {
+        Err(rodflow::Failure::Diagnosis(d)) => {
+            assert_eq!(d.kind, rodflow::DiagnosisKind::Static);
             assert!(
-                m.contains("no steady flow at the initial parameters"),
-                "{m}"
+                d.message
+                    .contains("no steady flow at the initial parameters"),
+                "{}",
+                d.message
             )
         }
         other => panic!("{other:?}"),

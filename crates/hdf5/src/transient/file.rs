@@ -6,13 +6,15 @@
 //! Per-step records are buffered and appended every [`STEP_BATCH`] steps and
 //! at every snapshot, which keeps the I/O per step negligible.
 
+use super::history::History;
 use super::layout::{
     append_rows, create_layout, recorded_series, remove_attr, resize_steps, set_string_attr,
     STEPS_GROUP, STEP_COLUMNS, TIME, TRANSIENT_GROUP,
 };
+use super::layout::{check_snapshot, statistics_attributes};
 use super::records::{Fields, RunStatistics, RunStatus, SnapshotFields, StepRecord};
 use crate::attributes::{
-    number_attr, read_admissibility, write_admissibility, write_boundary_layer,
+    read_admissibility, write_admissibility, write_attributes, write_boundary_layer,
 };
 use crate::in_use::{read_back, refuse_if_in_use};
 use crate::steady::{write_steady_group, SteadyProfiles};
@@ -187,17 +189,7 @@ impl TransientFile {
         self.check_room()?;
         let n = self.nodes;
         let f = self.fields;
-        for (name, len, present) in [
-            ("velocity", s.velocity_m_s.len(), f.velocity),
-            ("pressure", s.pressure_pa.len(), f.velocity),
-            ("orientation", s.orientation.len(), f.orientation),
-        ] {
-            if len != if present { n } else { 0 } {
-                return Err(OutputError::Shape(format!(
-                    "snapshot {name} has {len} entries, expected {n}"
-                )));
-            }
-        }
+        check_snapshot(s, f, n)?;
         let inv: Vec<Invariants> = s.orientation.iter().map(invariants).collect();
         let k = self.snapshots;
         let result = self.opened().and_then(|open| {
@@ -252,16 +244,11 @@ impl TransientFile {
     /// earlier session).
     pub fn write_statistics(&mut self, stats: &RunStatistics) -> Result<(), OutputError> {
         let result = (|| {
-            for (name, value) in [
-                ("steps", stats.steps),
-                ("jacobian_evaluations", stats.jacobian_evaluations),
-                ("factorisations", stats.factorisations),
-            ] {
+            let attributes = statistics_attributes(stats);
+            for (name, _) in &attributes {
                 remove_attr(&self.file, name)?;
-                number_attr(&self.file, name, value)?;
             }
-            remove_attr(&self.file, "wall_time_s")?;
-            number_attr(&self.file, "wall_time_s", stats.wall_time_s)
+            write_attributes(&self.file, &attributes)
         })();
         result.map_err(|e| self.hdf5_error(e))?;
         self.flush()
@@ -449,5 +436,36 @@ impl Drop for TransientFile {
         if self.write_pending().is_ok() {
             let _ = self.file.flush();
         }
+    }
+}
+
+impl History for TransientFile {
+    fn append_snapshot(&mut self, s: &SnapshotFields) -> Result<(), OutputError> {
+        TransientFile::append_snapshot(self, s)
+    }
+    fn push_step(&mut self, record: StepRecord) -> Result<(), OutputError> {
+        TransientFile::push_step(self, record)
+    }
+    fn set_status(&mut self, status: &RunStatus) -> Result<(), OutputError> {
+        TransientFile::set_status(self, status)
+    }
+    fn write_statistics(&mut self, stats: &RunStatistics) -> Result<(), OutputError> {
+        TransientFile::write_statistics(self, stats)
+    }
+    fn write_resolution(&mut self, layer: &BoundaryLayer) -> Result<(), OutputError> {
+        TransientFile::write_resolution(self, layer)
+    }
+    fn write_steady(&mut self, profiles: &SteadyProfiles) -> Result<(), OutputError> {
+        TransientFile::write_steady(self, profiles)
+    }
+    fn write_admissibility(
+        &mut self,
+        worst: &Admissibility,
+        tolerance: f64,
+    ) -> Result<(), OutputError> {
+        TransientFile::write_admissibility(self, worst, tolerance)
+    }
+    fn stored_admissibility(&self) -> Option<Admissibility> {
+        TransientFile::stored_admissibility(self)
     }
 }

@@ -6,14 +6,18 @@
 //! Creating, appending, checking and truncating all walk the same tables,
 //! so they agree on every dataset's name, shape and attributes.
 
-use super::records::{Field, Fields, RunStatus, SnapshotFields, StepRecord, StoredSnapshot};
+use super::records::{
+    Field, Fields, RunStatistics, RunStatus, SnapshotFields, StepRecord, StoredSnapshot,
+};
 use crate::attributes::{
-    annotate, dataset_with_units, number_attr, root_attributes, row_major_matrices, string_attr,
-    theta_nan_note, Quantity, SINGLE_POINT, VELOCITY_LONG_NAME,
+    annotate, quantity_attributes, root_attributes, row_major_matrices, string_attr,
+    theta_nan_note, write_attributes, Quantity, SINGLE_POINT, VELOCITY_LONG_NAME,
 };
+use crate::described::{Attribute, Data, Value, Variable};
 use crate::dimensions::{
-    attach, attach_present, bare_dimension, set_scale, tensor_dimensions, COLUMN, ROW, STEP,
+    attach, attach_present, bare_dimension, set_scale, tensor_coordinates, COLUMN, ROW, STEP,
 };
+use crate::render::write_variable;
 use hdf5::types::VarLenUnicode;
 use hdf5::{Dataset, Extent, Group, Hyperslab, Location, Selection, SimpleExtents, SliceOrIndex};
 use ndarray::{ArrayViewD, IxDyn};
@@ -42,7 +46,7 @@ pub(super) struct NodeSeries {
     /// Which field the series shows: absent fields have no series.
     field: Field,
     /// Its netCDF dimensions, in order: `time`, `y`, then those of the tail.
-    dimensions: &'static [&'static str],
+    pub(super) dimensions: &'static [&'static str],
 }
 
 /// The node series a run with `fields` records, in the order of
@@ -215,6 +219,82 @@ pub(super) const STEP_COLUMNS: [StepColumn; 7] = [
     },
 ];
 
+/// An error unless the snapshot `s` has `n` values of every field in
+/// `fields` and none of the others.
+pub(super) fn check_snapshot(
+    s: &SnapshotFields,
+    fields: Fields,
+    n: usize,
+) -> Result<(), crate::OutputError> {
+    for (name, len, present) in [
+        ("velocity", s.velocity_m_s.len(), fields.velocity),
+        ("pressure", s.pressure_pa.len(), fields.velocity),
+        ("orientation", s.orientation.len(), fields.orientation),
+    ] {
+        if len != if present { n } else { 0 } {
+            return Err(crate::OutputError::Shape(format!(
+                "snapshot {name} has {len} entries, expected {n}"
+            )));
+        }
+    }
+    Ok(())
+}
+
+/// The root attributes of a run's work counters.
+pub(super) fn statistics_attributes(stats: &RunStatistics) -> Vec<Attribute> {
+    let count = |name: &str, k: u64| (name.to_owned(), Value::Count(k));
+    vec![
+        count("steps", stats.steps),
+        count("jacobian_evaluations", stats.jacobian_evaluations),
+        count("factorisations", stats.factorisations),
+        ("wall_time_s".to_owned(), Value::Real(stats.wall_time_s)),
+    ]
+}
+
+/// The part of `/transient` a run does not append to: the group's
+/// attributes (`height_m`, or `coordinates` for a single point) and the
+/// node coordinates `y`, `y_bar` and the tensor axes.
+pub(super) fn fixed_part(heights_m: &[f64], fields: Fields) -> (Vec<Attribute>, Vec<Variable>) {
+    let n = heights_m.len();
+    let h = heights_m[n - 1];
+    let node = |name: &str, long_name: &str, units: &str, data: Vec<f64>| Variable {
+        name: name.to_owned(),
+        dimensions: vec!["y".to_owned()],
+        shape: vec![n],
+        data: Data::Real(data),
+        attributes: quantity_attributes(&Quantity {
+            name,
+            units,
+            long_name,
+            coordinates: "y",
+        }),
+    };
+    let text = |s: &str| Value::Text(s.to_owned());
+    let (attributes, mut variables) = if n == 1 {
+        (
+            vec![("coordinates".to_owned(), text(SINGLE_POINT))],
+            vec![node("y", SINGLE_POINT, "m", heights_m.to_vec())],
+        )
+    } else {
+        (
+            vec![("height_m".to_owned(), Value::Real(h))],
+            vec![
+                node("y", "height above the bed", "m", heights_m.to_vec()),
+                node(
+                    "y_bar",
+                    "height over layer height, y/h",
+                    "1",
+                    heights_m.iter().map(|y| y / h).collect(),
+                ),
+            ],
+        )
+    };
+    if fields.orientation {
+        variables.extend(tensor_coordinates(false));
+    }
+    (attributes, variables)
+}
+
 /// The root attributes and the empty `/transient` group.
 pub(super) fn create_layout(
     file: &hdf5::File,
@@ -223,38 +303,14 @@ pub(super) fn create_layout(
     fields: Fields,
 ) -> hdf5::Result<()> {
     root_attributes(file, scenario_json, RunStatus::Running.name())?;
-    let n = heights_m.len();
-    let h = heights_m[n - 1];
     let group = file.create_group(TRANSIENT_GROUP)?;
-    let node = |name, units, long_name| Quantity {
-        name,
-        units,
-        long_name,
-        coordinates: "y",
-    };
-    if n == 1 {
-        string_attr(&group, "coordinates", SINGLE_POINT)?;
-        dataset_with_units(&group, &node("y", "m", SINGLE_POINT), heights_m, &[n])?;
-    } else {
-        number_attr(&group, "height_m", h)?;
-        dataset_with_units(
-            &group,
-            &node("y", "m", "height above the bed"),
-            heights_m,
-            &[n],
-        )?;
-        let y_bar: Vec<f64> = heights_m.iter().map(|y| y / h).collect();
-        dataset_with_units(
-            &group,
-            &node("y_bar", "1", "height over layer height, y/h"),
-            &y_bar,
-            &[n],
-        )?;
+    let (attributes, fixed) = fixed_part(heights_m, fields);
+    write_attributes(&group, &attributes)?;
+    for variable in &fixed {
+        write_variable(&group, variable)?;
     }
-    set_scale(&group.dataset("y")?, "y")?;
-    if fields.orientation {
-        tensor_dimensions(&group, false)?;
-    }
+    attach_present(&group, &[("y_bar", &["y"])])?;
+    let n = heights_m.len();
     let time = extendable(&group, &TIME, &[], 1)?;
     set_scale(&time, TIME.name)?;
     for series in recorded_series(fields) {
@@ -267,7 +323,6 @@ pub(super) fn create_layout(
         }
         attach(&group, &ds, series.dimensions)?;
     }
-    attach_present(&group, &[("y_bar", &["y"])])?;
     let steps = group.create_group(STEPS_GROUP)?;
     bare_dimension(&steps, STEP, 0, true, STEP_CHUNK)?;
     for column in &STEP_COLUMNS {

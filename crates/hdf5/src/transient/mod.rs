@@ -17,24 +17,31 @@
 //!
 //! - `records`: the plain records written and read back.
 //! - `layout`: the datasets of `/transient`: created, appended, read back.
+//! - `history`: the [`History`] trait a run records into.
 //! - `file`: [`TransientFile`], the growing file and its disk-space reserve.
+//! - `memory`: [`TransientMemory`], the same history in memory, described
+//!   as the file's layout.
 //! - `resume`: reopening a file to continue its run, and [`ResumeError`].
 //!
 //! Each uses only those before it, never one after:
 //!
 //! ```text
-//! records ← layout ← file ← resume
+//! records ← layout ← history ← file, memory ← resume
 //! ```
 //!
 //! `resume` adds [`TransientFile::resume`] to the type `file` defines, so
 //! the file's writing never depends on how a file is reopened.
 
 mod file;
+mod history;
 mod layout;
+mod memory;
 mod records;
 mod resume;
 
 pub use file::{TransientFile, END_RESERVE_BYTES, STEP_BATCH};
+pub use history::History;
 pub use layout::{STEPS_GROUP, TRANSIENT_GROUP};
+pub use memory::TransientMemory;
 pub use records::{Fields, RunStatistics, RunStatus, SnapshotFields, StepRecord, StoredSnapshot};
 pub use resume::ResumeError;

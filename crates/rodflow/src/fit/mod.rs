@@ -354,10 +354,12 @@ pub fn fit(problem: &Problem) -> Result<Fit, Failure> {
     let mut solves = problem.data.len();
     let (theta0, _) = thetas(&u);
     let mut current = evaluate(problem, &theta0).map_err(|e| match e {
-        Failure::Diagnosis(m) => Failure::Diagnosis(format!(
-            "no steady flow at the initial parameters, so the fit cannot start: {m}; \
-             choose other initial values"
-        )),
+        Failure::Diagnosis(d) => Failure::Diagnosis(d.reworded(|m| {
+            format!(
+                "no steady flow at the initial parameters, so the fit cannot start: {m}; \
+                 choose other initial values"
+            )
+        })),
         other => other,
     })?;
     let mut chi2 = current.residual.norm_squared();

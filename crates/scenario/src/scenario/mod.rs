@@ -157,6 +157,22 @@ impl Scenario {
     /// This scenario with the number at `key` set to `value`, validated
     /// like a file (an error names the field and its allowed range).
     pub fn with_number(&self, key: &str, value: f64) -> Result<Scenario, ScenarioError> {
+        let number = serde_json::Number::from_f64(value).ok_or_else(|| ScenarioError::Invalid {
+            field: key.to_owned(),
+            value: value.to_string(),
+            rule: "must be a finite number".to_owned(),
+        })?;
+        self.with_value(key, serde_json::Value::Number(number))
+    }
+
+    /// This scenario with the field at the dotted path `key` set to `value`
+    /// (any JSON value: a number, a string such as `"flat"`, an object),
+    /// validated like a file.
+    pub fn with_value(
+        &self,
+        key: &str,
+        value: serde_json::Value,
+    ) -> Result<Scenario, ScenarioError> {
         let invalid = |rule: String| ScenarioError::Invalid {
             field: key.to_owned(),
             value: value.to_string(),
@@ -165,10 +181,7 @@ impl Scenario {
         crate::field_path::check_field_path(key).map_err(invalid)?;
         let mut json: serde_json::Value =
             serde_json::to_value(self).expect("scenario types serialise infallibly");
-        let number = serde_json::Number::from_f64(value)
-            .ok_or_else(|| invalid("must be a finite number".to_owned()))?;
-        crate::field_path::set_field(&mut json, key, serde_json::Value::Number(number))
-            .map_err(invalid)?;
+        crate::field_path::set_field(&mut json, key, value.clone()).map_err(invalid)?;
         Scenario::from_json_str(&json.to_string())
     }
 }
