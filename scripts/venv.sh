@@ -2,7 +2,8 @@
 # Installs the Python packages of rodflow's scripts into .venv, idempotently:
 # scripts/requirements.txt, which includes the figure script's and the scipy
 # peer's own requirement files. pip runs only when .venv is new or one of the
-# requirement files changed since the last install.
+# requirement files changed since the last install. rodflow's own Python
+# package is scripts/python-package.sh.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
@@ -15,3 +16,4 @@ if [ "$(cat "$stamp" 2>/dev/null || true)" != "$want" ]; then
   .venv/bin/python -m pip install -q --disable-pip-version-check -r scripts/requirements.txt
   echo "$want" > "$stamp"
 fi
+

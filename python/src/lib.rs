@@ -1,0 +1,285 @@
+//! rodflow in Python: the extension module `rodflow._core`, a thin layer
+//! over the `rodflow` library. Scenarios are validated by the library,
+//! solves run without the GIL, results come back as the library's
+//! description of the file layout ([`rodflow::hdf5::described`]), which the
+//! Python package (`python/rodflow`) turns into an xarray `Dataset`.
+
+mod convert;
+mod errors;
+mod monitor;
+
+use convert::{described_to_python, json_to_python, python_to_json};
+use errors::{failure, input_error, scenario_error, warn};
+use monitor::PyMonitor;
+use pyo3::prelude::*;
+use pyo3::types::PyDict;
+use rodflow::check::{report, Regime};
+use rodflow::hdf5::steady::describe_steady_file;
+use rodflow::orientation::{invariants, WallCondition};
+use rodflow::solve::{steady as solve_steady, SteadyRequest};
+use rodflow::{Problem, Scenario};
+use std::path::PathBuf;
+
+/// A validated scenario (docs/scenarios.md). Build one from a dict of the
+/// file's fields, a JSON string, or a file.
+#[pyclass(name = "Scenario", module = "rodflow", frozen)]
+#[derive(Clone)]
+struct PyScenario {
+    inner: Scenario,
+}
+
+#[pymethods]
+impl PyScenario {
+    /// A scenario from a dict with the fields of a scenario file (or its
+    /// JSON text), validated like a file.
+    #[new]
+    fn new(py: Python<'_>, data: &Bound<'_, PyAny>) -> PyResult<Self> {
+        let text = match data.extract::<String>() {
+            Ok(text) => text,
+            Err(_) => python_to_json(py, data)?,
+        };
+        Scenario::from_json_str(&text)
+            .map(|inner| Self { inner })
+            .map_err(|e| scenario_error(py, &e, None))
+    }
+
+    /// Read and validate a scenario file.
+    #[staticmethod]
+    fn from_file(py: Python<'_>, path: PathBuf) -> PyResult<Self> {
+        Scenario::from_path(&path)
+            .map(|inner| Self { inner })
+            .map_err(|e| scenario_error(py, &e, Some(&path)))
+    }
+
+    /// This scenario with the fields at the dotted paths of `values` set
+    /// (e.g. `{"orientation.alpha_bar": 0.004}`), validated like a file.
+    fn with_values(&self, py: Python<'_>, values: &Bound<'_, PyDict>) -> PyResult<Self> {
+        let mut inner = self.inner.clone();
+        for (key, value) in values.iter() {
+            let key: String = key.extract()?;
+            let text = python_to_json(py, &value)?;
+            let value: serde_json::Value =
+                serde_json::from_str(&text).map_err(|e| input_error(py, &e.to_string()))?;
+            inner = inner
+                .with_value(&key, value)
+                .map_err(|e| scenario_error(py, &e, None))?;
+        }
+        Ok(Self { inner })
+    }
+
+    /// The number at a dotted path (e.g. `"geometry.slope_deg"`), or None.
+    fn get(&self, key: &str) -> Option<f64> {
+        self.inner.number_at(key)
+    }
+
+    /// The scenario as JSON text, every default filled in.
+    fn to_json(&self) -> String {
+        self.inner.to_json()
+    }
+
+    /// The scenario as a dict, every default filled in.
+    fn to_dict(&self, py: Python<'_>) -> PyResult<Py<PyAny>> {
+        json_to_python(py, &self.inner.to_json())
+    }
+
+    /// The numbers `rodflow check` derives, in SI units (a dict).
+    fn check(&self, py: Python<'_>) -> PyResult<Py<PyAny>> {
+        check(py, &self.inner)
+    }
+
+    fn __repr__(&self) -> String {
+        let name = self.inner.name.as_deref().unwrap_or("unnamed");
+        format!("Scenario({name:?}, {} cells)", self.inner.numerics.cells)
+    }
+}
+
+/// The numbers of `rodflow check` as a dict.
+fn check<'py>(py: Python<'py>, scenario: &Scenario) -> PyResult<Py<PyAny>> {
+    let out = PyDict::new(py);
+    let Some(r) = report(scenario).map_err(|f| failure(py, &f))? else {
+        out.set_item("geometry", "homogeneous")?;
+        return Ok(out.into_any().unbind());
+    };
+    let d = &r.derived;
+    out.set_item(
+        "geometry",
+        if d.slope_rad.is_some() {
+            "incline"
+        } else {
+            "couette"
+        },
+    )?;
+    out.set_item("height_m", d.height_m)?;
+    out.set_item("diameter_m", d.diameter_m)?;
+    out.set_item("height_diameters", d.height_m / d.diameter_m)?;
+    out.set_item("gravity_m_s2", d.gravity_m_s2)?;
+    // The slope as given (its radians would give 29.999999999999996).
+    out.set_item("slope_deg", scenario.geometry.slope_deg)?;
+    out.set_item("shape_factor", d.shape_factor)?;
+    out.set_item("lambda", d.shape.lambda)?;
+    out.set_item("psi", d.shape.psi)?;
+    out.set_item("alpha_m2", d.alpha_m2)?;
+    for (name, wall) in [("bed", &d.bed), ("top", &d.top)] {
+        let (kind, nu) = match wall {
+            WallCondition::Fixed(_) => ("fixed", None),
+            WallCondition::Jump { nu, .. } => ("jump", Some(*nu)),
+            WallCondition::ZeroFlux => ("zero_flux", None),
+        };
+        out.set_item(format!("{name}_condition"), kind)?;
+        out.set_item(format!("{name}_nu_m_s"), nu)?;
+    }
+    out.set_item("transient_unknowns", r.unknowns)?;
+    out.set_item("jacobian_nonzeros", r.jacobian_nonzeros)?;
+    if let Some(bulk) = &r.bulk {
+        let inv = invariants(bulk);
+        out.set_item("bulk_theta_deg", inv.theta.to_degrees())?;
+        out.set_item("bulk_a3", inv.nematic_order)?;
+        out.set_item("bulk_zeta", inv.ordering)?;
+    }
+    if let Some((window, here)) = r.window {
+        out.set_item(
+            "flow_window_deg",
+            window.map(|(lo, hi)| (lo.to_degrees(), hi.to_degrees())),
+        )?;
+        out.set_item(
+            "regime",
+            match here {
+                Regime::Flowing => "flowing",
+                Regime::Static => "static",
+                Regime::Runaway => "runaway",
+            },
+        )?;
+    }
+    Ok(out.into_any().unbind())
+}
+
+/// The problem of a scenario, or its `ScenarioError`.
+fn problem_of(py: Python<'_>, scenario: &Scenario) -> PyResult<Problem> {
+    Problem::of(scenario).map_err(|e| scenario_error(py, &e, None))
+}
+
+/// The steady result as the description of its file.
+#[pyfunction]
+#[pyo3(signature = (scenario, *, sensitivities = None, error_estimate = true))]
+fn steady(
+    py: Python<'_>,
+    scenario: &PyScenario,
+    sensitivities: Option<Vec<String>>,
+    error_estimate: bool,
+) -> PyResult<Py<PyAny>> {
+    let scenario = &scenario.inner;
+    let problem = problem_of(py, scenario)?;
+    let request = SteadyRequest {
+        error_estimate,
+        sensitivities: sensitivities.unwrap_or_default(),
+    };
+    let result = py
+        .detach(|| {
+            solve_steady(scenario, &problem, &request).map(|r| {
+                let file = describe_steady_file(
+                    &scenario.to_json(),
+                    &r.solved.profiles,
+                    Some(&r.solved.layer),
+                );
+                (file, r.warnings)
+            })
+        })
+        .map_err(|f| failure(py, &f))?;
+    let (file, warnings) = result;
+    for w in &warnings {
+        warn(py, w)?;
+    }
+    described_to_python(py, &file)
+}
+
+/// A run from rest kept in memory, as the description of its file.
+#[pyfunction]
+#[pyo3(signature = (scenario, *, on_step = None, error_estimate = true))]
+fn run(
+    py: Python<'_>,
+    scenario: &PyScenario,
+    on_step: Option<Py<PyAny>>,
+    error_estimate: bool,
+) -> PyResult<Py<PyAny>> {
+    let scenario = &scenario.inner;
+    let problem = problem_of(py, scenario)?;
+    let mut monitor = PyMonitor::new(on_step);
+    let result = py.detach(|| {
+        rodflow::history::run_in_memory(scenario, &problem, error_estimate, &mut monitor)
+            .map(|r| (r.history.describe(), r.outcome.warnings))
+    });
+    if let Some(e) = monitor.take_error() {
+        return Err(e);
+    }
+    let (file, warnings) = result.map_err(|f| failure(py, &f))?;
+    for w in &warnings {
+        warn(py, w)?;
+    }
+    described_to_python(py, &file)
+}
+
+/// `rodflow fit`: the report (the content of `fit.json`) as a dict; with
+/// `output`, the three files written there as the CLI does.
+#[pyfunction]
+#[pyo3(signature = (path, *, output = None, force = false))]
+fn fit(py: Python<'_>, path: PathBuf, output: Option<PathBuf>, force: bool) -> PyResult<Py<PyAny>> {
+    use rodflow::fit::{fit as run_fit, profile::scans, refuse_existing, write, Problem};
+    let report = py
+        .detach(|| -> Result<String, rodflow::Failure> {
+            let problem = Problem::read(&path)?;
+            if let Some(dir) = &output {
+                refuse_existing(dir, force)?;
+            }
+            let result = run_fit(&problem)?;
+            let scans = scans(&problem, &result)?;
+            if let Some(dir) = &output {
+                write(dir, &problem, &result, &scans, force)?;
+            }
+            Ok(result.to_json(&problem, &scans).to_string())
+        })
+        .map_err(|f| failure(py, &f))?;
+    json_to_python(py, &report)
+}
+
+/// The wall time (s) of each of `repeats` steady solves of `scenario` in
+/// Rust alone (the problem and the library's request, no description, no
+/// conversion, no GIL): the baseline of the binding's overhead in
+/// `python/benches/overhead.py`.
+#[pyfunction]
+#[pyo3(signature = (scenario, repeats, *, error_estimate = true))]
+fn _time_steady(
+    py: Python<'_>,
+    scenario: &PyScenario,
+    repeats: usize,
+    error_estimate: bool,
+) -> PyResult<Vec<f64>> {
+    let scenario = &scenario.inner;
+    problem_of(py, scenario)?;
+    let request = SteadyRequest {
+        error_estimate,
+        sensitivities: Vec::new(),
+    };
+    py.detach(|| {
+        (0..repeats)
+            .map(|_| {
+                let start = std::time::Instant::now();
+                let problem =
+                    Problem::of(scenario).map_err(|e| rodflow::Failure::Input(e.to_string()))?;
+                solve_steady(scenario, &problem, &request).map(|_| start.elapsed().as_secs_f64())
+            })
+            .collect::<Result<Vec<f64>, _>>()
+    })
+    .map_err(|f| failure(py, &f))
+}
+
+/// The extension module.
+#[pymodule]
+fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    m.add_class::<PyScenario>()?;
+    m.add_function(wrap_pyfunction!(steady, m)?)?;
+    m.add_function(wrap_pyfunction!(run, m)?)?;
+    m.add_function(wrap_pyfunction!(fit, m)?)?;
+    m.add_function(wrap_pyfunction!(_time_steady, m)?)?;
+    m.add("__version__", env!("CARGO_PKG_VERSION"))?;
+    Ok(())
+}
