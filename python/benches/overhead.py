@@ -3,7 +3,10 @@
 1. Per-call overhead: `rodflow.steady` (as an xarray Dataset, and as a
    dict of arrays) against the same steady request in Rust alone, timed in
    the same process (`rodflow._core._time_steady`), in paired rounds; the
-   paper case at 400 cells, with and without the error estimate.
+   paper case at 400 cells, with and without the error estimate. Rust alone
+   is the solve, and the solve with the description of the result (the
+   file's layout with its orientation measures, which the CLI's writer
+   computes too); the binding's own cost is the call against the latter.
 2. Throughput of a threaded scan: 16 values of `orientation.alpha_bar`,
    serial calls against a ThreadPoolExecutor with as many threads as cores.
 
@@ -33,9 +36,12 @@ def timed(f, *args, **kwargs):
 
 
 def overhead(scenario, rounds, repeats, error_estimate):
-    rust, xr_ratio, dict_ratio, xr_t, dict_t = [], [], [], [], []
+    solve, rust, xr_ratio, dict_ratio, xr_t, dict_t = [], [], [], [], [], []
     for _ in range(rounds):
-        r = statistics.median(_core._time_steady(scenario, repeats, error_estimate=error_estimate))
+        solve.append(statistics.median(_core._time_steady(scenario, repeats, error_estimate=error_estimate)))
+        r = statistics.median(
+            _core._time_steady(scenario, repeats, error_estimate=error_estimate, describe=True)
+        )
         x = statistics.median(
             timed(rodflow.steady, scenario, error_estimate=error_estimate) for _ in range(repeats)
         )
@@ -49,7 +55,7 @@ def overhead(scenario, rounds, repeats, error_estimate):
         xr_ratio.append(x / r)
         dict_ratio.append(d / r)
     m = statistics.median
-    return m(rust), m(xr_t), m(dict_t), m(xr_ratio), m(dict_ratio)
+    return m(solve), m(rust), m(xr_t), m(dict_t), m(xr_ratio), m(dict_ratio)
 
 
 def scan(base, threads, rounds, use_xarray):
@@ -81,13 +87,17 @@ def main():
     base = rodflow.Scenario.from_file(CASE)
     print(f"# rodflow Python overhead, revision {revision}, {os.cpu_count()} cores")
     print(f"# {args.rounds} paired rounds of {args.repeats} calls; paper case, 400 cells")
-    print("| request | Rust alone (ms) | rodflow.steady → Dataset (ms) | ratio | → dict (ms) | ratio |")
-    print("| --- | --- | --- | --- | --- | --- |")
+    print(
+        "| request | Rust solve (ms) | Rust solve + description (ms) | rodflow.steady → dict (ms) "
+        "| ratio | → Dataset (ms) | ratio |"
+    )
+    print("| --- | --- | --- | --- | --- | --- | --- |")
     for estimate in (True, False):
-        r, x, d, xr_ratio, dict_ratio = overhead(base, args.rounds, args.repeats, estimate)
+        sv, r, x, d, xr_ratio, dict_ratio = overhead(base, args.rounds, args.repeats, estimate)
         label = "steady + error estimate" if estimate else "steady, no estimate"
         print(
-            f"| {label} | {r * 1e3:.3f} | {x * 1e3:.3f} | {xr_ratio:.3f} | {d * 1e3:.3f} | {dict_ratio:.3f} |"
+            f"| {label} | {sv * 1e3:.3f} | {r * 1e3:.3f} | {d * 1e3:.3f} | {dict_ratio:.3f} "
+            f"| {x * 1e3:.3f} | {xr_ratio:.3f} |"
         )
     threads = os.cpu_count() or 1
     print()

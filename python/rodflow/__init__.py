@@ -84,6 +84,8 @@ def _flatten(tree: dict, main: str) -> tuple:
 
     def walk(group: dict, prefix: str) -> None:
         for key, value in group["attributes"].items():
+            if prefix + key in attrs:  # pragma: no cover - a layout that repeats a name
+                raise SolverError(f"the result names the attribute {prefix + key} twice")
             attrs[prefix + key] = value
         for name, dims, data, vattrs in group["variables"]:
             data = np.asarray(data)
@@ -93,6 +95,8 @@ def _flatten(tree: dict, main: str) -> tuple:
                     continue
                 raise SolverError(f"coordinate {name} differs between groups")  # pragma: no cover
             key = name if (is_coordinate or not prefix) else prefix + name
+            if key in variables:  # pragma: no cover - a layout that repeats a name
+                raise SolverError(f"the result names {key} twice")
             variables[key] = (tuple(dims), data, dict(vattrs))
         for sub in group["groups"]:
             walk(sub, prefix + sub["name"] + "/")
@@ -152,6 +156,8 @@ def steady(
     Raises ``ScenarioError`` for invalid input and ``Diagnosis`` when no
     steady flow exists (``.kind``, ``.height_m``).
     """
+    if isinstance(sensitivities, str):
+        sensitivities = [sensitivities]
     tree = _core.steady(
         _scenario(scenario),
         sensitivities=list(sensitivities) if sensitivities is not None else None,
@@ -181,23 +187,31 @@ def run(
     when to record the fields, as the scenario's ``transient.snapshot_times_s``
     (validated like it); default the scenario's. ``on_step(info)`` is called after every step
     with a dict (``time_s``, ``step``, ``step_size_s``, ``residual``,
-    ``surface_velocity_m_s``); returning ``False`` stops the run, which
+    ``surface_velocity_m_s``); a false answer (``False``, 0; not ``None``)
+    stops the run, which
     then ends ``interrupted`` with every snapshot so far. An exception in
     the callback stops the run and is raised; so is KeyboardInterrupt.
 
-    Raises ``Diagnosis`` when the run ends in one (no steady flow, a state
-    that is not admissible).
+    Raises ``Diagnosis`` when the run ends in one (no steady flow: the
+    layer static or running away; a state that is not admissible), with
+    the history up to it as ``.result`` (``status = "diagnosis"``).
     """
     scenario = _scenario(scenario)
     if snapshot_times is not None:
+        if isinstance(snapshot_times, (str, bytes)):
+            raise InputError("snapshot_times: a sequence of times in s, not a string")
         times = [float(t) for t in snapshot_times]
         scenario = scenario.with_values({"transient.snapshot_times_s": times})
-    tree = _core.run(
+    tree, diagnosis = _core.run(
         scenario,
         on_step=on_step,
         error_estimate=error_estimate,
     )
-    return _result(tree, "transient", xarray)
+    result = _result(tree, "transient", xarray)
+    if diagnosis is not None:
+        message, kind, height_m = diagnosis
+        raise Diagnosis(message, kind, height_m, result=result)
+    return result
 
 
 def fit(

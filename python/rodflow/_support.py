@@ -11,29 +11,38 @@ from .errors import ScenarioError
 
 
 def _plain(value: Any) -> Any:
-    """A JSON-compatible stand-in for NumPy scalars and paths."""
-    if hasattr(value, "item"):  # NumPy scalars and 0-d arrays
-        return value.item()
+    """A JSON-compatible stand-in for NumPy values and paths."""
+    if hasattr(value, "tolist"):  # NumPy arrays and scalars
+        return value.tolist()
     if isinstance(value, os.PathLike):
         return os.fspath(value)
     raise TypeError(f"{type(value).__name__} is not a scenario value")
 
 
-def _finite(value: Any, path: str) -> None:
+def _check_finite(value: Any, field: str) -> None:
+    """A ScenarioError naming `field` (a dotted path) for NaN or infinity."""
+    if hasattr(value, "tolist"):
+        value = value.tolist()
     if isinstance(value, float) and not math.isfinite(value):
-        raise ScenarioError(f"{path or 'value'} = {value}: must be a finite number", path or None, str(value), "a finite number")
+        raise ScenarioError(
+            f"{field or 'scenario'} = {value}: must be a finite number",
+            field or None,
+            str(value),
+            "a finite number",
+        )
     if isinstance(value, dict):
         for k, v in value.items():
-            _finite(v, f"{path}.{k}" if path else str(k))
+            _check_finite(v, f"{field}.{k}" if field else str(k))
     elif isinstance(value, (list, tuple)):
         for i, v in enumerate(value):
-            _finite(v, f"{path}[{i}]")
+            _check_finite(v, f"{field}[{i}]")
 
 
-def to_json(value: Any) -> str:
-    """``value`` as JSON text; NaN and infinities are a ScenarioError."""
-    _finite(_plain(value) if hasattr(value, "item") else value, "")
+def to_json(value: Any, field: str = "") -> str:
+    """``value`` (the value at the dotted path ``field``, "" for a whole
+    scenario) as JSON text; NaN and infinities are a ScenarioError."""
+    _check_finite(value, field)
     try:
         return json.dumps(value, allow_nan=False, default=_plain)
     except (TypeError, ValueError) as e:
-        raise ScenarioError(f"not a scenario value: {e}") from None
+        raise ScenarioError(f"{field or 'scenario'}: not a scenario value: {e}", field or None) from None

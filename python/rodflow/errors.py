@@ -10,13 +10,14 @@ Every failure of a solve is one of these, never a crash of the interpreter:
 - ``Diagnosis``: the request is physically impossible (no steady flow at
   this slope) or the result is not a state of the model; ``.kind`` is one
   of ``static``, ``runaway``, ``no_shear``, ``unsettled``,
-  ``inadmissible``, and ``.height_m`` the height (m) it names, if any.
+  ``inadmissible``, and ``.height_m`` the height (m) it names, if any;
+  after a run, ``.result`` holds the history up to the diagnosis.
 - ``SolverError``: anything else (a solver that did not converge, I/O).
 """
 
 from __future__ import annotations
 
-from typing import Optional
+from typing import Any, Optional
 
 
 class RodflowError(Exception):
@@ -42,10 +43,14 @@ class ScenarioError(InputError):
         value: Optional[str] = None,
         allowed: Optional[str] = None,
     ) -> None:
-        super().__init__(message)
+        # Every argument to Exception, so that the error pickles (a process pool).
+        super().__init__(message, field, value, allowed)
         self.field = field
         self.value = value
         self.allowed = allowed
+
+    def __str__(self) -> str:
+        return str(self.args[0])
 
 
 class Diagnosis(RodflowError):
@@ -57,10 +62,22 @@ class Diagnosis(RodflowError):
     or None).
     """
 
-    def __init__(self, message: str, kind: str, height_m: Optional[float] = None) -> None:
-        super().__init__(message)
+    def __init__(
+        self,
+        message: str,
+        kind: str,
+        height_m: Optional[float] = None,
+        result: Any = None,
+    ) -> None:
+        super().__init__(message, kind, height_m, result)
         self.kind = kind
         self.height_m = height_m
+        #: For a run that ended in the diagnosis, its history (as ``run``
+        #: returns it, with ``status = "diagnosis"``); else None.
+        self.result = result
+
+    def __str__(self) -> str:
+        return str(self.args[0])
 
 
 class SolverError(RodflowError):

@@ -7,12 +7,12 @@ use pyo3::types::{PyDict, PyList, PyTuple};
 use rodflow::hdf5::described::{Data, Described, Value};
 
 /// A Python value (dict, list, number, string) as JSON text, through
-/// `rodflow._support.to_json` (which refuses NaN and converts NumPy
-/// scalars).
-pub fn python_to_json(py: Python<'_>, value: &Bound<'_, PyAny>) -> PyResult<String> {
+/// `rodflow._support.to_json` (which refuses NaN, naming `field`, the
+/// value's dotted path, and converts NumPy values).
+pub fn python_to_json(py: Python<'_>, value: &Bound<'_, PyAny>, field: &str) -> PyResult<String> {
     py.import("rodflow._support")?
         .getattr("to_json")?
-        .call1((value,))?
+        .call1((value, field))?
         .extract()
 }
 
@@ -57,11 +57,13 @@ pub fn described_to_python(py: Python<'_>, d: &Described) -> PyResult<Py<PyAny>>
 /// Attributes as a dict (reals as float, counts as int, flags as bool).
 fn attributes<'py>(py: Python<'py>, list: &[(String, Value)]) -> PyResult<Bound<'py, PyDict>> {
     let out = PyDict::new(py);
+    let uint8 = py.import("numpy")?.getattr("uint8")?;
     for (name, value) in list {
         match value {
             Value::Real(x) => out.set_item(name, x)?,
             Value::Count(k) => out.set_item(name, k)?,
-            Value::Flag(f) => out.set_item(name, f)?,
+            // As the file stores it (u8), so that to_netcdf writes it back.
+            Value::Flag(f) => out.set_item(name, uint8.call1((u8::from(*f),))?)?,
             Value::Text(t) => out.set_item(name, t)?,
         }
     }

@@ -31,7 +31,8 @@ pub fn scenario_error(py: Python<'_>, e: &ScenarioError, path: Option<&Path>) ->
         ScenarioError::Invalid { field, value, rule } => {
             (Some(field.clone()), Some(value.clone()), Some(rule.clone()))
         }
-        ScenarioError::Parse { field, .. } => (Some(field.clone()), None, None),
+        // "." is the whole document.
+        ScenarioError::Parse { field, .. } => ((field != ".").then(|| field.clone()), None, None),
         ScenarioError::Read { .. } => (None, None, None),
     };
     raise(py, "ScenarioError", (message, field, value, allowed))

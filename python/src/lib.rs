@@ -13,7 +13,7 @@ use errors::{failure, input_error, scenario_error, warn};
 use monitor::PyMonitor;
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
-use rodflow::check::{report, Regime};
+use rodflow::check::report;
 use rodflow::hdf5::steady::describe_steady_file;
 use rodflow::orientation::{invariants, WallCondition};
 use rodflow::solve::{steady as solve_steady, SteadyRequest};
@@ -35,8 +35,15 @@ impl PyScenario {
     #[new]
     fn new(py: Python<'_>, data: &Bound<'_, PyAny>) -> PyResult<Self> {
         let text = match data.extract::<String>() {
+            Ok(text) if !text.trim_start().starts_with('{') => {
+                return Err(input_error(
+                    py,
+                    "Scenario(str) takes the JSON text of a scenario; \
+                     for a file use Scenario.from_file(path)",
+                ))
+            }
             Ok(text) => text,
-            Err(_) => python_to_json(py, data)?,
+            Err(_) => python_to_json(py, data, "")?,
         };
         Scenario::from_json_str(&text)
             .map(|inner| Self { inner })
@@ -54,17 +61,18 @@ impl PyScenario {
     /// This scenario with the fields at the dotted paths of `values` set
     /// (e.g. `{"orientation.alpha_bar": 0.004}`), validated like a file.
     fn with_values(&self, py: Python<'_>, values: &Bound<'_, PyDict>) -> PyResult<Self> {
-        let mut inner = self.inner.clone();
+        let mut changes = Vec::with_capacity(values.len());
         for (key, value) in values.iter() {
             let key: String = key.extract()?;
-            let text = python_to_json(py, &value)?;
+            let text = python_to_json(py, &value, &key)?;
             let value: serde_json::Value =
                 serde_json::from_str(&text).map_err(|e| input_error(py, &e.to_string()))?;
-            inner = inner
-                .with_value(&key, value)
-                .map_err(|e| scenario_error(py, &e, None))?;
+            changes.push((key, value));
         }
-        Ok(Self { inner })
+        self.inner
+            .with_values(&changes)
+            .map(|inner| Self { inner })
+            .map_err(|e| scenario_error(py, &e, None))
     }
 
     /// The number at a dotted path (e.g. `"geometry.slope_deg"`), or None.
@@ -87,6 +95,17 @@ impl PyScenario {
         check(py, &self.inner)
     }
 
+    fn __eq__(&self, other: &Bound<'_, PyAny>) -> bool {
+        other
+            .cast::<PyScenario>()
+            .is_ok_and(|o| o.get().inner == self.inner)
+    }
+
+    /// Pickled as its JSON text (for process pools, copies).
+    fn __reduce__<'py>(slf: &Bound<'py, Self>) -> PyResult<(Bound<'py, PyAny>, (String,))> {
+        Ok((slf.get_type().into_any(), (slf.get().inner.to_json(),)))
+    }
+
     fn __repr__(&self) -> String {
         let name = self.inner.name.as_deref().unwrap_or("unnamed");
         format!("Scenario({name:?}, {} cells)", self.inner.numerics.cells)
@@ -97,35 +116,25 @@ impl PyScenario {
 fn check<'py>(py: Python<'py>, scenario: &Scenario) -> PyResult<Py<PyAny>> {
     let out = PyDict::new(py);
     let Some(r) = report(scenario).map_err(|f| failure(py, &f))? else {
-        out.set_item("geometry", "homogeneous")?;
-        return Ok(out.into_any().unbind());
+        return check_homogeneous(py, scenario);
     };
     let d = &r.derived;
-    out.set_item(
-        "geometry",
-        if d.slope_rad.is_some() {
-            "incline"
-        } else {
-            "couette"
-        },
-    )?;
+    out.set_item("geometry", d.kind.name())?;
     out.set_item("height_m", d.height_m)?;
     out.set_item("diameter_m", d.diameter_m)?;
     out.set_item("height_diameters", d.height_m / d.diameter_m)?;
     out.set_item("gravity_m_s2", d.gravity_m_s2)?;
-    // The slope as given (its radians would give 29.999999999999996).
-    out.set_item("slope_deg", scenario.geometry.slope_deg)?;
+    out.set_item("slope_deg", r.slope_deg)?;
     out.set_item("shape_factor", d.shape_factor)?;
     out.set_item("lambda", d.shape.lambda)?;
     out.set_item("psi", d.shape.psi)?;
     out.set_item("alpha_m2", d.alpha_m2)?;
     for (name, wall) in [("bed", &d.bed), ("top", &d.top)] {
-        let (kind, nu) = match wall {
-            WallCondition::Fixed(_) => ("fixed", None),
-            WallCondition::Jump { nu, .. } => ("jump", Some(*nu)),
-            WallCondition::ZeroFlux => ("zero_flux", None),
+        let nu = match wall {
+            WallCondition::Jump { nu, .. } => Some(*nu),
+            WallCondition::Fixed(_) | WallCondition::ZeroFlux => None,
         };
-        out.set_item(format!("{name}_condition"), kind)?;
+        out.set_item(format!("{name}_condition"), wall.name())?;
         out.set_item(format!("{name}_nu_m_s"), nu)?;
     }
     out.set_item("transient_unknowns", r.unknowns)?;
@@ -141,15 +150,29 @@ fn check<'py>(py: Python<'py>, scenario: &Scenario) -> PyResult<Py<PyAny>> {
             "flow_window_deg",
             window.map(|(lo, hi)| (lo.to_degrees(), hi.to_degrees())),
         )?;
-        out.set_item(
-            "regime",
-            match here {
-                Regime::Flowing => "flowing",
-                Regime::Static => "static",
-                Regime::Runaway => "runaway",
-            },
-        )?;
+        out.set_item("regime", here.name())?;
     }
+    Ok(out.into_any().unbind())
+}
+
+/// The numbers `rodflow check` prints for a homogeneous scene.
+fn check_homogeneous(py: Python<'_>, scenario: &Scenario) -> PyResult<Py<PyAny>> {
+    let Problem::Homogeneous(h) = problem_of(py, scenario)? else {
+        return Err(input_error(py, "not a homogeneous scene"));
+    };
+    let out = PyDict::new(py);
+    out.set_item("geometry", "homogeneous")?;
+    let l = &h.velocity_gradient;
+    let rows: Vec<Vec<f64>> = (0..3)
+        .map(|i| (0..3).map(|j| l[(i, j)]).collect())
+        .collect();
+    out.set_item("velocity_gradient_per_s", rows)?;
+    out.set_item("shape_factor", h.shape_factor)?;
+    out.set_item("lambda", h.shape.lambda)?;
+    out.set_item("psi", h.shape.psi)?;
+    let inv = invariants(&h.initial_orientation);
+    out.set_item("initial_a3", inv.nematic_order)?;
+    out.set_item("initial_zeta", inv.ordering)?;
     Ok(out.into_any().unbind())
 }
 
@@ -173,26 +196,28 @@ fn steady(
         error_estimate,
         sensitivities: sensitivities.unwrap_or_default(),
     };
-    let result = py
-        .detach(|| {
-            solve_steady(scenario, &problem, &request).map(|r| {
-                let file = describe_steady_file(
-                    &scenario.to_json(),
-                    &r.solved.profiles,
-                    Some(&r.solved.layer),
-                );
-                (file, r.warnings)
-            })
+    let result = py.detach(|| {
+        solve_steady(scenario, &problem, &request).and_then(|r| {
+            let file = describe_steady_file(
+                &scenario.to_json(),
+                &r.solved.profiles,
+                Some(&r.solved.layer),
+            )
+            .map_err(|e| rodflow::Failure::Other(e.to_string()))?;
+            Ok((file, r.warnings))
         })
-        .map_err(|f| failure(py, &f))?;
-    let (file, warnings) = result;
+    });
+    // A Ctrl-C during the solve.
+    py.check_signals()?;
+    let (file, warnings) = result.map_err(|f| failure(py, &f))?;
     for w in &warnings {
         warn(py, w)?;
     }
     described_to_python(py, &file)
 }
 
-/// A run from rest kept in memory, as the description of its file.
+/// A run from rest kept in memory: the description of its file, and the
+/// diagnosis it ended in (`(message, kind, height_m)`), if any.
 #[pyfunction]
 #[pyo3(signature = (scenario, *, on_step = None, error_estimate = true))]
 fn run(
@@ -205,17 +230,26 @@ fn run(
     let problem = problem_of(py, scenario)?;
     let mut monitor = PyMonitor::new(on_step);
     let result = py.detach(|| {
-        rodflow::history::run_in_memory(scenario, &problem, error_estimate, &mut monitor)
-            .map(|r| (r.history.describe(), r.outcome.warnings))
+        rodflow::history::run_in_memory(scenario, &problem, error_estimate, &mut monitor).map(|r| {
+            let diagnosis = r
+                .outcome
+                .diagnosis
+                .map(|d| (d.message, d.kind.name(), d.height_m));
+            (r.history.describe(), r.outcome.warnings, diagnosis)
+        })
     });
     if let Some(e) = monitor.take_error() {
         return Err(e);
     }
-    let (file, warnings) = result.map_err(|f| failure(py, &f))?;
+    py.check_signals()?;
+    let (file, warnings, diagnosis) = result.map_err(|f| failure(py, &f))?;
     for w in &warnings {
         warn(py, w)?;
     }
-    described_to_python(py, &file)
+    Ok((described_to_python(py, &file)?, diagnosis)
+        .into_pyobject(py)?
+        .into_any()
+        .unbind())
 }
 
 /// `rodflow fit`: the report (the content of `fit.json`) as a dict; with
@@ -223,35 +257,28 @@ fn run(
 #[pyfunction]
 #[pyo3(signature = (path, *, output = None, force = false))]
 fn fit(py: Python<'_>, path: PathBuf, output: Option<PathBuf>, force: bool) -> PyResult<Py<PyAny>> {
-    use rodflow::fit::{fit as run_fit, profile::scans, refuse_existing, write, Problem};
     let report = py
-        .detach(|| -> Result<String, rodflow::Failure> {
-            let problem = Problem::read(&path)?;
-            if let Some(dir) = &output {
-                refuse_existing(dir, force)?;
-            }
-            let result = run_fit(&problem)?;
-            let scans = scans(&problem, &result)?;
-            if let Some(dir) = &output {
-                write(dir, &problem, &result, &scans, force)?;
-            }
-            Ok(result.to_json(&problem, &scans).to_string())
+        .detach(|| {
+            rodflow::fit::calibrate(&path, output.as_deref(), force)
+                .map(|c| c.fit.to_json(&c.problem, &c.scans).to_string())
         })
         .map_err(|f| failure(py, &f))?;
     json_to_python(py, &report)
 }
 
 /// The wall time (s) of each of `repeats` steady solves of `scenario` in
-/// Rust alone (the problem and the library's request, no description, no
+/// Rust alone (the problem and the library's request; with `describe`, also
+/// the description of the file's layout, with its orientation measures; no
 /// conversion, no GIL): the baseline of the binding's overhead in
 /// `python/benches/overhead.py`.
 #[pyfunction]
-#[pyo3(signature = (scenario, repeats, *, error_estimate = true))]
+#[pyo3(signature = (scenario, repeats, *, error_estimate = true, describe = false))]
 fn _time_steady(
     py: Python<'_>,
     scenario: &PyScenario,
     repeats: usize,
     error_estimate: bool,
+    describe: bool,
 ) -> PyResult<Vec<f64>> {
     let scenario = &scenario.inner;
     problem_of(py, scenario)?;
@@ -265,7 +292,17 @@ fn _time_steady(
                 let start = std::time::Instant::now();
                 let problem =
                     Problem::of(scenario).map_err(|e| rodflow::Failure::Input(e.to_string()))?;
-                solve_steady(scenario, &problem, &request).map(|_| start.elapsed().as_secs_f64())
+                let r = solve_steady(scenario, &problem, &request)?;
+                if describe {
+                    let file = describe_steady_file(
+                        &scenario.to_json(),
+                        &r.solved.profiles,
+                        Some(&r.solved.layer),
+                    )
+                    .map_err(|e| rodflow::Failure::Other(e.to_string()))?;
+                    std::hint::black_box(file);
+                }
+                Ok(start.elapsed().as_secs_f64())
             })
             .collect::<Result<Vec<f64>, _>>()
     })
@@ -275,6 +312,10 @@ fn _time_steady(
 /// The extension module.
 #[pymodule]
 fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    // Load NumPy's C API now: loaded lazily at the first result, a Ctrl-C
+    // pending from the solve would break the import inside numpy's loader.
+    numpy::PyArray1::<f64>::zeros(m.py(), 0, false);
+    numpy::PyArray1::<i32>::zeros(m.py(), 0, false);
     m.add_class::<PyScenario>()?;
     m.add_function(wrap_pyfunction!(steady, m)?)?;
     m.add_function(wrap_pyfunction!(run, m)?)?;

@@ -5,6 +5,9 @@ use pyo3::types::PyDict;
 use rodflow::history::Monitor;
 use rodflow::transient::StepInfo;
 
+/// Steps between two checks for Ctrl-C when there is no callback.
+const SIGNAL_EVERY: usize = 10;
+
 /// Calls the Python callback after every step with the GIL held, checks
 /// for signals (KeyboardInterrupt), and stops the run when the callback
 /// returns `False`, raises, or a signal arrived.
@@ -40,8 +43,10 @@ impl PyMonitor {
             step.set_item("residual", info.residual)?;
             step.set_item("surface_velocity_m_s", info.surface_velocity)?;
             let answer = callback.call1(py, (step,))?;
-            // Only an explicit False stops the run; None goes on.
-            if answer.bind(py).is(pyo3::types::PyBool::new(py, false)) {
+            // A false answer (False, numpy.False_, 0) stops the run; None
+            // (no answer) and true ones go on.
+            let answer = answer.bind(py);
+            if !answer.is_none() && !answer.is_truthy()? {
                 self.stopped = true;
             }
         }
@@ -52,6 +57,11 @@ impl PyMonitor {
 impl Monitor for PyMonitor {
     fn step(&mut self, info: &StepInfo) {
         if self.error.is_some() || self.stopped {
+            return;
+        }
+        // Without a callback, only Ctrl-C to watch for: take the GIL every
+        // few steps, not at each (cases in a thread pool would contend).
+        if self.callback.is_none() && !info.steps.is_multiple_of(SIGNAL_EVERY) {
             return;
         }
         if let Err(e) = Python::attach(|py| self.step_with_gil(py, info)) {

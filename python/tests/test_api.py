@@ -303,3 +303,106 @@ def test_the_calibration_example_recovers_its_parameters():
     # With noise of the stated sigmas: within 3 sigma of the truth.
     fit, sigma = example.calibrate(*example.measure(noise=1.0))
     assert np.all(np.abs(fit.x - truth) < 3 * sigma), (fit.x, sigma)
+
+
+def test_a_run_that_ends_in_a_diagnosis_raises_it_with_its_history():
+    gentle = rodflow.Scenario.from_file(CASE).with_values({"numerics.cells": 50, "geometry.slope_deg": 0.5})
+    with pytest.raises(rodflow.Diagnosis) as e:
+        rodflow.run(gentle)
+    assert e.value.kind == "static"
+    assert e.value.height_m is not None
+    history = e.value.result
+    assert history.attrs["status"] == "diagnosis"
+    assert history.attrs["diagnosis"] == str(e.value)
+    assert history.time.size >= 1
+
+
+def test_with_values_changes_fields_together():
+    s = rodflow.Scenario.from_file(CASE)
+    # Each change alone is invalid (a Dirichlet wall takes no ν; ν is
+    # required otherwise); together they are one valid scenario.
+    d = s.with_values({"physics.wall_condition": "dirichlet", "orientation.nu_bar_s": None})
+    assert d.to_dict()["physics"]["wall_condition"] == "dirichlet"
+    assert d.check()["bed_condition"] == "dirichlet"
+    assert d != s and d == rodflow.Scenario(d.to_json())
+
+
+def test_nan_and_odd_values_name_their_field():
+    s = rodflow.Scenario.from_file(CASE)
+    with pytest.raises(rodflow.ScenarioError) as e:
+        s.with_values({"orientation.alpha_bar": float("nan")})
+    assert e.value.field == "orientation.alpha_bar"
+    with pytest.raises(rodflow.ScenarioError) as e:
+        rodflow.run(s, snapshot_times=[1.0, float("inf")])
+    assert e.value.field == "transient.snapshot_times_s[1]"
+    with pytest.raises(rodflow.InputError):
+        rodflow.run(s, snapshot_times="12")
+    with pytest.raises(rodflow.InputError, match="from_file"):
+        rodflow.Scenario(str(CASE))
+    # NumPy values are numbers like any other.
+    assert s.with_values({"orientation.alpha_bar": np.float32(0.25)}).get("orientation.alpha_bar") == 0.25
+    assert s.with_values({"transient.snapshot_times_s": np.array([1.0, 2.0])}).to_dict()["transient"][
+        "snapshot_times_s"
+    ] == [1.0, 2.0]
+
+
+def test_a_false_answer_of_any_kind_stops_a_run():
+    s = rodflow.Scenario.from_file(CASE).with_values({"numerics.cells": 50})
+    h = rodflow.run(s, on_step=lambda info: np.bool_(info["step"] < 10))
+    assert h.attrs["status"] == "interrupted" and h.attrs["steps"] == 10
+
+
+def test_sensitivities_as_a_string_and_twice():
+    one = rodflow.steady(CASE, sensitivities="orientation.alpha_bar", error_estimate=False)
+    assert "sensitivities/orientation.alpha_bar/v" in one
+    with pytest.raises(rodflow.InputError, match="twice"):
+        rodflow.steady(CASE, sensitivities=["orientation.alpha_bar"] * 2)
+    # A compound parameter unit is bracketed: Pa per kg/m3, not Pa/kg/m3.
+    rho = rodflow.steady(CASE, sensitivities=["rheology.bulk_density_kg_m3"], error_estimate=False)
+    assert rho["sensitivities/rheology.bulk_density_kg_m3/p"].attrs["units"] == "Pa/(kg/m3)"
+
+
+def test_a_steady_result_writes_back_as_netcdf(tmp_path):
+    ds = rodflow.steady(CASE)
+    out = tmp_path / "again.nc"
+    ds.to_netcdf(out, engine="h5netcdf")
+    again = xr.open_dataset(out, engine="h5netcdf")
+    assert np.array_equal(again.v.values, ds.v.values)
+    assert again.attrs["under_resolved"] == ds.attrs["under_resolved"] == 0
+
+
+def test_check_of_a_homogeneous_scene():
+    c = rodflow.Scenario.from_file(REPO / "scenarios" / "scenes" / "homogeneous-simple-shear.json").check()
+    assert c["geometry"] == "homogeneous"
+    assert np.asarray(c["velocity_gradient_per_s"]).shape == (3, 3)
+    # The isotropic start: a_3 = 1/3.
+    assert c["initial_a3"] == pytest.approx(1 / 3)
+
+
+def test_errors_and_scenarios_pickle():
+    import pickle
+
+    d = rodflow.Diagnosis("no steady flow", "static", 0.1)
+    again = pickle.loads(pickle.dumps(d))
+    assert (again.kind, again.height_m, str(again)) == ("static", 0.1, "no steady flow")
+    e = pickle.loads(pickle.dumps(rodflow.ScenarioError("bad", "a.b", "1", ">= 2")))
+    assert (e.field, e.value, e.allowed) == ("a.b", "1", ">= 2")
+    s = rodflow.Scenario.from_file(CASE)
+    assert pickle.loads(pickle.dumps(s)) == s
+
+
+def test_ctrl_c_during_the_first_solve_is_keyboard_interrupt():
+    # The first result loads NumPy's C API; a Ctrl-C that arrived during the
+    # solve must come out as KeyboardInterrupt, never as a Rust panic.
+    program = (
+        "import os, signal, threading, rodflow\n"
+        f"s = rodflow.Scenario.from_file({str(CASE)!r}).with_values({{'numerics.cells': 40000}})\n"
+        "threading.Timer(0.02, lambda: os.kill(os.getpid(), signal.SIGINT)).start()\n"
+        "rodflow.steady(s)\n"
+    )
+    import sys
+
+    done = subprocess.run([sys.executable, "-c", program], capture_output=True, text=True, cwd="/")
+    assert done.returncode != 0
+    assert "KeyboardInterrupt" in done.stderr, done.stderr
+    assert "Panic" not in done.stderr and "panicked" not in done.stderr, done.stderr

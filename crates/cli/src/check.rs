@@ -26,7 +26,7 @@ pub fn run(path: &Path) -> Result<(), Failure> {
         return Ok(());
     };
     let d = &report.derived;
-    print_derived(d, scenario.geometry.slope_deg);
+    print_derived(d, report.slope_deg);
     println!(
         "  physics: {}; transient unknowns: {}, Jacobian non-zeros: {}",
         describe_effects(&d.effects),
@@ -43,8 +43,7 @@ pub fn run(path: &Path) -> Result<(), Failure> {
         inv.nematic_order,
         inv.ordering
     );
-    // The slope as given (the radians of `Derived` would print 29.999999999999996).
-    if let (Some(slope_deg), Some(window)) = (scenario.geometry.slope_deg, report.window) {
+    if let (Some(slope_deg), Some(window)) = (report.slope_deg, report.window) {
         print_window(slope_deg, window);
     }
     Ok(())

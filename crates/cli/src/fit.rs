@@ -2,14 +2,13 @@
 //! ([`rodflow::fit`]), print the table and write `fit.json`, `best.json` and
 //! `fit.h5`.
 
-use rodflow::fit::profile::{scans, Scan};
-use rodflow::fit::{fit, refuse_existing, write, Fit, Problem};
+use rodflow::fit::profile::Scan;
+use rodflow::fit::{calibrate, Fit};
 use rodflow::Failure;
 use std::path::{Path, PathBuf};
 
 /// Run `rodflow fit` on the fit file `path`.
 pub fn run(path: &Path, output: Option<PathBuf>, force: bool, quiet: bool) -> Result<(), Failure> {
-    let problem = Problem::read(path)?;
     let dir = output.unwrap_or_else(|| {
         PathBuf::from(
             path.file_stem()
@@ -17,13 +16,9 @@ pub fn run(path: &Path, output: Option<PathBuf>, force: bool, quiet: bool) -> Re
                 .unwrap_or_else(|| "fit".into()),
         )
     });
-    // Fail before the fit, not after it.
-    refuse_existing(&dir, force)?;
-    let result = fit(&problem)?;
-    let scans = scans(&problem, &result)?;
-    write(&dir, &problem, &result, &scans, force)?;
+    let done = calibrate(path, Some(&dir), force)?;
     if !quiet {
-        print!("{}", table(&result, &scans, &dir));
+        print!("{}", table(&done.fit, &done.scans, &dir));
     }
     Ok(())
 }

@@ -80,13 +80,19 @@ pub fn annotate(dataset: &Dataset, quantity: &Quantity) -> hdf5::Result<()> {
     write_attributes(dataset, &quantity_attributes(quantity))
 }
 
-/// The CF-style attributes of `quantity`: `units`, `long_name`, `coordinates`.
+/// The CF-style attributes of `quantity`: `units`, `long_name`,
+/// `coordinates`, and for `theta` (and its derivatives) the `comment` that
+/// says where it is NaN ([`theta_nan_note`]).
 pub fn quantity_attributes(quantity: &Quantity) -> Vec<Attribute> {
-    vec![
+    let mut list = vec![
         text("units", quantity.units),
         text("long_name", quantity.long_name),
         text("coordinates", quantity.coordinates),
-    ]
+    ];
+    if quantity.name == "theta" {
+        list.push(text("comment", &theta_nan_note()));
+    }
+    list
 }
 
 /// A fixed-size `f64` dataset of the given shape (row-major `data`) with its

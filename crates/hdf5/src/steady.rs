@@ -71,7 +71,7 @@ pub fn write_steady(
     force: bool,
 ) -> Result<(), OutputError> {
     let n = profiles.check()?;
-    let described = describe_steady_file(scenario_json, profiles, layer);
+    let described = describe_steady_file(scenario_json, profiles, layer)?;
     write_atomically(path, force, |file| {
         write_attributes(file, &described.attributes)?;
         described
@@ -84,19 +84,21 @@ pub fn write_steady(
 
 /// A steady file as data: the root attributes (the scenario, the version,
 /// `status = "steady"`, the boundary layer's resolution if given) and the
-/// `/steady` group, checked as for [`write_steady`].
+/// `/steady` group; an error if the profiles do not fit together, as for
+/// [`write_steady`].
 pub fn describe_steady_file(
     scenario_json: &str,
     profiles: &SteadyProfiles,
     layer: Option<&BoundaryLayer>,
-) -> Described {
+) -> Result<Described, OutputError> {
+    profiles.check()?;
     let mut root = Described::named("/");
     root.attributes = root_attribute_list(scenario_json, "steady");
     if let Some(layer) = layer {
         root.attributes.extend(boundary_layer_attributes(layer));
     }
     root.groups.push(profiles.describe());
-    root
+    Ok(root)
 }
 /// Write the `/steady` group of `profiles` into an open file (used by
 /// [`write_steady`], and by the transient writer after a steady ending so
@@ -139,11 +141,19 @@ impl SensitivityProfiles {
     /// The group `/steady/sensitivities/<parameter>`, whose variables have
     /// the dimensions of `/steady`.
     fn describe(&self, n: usize) -> Described {
-        // UDUNITS spelling of the field's units per the parameter's.
-        let per = |units: &str| match (units, self.parameter_units.as_str()) {
-            (u, "1") => u.to_owned(),
-            ("1", p) => format!("1/{p}"),
-            (u, p) => format!("{u}/{p}"),
+        // UDUNITS spelling of the field's units per the parameter's. Units
+        // divide left to right, so a compound parameter unit goes in
+        // parentheses (`m/s` per `m/s` is `m/s/(m/s)`, not `m/s/m/s`).
+        let per = |units: &str| {
+            let p = match self.parameter_units.as_str() {
+                p if p.contains('/') || p.contains(' ') => format!("({p})"),
+                p => p.to_owned(),
+            };
+            match (units, p.as_str()) {
+                (u, "1") => u.to_owned(),
+                ("1", p) => format!("1/{p}"),
+                (u, p) => format!("{u}/{p}"),
+            }
         };
         let mut group = Described::named(&self.parameter);
         group.attributes = vec![
@@ -261,9 +271,9 @@ impl SteadyProfiles {
     }
 
     /// The `/steady` group as data (docs/output.md): what [`write_steady`]
-    /// writes, for front ends that keep the result in memory. The arrays
-    /// must fit together (as [`Self::check`] asks before writing).
-    pub fn describe(&self) -> Described {
+    /// writes. The arrays must fit together ([`Self::check`], which
+    /// [`describe_steady_file`] and every writer call first).
+    pub(crate) fn describe(&self) -> Described {
         let n = self.heights_m.len();
         let h = self.heights_m[n - 1];
         let mut group = Described::named("steady");
@@ -386,16 +396,14 @@ impl SteadyProfiles {
             &matrices,
             n,
         ));
-        let mut theta = node_variable(
+        variables.push(node_variable(
             &node(
                 "theta",
                 "degree",
                 "angle of the principal direction a_3 to the incline",
             ),
             &theta,
-        );
-        theta.attributes.push(text("comment", &theta_nan_note()));
-        variables.push(theta);
+        ));
         variables.push(node_variable(
             &node(
                 "nematic_order",

@@ -37,6 +37,16 @@ pub enum WallCondition {
 }
 
 impl WallCondition {
+    /// The condition's name, as a scenario's `physics.wall_condition`
+    /// spells it: `dirichlet`, `jump` or `zero_flux`.
+    pub fn name(&self) -> &'static str {
+        match self {
+            WallCondition::Fixed(_) => "dirichlet",
+            WallCondition::Jump { .. } => "jump",
+            WallCondition::ZeroFlux => "zero_flux",
+        }
+    }
+
     /// The jump condition (2.18) with coefficient `ν ≥ 0` (m·s): `ν = 0` is
     /// [`WallCondition::Fixed`], `ν = ∞` is [`WallCondition::ZeroFlux`].
     pub fn jump_condition(nu: f64, wall: SymTensor) -> Self {

@@ -18,6 +18,17 @@ pub enum Regime {
     Runaway,
 }
 
+impl Regime {
+    /// `static`, `flowing` or `runaway`.
+    pub fn name(self) -> &'static str {
+        match self {
+            Regime::Static => "static",
+            Regime::Flowing => "flowing",
+            Regime::Runaway => "runaway",
+        }
+    }
+}
+
 /// The regime at slope `gamma` (rad) for orientation `a`.
 pub fn regime(rheology: &ShearRheology, gamma: f64, a: &SymTensor) -> Regime {
     match rheology.steady_friction(gamma.tan(), a) {
@@ -76,6 +87,9 @@ pub fn transient_size(layer: &Layer, scenario: &Scenario) -> (usize, usize) {
 pub struct Report {
     /// The scenario's numbers in SI units.
     pub derived: rodflow_scenario::scenario::Derived,
+    /// The slope as the scenario gives it (degree; its radians in
+    /// `derived` would print 29.999999999999996), for an incline.
+    pub slope_deg: Option<f64>,
     /// Unknowns of the transient system.
     pub unknowns: usize,
     /// Non-zeros of its Jacobian.
@@ -112,6 +126,7 @@ pub fn report(scenario: &Scenario) -> Result<Option<Report>, crate::Failure> {
     };
     Ok(Some(Report {
         derived,
+        slope_deg: scenario.geometry.slope_deg,
         unknowns,
         jacobian_nonzeros,
         bulk,

@@ -5,7 +5,6 @@
 //! the run on a write error or when the caller's [`Monitor`] asks; the
 //! outcome says how the run ended, and the file says so too.
 
-use crate::accuracy::estimate_error;
 use crate::failure::Diagnosis;
 use crate::problem::Problem;
 use crate::settings::{transient_admissibility_tolerance, transient_options};
@@ -182,8 +181,10 @@ pub struct MemoryRun {
 
 /// Run `scenario` from rest, keeping the history in memory (no file): the
 /// run of [`run`], with the steady result after a steady ending (and its
-/// error estimate if `error_estimate`). `Err` is a run that could not start
-/// or failed; a diagnosis is `Err(Failure::Diagnosis)`.
+/// error estimate if `error_estimate`). A run that ended, however, is `Ok`
+/// (a diagnosis ending is in the outcome's `diagnosis`, as for [`run`]);
+/// `Err` is a run that could not start or failed, or a state that is not
+/// admissible (`Err(Failure::Diagnosis)`).
 pub fn run_in_memory(
     scenario: &Scenario,
     problem: &Problem,
@@ -374,10 +375,8 @@ fn finish(
                 match crate::solution::solve(problem, scenario) {
                     Ok(mut solved) => {
                         if error_estimate {
-                            match estimate_error(scenario, &mut solved) {
-                                Ok(_) => estimate = solved.profiles.error_estimate.clone(),
-                                Err(e) => warnings.push(format!("no error estimate: {e}")),
-                            }
+                            warnings.extend(crate::solve::estimate(scenario, &mut solved));
+                            estimate = solved.profiles.error_estimate.clone();
                         }
                         file.write_steady(&solved.profiles).map_err(write_failure)?
                     }

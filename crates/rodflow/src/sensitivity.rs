@@ -62,6 +62,17 @@ pub fn sensitivities(
                 .to_owned(),
         ));
     }
+    if let Some((k, p)) = parameters
+        .iter()
+        .enumerate()
+        .find(|(k, p)| parameters[..*k].contains(p))
+    {
+        return Err(Failure::Input(format!(
+            "sensitivities: `{p}` is asked for twice (entries {} and {})",
+            parameters.iter().position(|q| q == p).unwrap_or(0) + 1,
+            k + 1
+        )));
+    }
     parameters
         .iter()
         .map(|p| sensitivity(scenario, &base, a, tau, p))
@@ -147,13 +158,13 @@ fn sensitivity(
     let Some(&(_, units)) = PARAMETERS.iter().find(|(p, _)| *p == parameter) else {
         let known: Vec<&str> = PARAMETERS.iter().map(|(p, _)| *p).collect();
         return Err(Failure::Input(format!(
-            "--sensitivities: `{parameter}` is not one of {}",
+            "sensitivities: `{parameter}` is not one of {}",
             known.join(", ")
         )));
     };
     let value = scenario.number_at(parameter).ok_or_else(|| {
         Failure::Input(format!(
-            "--sensitivities: the scenario does not set `{parameter}` to a number"
+            "sensitivities: the scenario does not set `{parameter}` to a number"
         ))
     })?;
     let step = RELATIVE_STEP * value.abs().max(f64::MIN_POSITIVE.sqrt());
@@ -162,7 +173,7 @@ fn sensitivity(
             .with_number(parameter, value + sign * step)
             .map_err(|e| {
                 Failure::Input(format!(
-                    "--sensitivities: `{parameter}` cannot be varied around {value} \
+                    "sensitivities: `{parameter}` cannot be varied around {value} \
                  (a central difference needs both sides): {e}"
                 ))
             })?;
@@ -171,7 +182,7 @@ fn sensitivity(
     let (minus, plus) = (perturbed(-1.0)?, perturbed(1.0)?);
     if plus.orientation.fixed_value(0).is_some() != base.orientation.fixed_value(0).is_some() {
         return Err(Failure::Input(format!(
-            "--sensitivities: `{parameter}` = {value} switches the wall condition \
+            "sensitivities: `{parameter}` = {value} switches the wall condition \
              (ν̄ = 0 is the Dirichlet wall): no derivative there"
         )));
     }

@@ -39,9 +39,7 @@ pub fn steady(
     let mut solved = solve_scenario(problem, scenario)?;
     let mut warnings = Vec::new();
     if request.error_estimate {
-        if let Err(e) = estimate_error(scenario, &mut solved) {
-            warnings.push(format!("no error estimate: {e}"));
-        }
+        warnings.extend(estimate(scenario, &mut solved));
     }
     if !request.sensitivities.is_empty() {
         let tau = solved.profiles.top_shear_stress_pa.unwrap_or(0.0);
@@ -54,4 +52,12 @@ pub fn steady(
     }
     warnings.extend(resolution_warning(&solved.layer));
     Ok(SteadyResult { solved, warnings })
+}
+
+/// Add the error estimate to `solved` ([`estimate_error`]); the warning if
+/// it could not be made (the result stands without it).
+pub fn estimate(scenario: &Scenario, solved: &mut Solved) -> Option<String> {
+    estimate_error(scenario, solved)
+        .err()
+        .map(|e| format!("no error estimate: {e}"))
 }

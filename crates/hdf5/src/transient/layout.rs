@@ -11,7 +11,7 @@ use super::records::{
 };
 use crate::attributes::{
     annotate, quantity_attributes, root_attributes, row_major_matrices, string_attr,
-    theta_nan_note, write_attributes, Quantity, SINGLE_POINT, VELOCITY_LONG_NAME,
+    write_attributes, Quantity, SINGLE_POINT, VELOCITY_LONG_NAME,
 };
 use crate::described::{Attribute, Data, Value, Variable};
 use crate::dimensions::{
@@ -318,9 +318,6 @@ pub(super) fn create_layout(
             .chain(series.tail.iter().copied())
             .collect();
         let ds = extendable(&group, &series.quantity, &tail, 1)?;
-        if series.quantity.name == "theta" {
-            string_attr(&ds, "comment", &theta_nan_note())?;
-        }
         attach(&group, &ds, series.dimensions)?;
     }
     let steps = group.create_group(STEPS_GROUP)?;

@@ -11,7 +11,6 @@ use super::layout::{
 use super::records::{Fields, RunStatistics, RunStatus, SnapshotFields, StepRecord};
 use crate::attributes::{
     admissibility_attributes, boundary_layer_attributes, quantity_attributes, root_attribute_list,
-    theta_nan_note,
 };
 use crate::described::{Attribute, Data, Described, Value, Variable};
 use crate::dimensions::STEP;
@@ -95,7 +94,6 @@ impl TransientMemory {
     fn describe_transient(&self) -> Described {
         let n = self.heights_m.len();
         let mut group = Described::named(TRANSIENT_GROUP);
-        let text = |s: &str| Value::Text(s.to_owned());
         let real = |name: &str,
                     data: Vec<f64>,
                     dims: &[&str],
@@ -128,10 +126,7 @@ impl TransientMemory {
                 .into_iter()
                 .chain(series.tail.iter().copied())
                 .collect();
-            let mut attributes = quantity_attributes(&series.quantity);
-            if series.quantity.name == "theta" {
-                attributes.push(("comment".to_owned(), text(&theta_nan_note())));
-            }
+            let attributes = quantity_attributes(&series.quantity);
             group.variables.push(real(
                 series.quantity.name,
                 data.clone(),

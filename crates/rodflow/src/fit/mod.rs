@@ -21,7 +21,7 @@ pub mod input;
 pub mod profile;
 mod report;
 
-pub use report::{output_files, refuse_existing, write};
+pub use report::{calibrate, output_files, refuse_existing, write, Calibration};
 
 use crate::problem::layer;
 use crate::sensitivity::sensitivities;

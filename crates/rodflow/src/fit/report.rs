@@ -143,3 +143,35 @@ fn finite(x: f64) -> serde_json::Value {
         serde_json::Value::Null
     }
 }
+
+/// A calibration as `rodflow fit` runs it: the problem, the fit and the
+/// profile-likelihood scans.
+#[derive(Clone, Debug)]
+pub struct Calibration {
+    /// The fit file's problem.
+    pub problem: Problem,
+    /// The fit.
+    pub fit: Fit,
+    /// The profile-likelihood scan of each parameter.
+    pub scans: Vec<profile::Scan>,
+}
+
+/// `rodflow fit` for every front end: read the fit file at `path`, refuse
+/// existing output files in `output` before the fit (unless `force`), fit,
+/// scan each parameter, and write the three files into `output` if given.
+pub fn calibrate(path: &Path, output: Option<&Path>, force: bool) -> Result<Calibration, Failure> {
+    let problem = Problem::read(path)?;
+    if let Some(dir) = output {
+        refuse_existing(dir, force)?;
+    }
+    let fit = super::fit(&problem)?;
+    let scans = profile::scans(&problem, &fit)?;
+    if let Some(dir) = output {
+        write(dir, &problem, &fit, &scans, force)?;
+    }
+    Ok(Calibration {
+        problem,
+        fit,
+        scans,
+    })
+}

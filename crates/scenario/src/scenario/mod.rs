@@ -173,15 +173,28 @@ impl Scenario {
         key: &str,
         value: serde_json::Value,
     ) -> Result<Scenario, ScenarioError> {
-        let invalid = |rule: String| ScenarioError::Invalid {
-            field: key.to_owned(),
-            value: value.to_string(),
-            rule,
-        };
-        crate::field_path::check_field_path(key).map_err(invalid)?;
+        self.with_values(&[(key.to_owned(), value)])
+    }
+
+    /// This scenario with every field of `values` (dotted path, JSON value;
+    /// `null` removes an optional field) set, then validated once like a
+    /// file: changes that are valid only together (a wall condition and the
+    /// parameters it needs) are made in one call.
+    pub fn with_values(
+        &self,
+        values: &[(String, serde_json::Value)],
+    ) -> Result<Scenario, ScenarioError> {
         let mut json: serde_json::Value =
             serde_json::to_value(self).expect("scenario types serialise infallibly");
-        crate::field_path::set_field(&mut json, key, value.clone()).map_err(invalid)?;
+        for (key, value) in values {
+            let invalid = |rule: String| ScenarioError::Invalid {
+                field: key.clone(),
+                value: value.to_string(),
+                rule,
+            };
+            crate::field_path::check_field_path(key).map_err(invalid)?;
+            crate::field_path::set_field(&mut json, key, value.clone()).map_err(invalid)?;
+        }
         Scenario::from_json_str(&json.to_string())
     }
 }
