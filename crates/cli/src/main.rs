@@ -72,6 +72,9 @@ enum Command {
         /// Merge the shard indexes in OUTDIR into index.csv/json instead of running.
         #[arg(long, value_name = "OUTDIR", conflicts_with_all = ["sweep", "shard", "output"])]
         merge: Option<PathBuf>,
+        /// Skip each case's error estimate (a second solve on half the cells).
+        #[arg(long)]
+        no_error_estimate: bool,
     },
     /// Integrate a scenario in time (from rest to steady state, t_end, a
     /// diagnosis or a signal), writing its history to an HDF5 file as it goes.
@@ -155,6 +158,7 @@ fn main() -> ExitCode {
             quiet,
             shard,
             merge,
+            no_error_estimate,
         } => sweep::run(sweep::Args {
             sweep,
             output,
@@ -162,6 +166,7 @@ fn main() -> ExitCode {
             quiet,
             shard,
             merge,
+            error_estimate: !no_error_estimate,
         }),
         Command::Run {
             scenario,

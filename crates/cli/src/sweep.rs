@@ -24,6 +24,8 @@ pub struct Args {
     pub shard: Option<Shard>,
     /// Merge the shard indexes found in this directory instead of running.
     pub merge: Option<PathBuf>,
+    /// Estimate each case's discretisation error (`--no-error-estimate` off).
+    pub error_estimate: bool,
 }
 
 /// Run `rodflow sweep`.
@@ -46,13 +48,14 @@ pub fn run(args: Args) -> Result<(), Failure> {
         ));
     };
     let sweep = Sweep::from_path(sweep_path).map_err(|e| Failure::Input(e.to_string()))?;
-    let plan = Plan::new(
+    let mut plan = Plan::new(
         &sweep,
         sweep_path,
         args.output.clone(),
         args.shard,
         args.force,
     )?;
+    plan.error_estimate = args.error_estimate;
     let start = Instant::now();
     let progress = progress_bar(plan.cases.len() as u64, args.quiet);
     let index = plan.run(&|row| {

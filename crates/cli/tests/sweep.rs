@@ -101,8 +101,9 @@ fn sweep_cases_equal_single_steady_runs() {
     assert_eq!(
         lines.next().unwrap(),
         "index,name,orientation.alpha_bar,orientation.nu_bar_s,status,message,\
-         surface_velocity_m_s,bulk_theta_deg,bulk_a3,bulk_zeta,boundary_layer_thickness_m,\
-         theta_max_deg,theta_max_height_m,newton_iterations,wall_time_ms,file"
+         surface_velocity_m_s,surface_velocity_m_s_error,bulk_theta_deg,bulk_a3,bulk_zeta,\
+         boundary_layer_thickness_m,bed_a3_error,theta_max_deg,theta_max_deg_error,\
+         theta_max_height_m,newton_iterations,wall_time_ms,file"
     );
 
     for (k, (row, line)) in rows.iter().zip(lines).enumerate() {
@@ -124,10 +125,14 @@ fn sweep_cases_equal_single_steady_runs() {
         assert_eq!(cells[1], row["name"]);
         assert_eq!(cells[6].parse::<f64>().unwrap(), r["surface_velocity_m_s"]);
         assert_eq!(
-            cells[10].parse::<f64>().unwrap(),
+            cells[7].parse::<f64>().unwrap(),
+            r["surface_velocity_m_s_error"]
+        );
+        assert_eq!(
+            cells[11].parse::<f64>().unwrap(),
             r["boundary_layer_thickness_m"]
         );
-        assert_eq!(cells[15], row["file"]);
+        assert_eq!(cells[18], row["file"]);
 
         // The same scenario, run on its own.
         let scenario = repo().join(format!("scenarios/paper/alpha-{alpha}_nu-{nu}.json"));
@@ -167,6 +172,27 @@ fn sweep_cases_equal_single_steady_runs() {
                     .zip(&b)
                     .all(|(x, y)| x == y || (x.is_nan() && y.is_nan()));
             assert!(same, "case {k}: /steady/{name} differs from the single run");
+        }
+        // The error estimate of `rodflow steady`, in the file and the index.
+        let estimated = |f: &hdf5::File, name: &str| -> f64 {
+            f.group("steady")
+                .unwrap()
+                .attr(name)
+                .unwrap()
+                .read_scalar()
+                .unwrap()
+        };
+        for (attribute, column) in [
+            ("surface_velocity_m_s_error", "surface_velocity_m_s_error"),
+            ("theta_max_deg_error", "theta_max_deg_error"),
+        ] {
+            let in_file = estimated(&swept, attribute);
+            assert_eq!(
+                in_file,
+                estimated(&alone, attribute),
+                "case {k}: {attribute}"
+            );
+            assert_eq!(r[column], in_file, "case {k}: {column}");
         }
         let case_scenario: Value = serde_json::from_str(&string_attr(&swept, "scenario")).unwrap();
         assert_eq!(&case_scenario["orientation"]["alpha_bar"], alpha);

@@ -2,8 +2,10 @@
 //! case plus an index (`index.csv`, `index.json`), and the merge of a sharded
 //! sweep's indexes. Schema and layout: docs/figures.md.
 
-use crate::solution::Summary;
+use crate::solution::Solved;
+use crate::solve::{steady, SteadyRequest, SteadyResult};
 use crate::Failure;
+use model::accuracy::{BED_A3, THETA_MAX};
 use rodflow_scenario::sweep::{
     index_paths, merge_shards, write_index, Case, CaseResults, CaseStatus, Counts, IndexRow, Shard,
     Solver, Sweep, SweepIndex,
@@ -29,6 +31,9 @@ pub struct Plan<'s> {
     pub stem: String,
     /// Overwrite existing case files and indexes.
     pub force: bool,
+    /// Estimate each case's discretisation error, as `rodflow steady` does
+    /// (default true).
+    pub error_estimate: bool,
 }
 
 impl<'s> Plan<'s> {
@@ -77,6 +82,7 @@ impl<'s> Plan<'s> {
             out_dir,
             stem,
             force,
+            error_estimate: true,
         })
     }
 
@@ -93,6 +99,7 @@ impl<'s> Plan<'s> {
             self.sweep.file.solver,
             &self.out_dir,
             self.force,
+            self.error_estimate,
             on_case,
         );
         let sweep = self.sweep;
@@ -129,6 +136,7 @@ fn run_cases(
     solver: Solver,
     out_dir: &Path,
     force: bool,
+    error_estimate: bool,
     on_case: &(dyn Fn(&IndexRow) + Sync),
 ) -> Vec<IndexRow> {
     let next = AtomicUsize::new(0);
@@ -142,7 +150,7 @@ fn run_cases(
             scope.spawn(|| loop {
                 let k = next.fetch_add(1, Ordering::Relaxed);
                 let Some(case) = cases.get(k) else { break };
-                let row = run_case(case, solver, out_dir, force);
+                let row = run_case(case, solver, out_dir, force, error_estimate);
                 on_case(&row);
                 if let Ok(mut slots) = slots.lock() {
                     slots[k] = Some(row);
@@ -169,22 +177,28 @@ fn run_cases(
 }
 
 /// Solve and write one case; its index row.
-fn run_case(case: &Case, solver: Solver, out_dir: &Path, force: bool) -> IndexRow {
+fn run_case(
+    case: &Case,
+    solver: Solver,
+    out_dir: &Path,
+    force: bool,
+    error_estimate: bool,
+) -> IndexRow {
     let start = Instant::now();
     let outcome = match solver {
-        Solver::Steady => solve_steady(case, out_dir, force),
+        Solver::Steady => solve_steady(case, out_dir, force, error_estimate),
     };
     // Whole microseconds: finer digits are noise.
     let wall_time_ms = (start.elapsed().as_secs_f64() * 1e6).round() / 1e3;
     match outcome {
-        Ok((summary, file, warning)) => IndexRow {
+        Ok((solved, file, warnings)) => IndexRow {
             index: case.index,
             name: case.name.clone(),
             overrides: case.override_map(),
             status: CaseStatus::Ok,
-            // An under-resolved boundary layer (reported by `report`).
-            message: warning.unwrap_or_default(),
-            results: Some(results(&summary)),
+            // An under-resolved boundary layer, a failed error estimate.
+            message: warnings.join("; "),
+            results: Some(results(&solved)),
             wall_time_ms,
             file: Some(file),
         },
@@ -200,24 +214,24 @@ fn run_case(case: &Case, solver: Solver, out_dir: &Path, force: bool) -> IndexRo
     }
 }
 
-/// The steady run of one case, through the code path of `rodflow steady`;
-/// the summary, the file name relative to `out_dir` and the warning of an
-/// under-resolved boundary layer.
+/// The steady run of one case, through the code path of `rodflow steady`
+/// (with its error estimate if `error_estimate`); the solution, the file
+/// name relative to `out_dir` and the warnings.
 fn solve_steady(
     case: &Case,
     out_dir: &Path,
     force: bool,
-) -> Result<(Summary, String, Option<String>), Failure> {
-    let problem =
-        crate::problem::layer(&case.scenario).map_err(|e| Failure::Input(e.to_string()))?;
-    let solved = crate::solution::solve(&problem, &case.scenario)?;
+    error_estimate: bool,
+) -> Result<(Solved, String, Vec<String>), Failure> {
+    let problem = crate::Problem::of(&case.scenario).map_err(|e| Failure::Input(e.to_string()))?;
+    let request = SteadyRequest {
+        error_estimate,
+        sensitivities: Vec::new(),
+    };
+    let SteadyResult { solved, warnings } = steady(&case.scenario, &problem, &request)?;
     let path = case_file(out_dir, case);
     crate::solution::write(&path, &case.scenario, &solved, force)?;
-    Ok((
-        solved.summary,
-        format!("{}.h5", case.name),
-        crate::solution::resolution_warning(&solved.layer),
-    ))
+    Ok((solved, format!("{}.h5", case.name), warnings))
 }
 
 /// The row of a case that failed.
@@ -234,9 +248,17 @@ fn failed_row(case: &Case, status: CaseStatus, message: String, wall_time_ms: f6
     }
 }
 
-/// The index columns of a summary.
-fn results(s: &Summary) -> CaseResults {
+/// The index columns of a solution: its summary and estimated errors.
+fn results(solved: &Solved) -> CaseResults {
+    let s = &solved.summary;
+    let estimate = solved.profiles.error_estimate.as_ref();
+    let error = |name| estimate.and_then(|e| e.error_of(name)).unwrap_or(f64::NAN);
     CaseResults {
+        surface_velocity_m_s_error: estimate
+            .and_then(|e| e.top_velocity_error())
+            .unwrap_or(f64::NAN),
+        bed_a3_error: error(BED_A3),
+        theta_max_deg_error: error(THETA_MAX),
         surface_velocity_m_s: s.surface_velocity_m_s,
         bulk_theta_deg: s.bulk_theta_deg,
         bulk_a3: s.bulk_a3,

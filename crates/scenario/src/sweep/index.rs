@@ -38,6 +38,10 @@ pub struct CaseResults {
     /// Velocity at the free surface (m/s).
     #[serde(with = "nullable")]
     pub surface_velocity_m_s: f64,
+    /// Its estimated discretisation error (m/s; docs/model.md Sec. 7.2), NaN
+    /// if not estimated.
+    #[serde(with = "nullable", default = "not_estimated")]
+    pub surface_velocity_m_s_error: f64,
     /// θ of the homogeneous (bulk) equilibrium (degree).
     #[serde(with = "nullable")]
     pub bulk_theta_deg: f64,
@@ -53,6 +57,13 @@ pub struct CaseResults {
     /// Largest θ of the profile (degree).
     #[serde(with = "nullable")]
     pub theta_max_deg: f64,
+    /// Its estimated discretisation error (degree), NaN if not estimated.
+    #[serde(with = "nullable", default = "not_estimated")]
+    pub theta_max_deg_error: f64,
+    /// The estimated discretisation error of `a_3` at the bed, NaN if not
+    /// estimated.
+    #[serde(with = "nullable", default = "not_estimated")]
+    pub bed_a3_error: f64,
     /// Height of the largest θ (m).
     #[serde(with = "nullable")]
     pub theta_max_height_m: f64,
@@ -165,20 +176,31 @@ pub fn index_paths(dir: &Path, stem: &str) -> [PathBuf; 2] {
     ]
 }
 
-/// Columns of the CSV after the vary columns.
-const CSV_TAIL: [&str; 12] = [
-    "status",
-    "message",
-    "surface_velocity_m_s",
-    "bulk_theta_deg",
-    "bulk_a3",
-    "bulk_zeta",
-    "boundary_layer_thickness_m",
-    "theta_max_deg",
-    "theta_max_height_m",
-    "newton_iterations",
-    "wall_time_ms",
-    "file",
+/// An error not estimated (an index written without estimates).
+fn not_estimated() -> f64 {
+    f64::NAN
+}
+
+/// A number column of the CSV: its name and its value in a case's results.
+type NumberColumn = (&'static str, fn(&CaseResults) -> f64);
+
+/// The number columns of the CSV, in order.
+const NUMBER_COLUMNS: [NumberColumn; 11] = [
+    ("surface_velocity_m_s", |r| r.surface_velocity_m_s),
+    ("surface_velocity_m_s_error", |r| {
+        r.surface_velocity_m_s_error
+    }),
+    ("bulk_theta_deg", |r| r.bulk_theta_deg),
+    ("bulk_a3", |r| r.bulk_a3),
+    ("bulk_zeta", |r| r.bulk_zeta),
+    ("boundary_layer_thickness_m", |r| {
+        r.boundary_layer_thickness_m
+    }),
+    ("bed_a3_error", |r| r.bed_a3_error),
+    ("theta_max_deg", |r| r.theta_max_deg),
+    ("theta_max_deg_error", |r| r.theta_max_deg_error),
+    ("theta_max_height_m", |r| r.theta_max_height_m),
+    ("newton_iterations", |r| r.newton_iterations as f64),
 ];
 
 impl SweepIndex {
@@ -186,7 +208,9 @@ impl SweepIndex {
     pub fn to_csv(&self) -> String {
         let mut header: Vec<String> = vec!["index".into(), "name".into()];
         header.extend(self.vary.iter().cloned());
-        header.extend(CSV_TAIL.iter().map(|s| s.to_string()));
+        header.extend(["status", "message"].map(String::from));
+        header.extend(NUMBER_COLUMNS.iter().map(|(name, _)| name.to_string()));
+        header.extend(["wall_time_ms", "file"].map(String::from));
         let mut out = csv_line(&header);
         for row in &self.cases {
             let mut cells = vec![row.index.to_string(), row.name.clone()];
@@ -205,22 +229,8 @@ impl SweepIndex {
                 }
             };
             match &row.results {
-                Some(r) => {
-                    cells.extend(
-                        [
-                            r.surface_velocity_m_s,
-                            r.bulk_theta_deg,
-                            r.bulk_a3,
-                            r.bulk_zeta,
-                            r.boundary_layer_thickness_m,
-                            r.theta_max_deg,
-                            r.theta_max_height_m,
-                        ]
-                        .map(number),
-                    );
-                    cells.push(r.newton_iterations.to_string());
-                }
-                None => cells.extend(std::iter::repeat_n(String::new(), 8)),
+                Some(r) => cells.extend(NUMBER_COLUMNS.iter().map(|(_, value)| number(value(r)))),
+                None => cells.extend(std::iter::repeat_n(String::new(), NUMBER_COLUMNS.len())),
             }
             cells.push(number(row.wall_time_ms));
             cells.push(row.file.clone().unwrap_or_default());
