@@ -406,3 +406,13 @@ def test_ctrl_c_during_the_first_solve_is_keyboard_interrupt():
     assert done.returncode != 0
     assert "KeyboardInterrupt" in done.stderr, done.stderr
     assert "Panic" not in done.stderr and "panicked" not in done.stderr, done.stderr
+
+
+def test_rods_that_tumble_have_no_steady_orientation():
+    # Without randomisation (ψ = 0) rods with λ < 1 follow Jeffery orbits in
+    # shear: no steady orientation exists, a diagnosis (the CLI's exit 3).
+    tumbling = rodflow.Scenario.from_file(CASE).with_values({"grains.psi": 0.0})
+    with pytest.raises(rodflow.Diagnosis) as e:
+        rodflow.steady(tumbling)
+    assert e.value.kind == "unsettled"
+    assert "tumble" in str(e.value)

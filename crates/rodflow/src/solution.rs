@@ -236,6 +236,21 @@ fn explain(error: &SteadyError, problem: &Layer, scenario: &Scenario) -> Failure
         SteadyError::Diagnosis(located) => {
             Failure::Diagnosis(Diagnosis::located(located, Some(problem)))
         }
+        // Without randomisation (ψ = 0) rods with |λ| < 1 tumble in simple
+        // shear for ever (Jeffery orbits): no steady orientation exists.
+        SteadyError::NoHomogeneousEquilibrium
+            if problem.orientation.shape.psi == 0.0 && problem.orientation.shape.lambda.abs() < 1.0 =>
+        {
+            Failure::Diagnosis(Diagnosis::new(
+                DiagnosisKind::Unsettled,
+                None,
+                format!(
+                    "no steady orientation: {error}: without randomisation (psi = 0) rods \
+                     with lambda = {} < 1 tumble in shear for ever; `rodflow run` follows them in time",
+                    problem.orientation.shape.lambda
+                ),
+            ))
+        }
         SteadyError::NoShear { .. } => Failure::Diagnosis(Diagnosis::new(
             DiagnosisKind::NoShear,
             None,
