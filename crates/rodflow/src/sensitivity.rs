@@ -19,7 +19,7 @@ use model::Layer;
 use orientation::{invariants, Sym6, SymTensor};
 use rodflow_hdf5::SensitivityProfiles;
 use rodflow_scenario::Scenario;
-use steady::sensitivity::{fields, residual, solve_jacobian};
+use steady::sensitivity::{fields, residual, Jacobian};
 use steady::SteadyError;
 
 /// Relative step of the parameter's central differences (of the residual
@@ -73,9 +73,11 @@ pub fn sensitivities(
             k + 1
         )));
     }
+    // One factorisation of the base Jacobian serves every parameter.
+    let jacobian = Jacobian::at(&base, a, tau).map_err(steady_failure)?;
     parameters
         .iter()
-        .map(|p| sensitivity(scenario, &base, a, tau, p))
+        .map(|p| sensitivity(scenario, (&base, &jacobian), a, tau, p))
         .collect()
 }
 
@@ -109,11 +111,11 @@ impl Partial {
 
 /// The derivative of the solution along a change of the problem from
 /// `minus` to `plus` over `2 step` (layers and top stresses at `θ ∓ step`)
-/// at the fixed orientation `a`, solved with the Jacobian of `base`.
+/// at the fixed orientation `a`, solved with the Jacobian of the base
+/// problem at `a`.
 fn partial(
-    base: &Layer,
+    jacobian: &Jacobian,
     a: &[SymTensor],
-    tau: f64,
     (minus, tau_minus): (&Layer, f64),
     (plus, tau_plus): (&Layer, f64),
     step: f64,
@@ -125,7 +127,7 @@ fn partial(
         .zip(&r_minus)
         .map(|(p, m)| -(p - m) / (2.0 * step))
         .collect();
-    let da = solve_jacobian(base, a, tau, rhs).map_err(steady_failure)?;
+    let da = jacobian.solve(rhs);
     let shifted = |sign: f64| -> Vec<SymTensor> {
         a.iter()
             .zip(&da)
@@ -150,7 +152,7 @@ fn partial(
 /// The sensitivity to one parameter.
 fn sensitivity(
     scenario: &Scenario,
-    base: &Layer,
+    (base, jacobian): (&Layer, &Jacobian),
     a: &[SymTensor],
     tau: f64,
     parameter: &str,
@@ -188,9 +190,8 @@ fn sensitivity(
     }
     let stress = |l: &Layer| l.top_shear_stress().unwrap_or(tau);
     let mut total = partial(
-        base,
+        jacobian,
         a,
-        tau,
         (&minus, stress(&minus)),
         (&plus, stress(&plus)),
         step,
@@ -199,9 +200,8 @@ fn sensitivity(
         // v(h) = U: the wall stress moves with the parameter.
         let tau_step = RELATIVE_STEP * tau;
         let by_tau = partial(
-            base,
+            jacobian,
             a,
-            tau,
             (base, tau - tau_step),
             (base, tau + tau_step),
             tau_step,

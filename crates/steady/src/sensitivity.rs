@@ -9,6 +9,7 @@
 //! For scenes that solve the orientation and the momentum balance at a top
 //! shear stress `τ` (an incline: `τ = 0`; a Couette cell: its wall's).
 
+use super::block::Factored;
 use super::{finish, rates_at_stress, Assembly, SteadyError, SteadySolution};
 use model::Layer;
 use orientation::{Sym6, SymTensor};
@@ -24,19 +25,29 @@ pub fn residual(problem: &Layer, a: &[SymTensor], tau: f64) -> Result<Vec<Sym6>,
     Ok(system.residual)
 }
 
-/// `x` with `J(A) x = rhs`, `J = ∂R/∂A` the exact block-tridiagonal
-/// Jacobian at `a` (with the chain rule through the face rates).
-pub fn solve_jacobian(
-    problem: &Layer,
-    a: &[SymTensor],
-    tau: f64,
-    rhs: Vec<Sym6>,
-) -> Result<Vec<Sym6>, SteadyError> {
-    let mut system = Assembly::new(problem, rates_at_stress(problem, tau)?);
-    system
-        .assemble(problem, a)
-        .map_err(SteadyError::Diagnosis)?;
-    Ok(system.matrix.solve(rhs))
+/// The exact block-tridiagonal Jacobian `J = ∂R/∂A` at an orientation
+/// (with the chain rule through the face rates), factorised once: one
+/// solve per parameter after that.
+pub struct Jacobian {
+    factors: Factored,
+}
+
+impl Jacobian {
+    /// The factorised Jacobian at `a` and the top shear stress `tau`.
+    pub fn at(problem: &Layer, a: &[SymTensor], tau: f64) -> Result<Self, SteadyError> {
+        let mut system = Assembly::new(problem, rates_at_stress(problem, tau)?);
+        system
+            .assemble(problem, a)
+            .map_err(SteadyError::Diagnosis)?;
+        Ok(Self {
+            factors: system.matrix.factor(),
+        })
+    }
+
+    /// `x` with `J x = rhs`.
+    pub fn solve(&self, rhs: Vec<Sym6>) -> Vec<Sym6> {
+        self.factors.solve(rhs)
+    }
 }
 
 /// The steady fields (velocity, pressure, face rates) that follow from the
