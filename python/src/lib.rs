@@ -139,6 +139,7 @@ fn check<'py>(py: Python<'py>, scenario: &Scenario) -> PyResult<Py<PyAny>> {
     }
     out.set_item("transient_unknowns", r.unknowns)?;
     out.set_item("jacobian_nonzeros", r.jacobian_nonzeros)?;
+    out.set_item("no_bulk_orientation", r.no_bulk.as_deref())?;
     if let Some(bulk) = &r.bulk {
         let inv = invariants(bulk);
         out.set_item("bulk_theta_deg", inv.theta.to_degrees())?;

@@ -416,3 +416,6 @@ def test_rods_that_tumble_have_no_steady_orientation():
         rodflow.steady(tumbling)
     assert e.value.kind == "unsettled"
     assert "tumble" in str(e.value)
+    # `check` still reports the scenario, and says why it has no bulk.
+    c = tumbling.check()
+    assert "bulk_a3" not in c and "no equilibrium" in c["no_bulk_orientation"]

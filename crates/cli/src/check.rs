@@ -34,6 +34,12 @@ pub fn run(path: &Path) -> Result<(), Failure> {
         report.jacobian_nonzeros
     );
     let Some(bulk) = report.bulk else {
+        if let Some(why) = &report.no_bulk {
+            println!(
+                "  bulk orientation: none ({why}); `rodflow steady` reports it as a \
+                 diagnosis, `rodflow run` follows the orientation in time"
+            );
+        }
         return Ok(());
     };
     let inv = invariants(&bulk);

@@ -423,6 +423,22 @@ fn check_prints_shape_coefficients_and_window() {
         run(&["check", bad.to_str().unwrap()], &dir).status.code(),
         Some(2)
     );
+    // Rods without randomisation tumble: a valid scenario without a bulk
+    // orientation, which `check` says and `steady` diagnoses (exit 3).
+    let tumbling = edited(&dir, "/grains/psi", json!(0.0));
+    let out = run(&["check", tumbling.to_str().unwrap()], &dir);
+    assert_eq!(out.status.code(), Some(0), "{}", stderr(&out));
+    assert!(
+        stdout(&out).contains("bulk orientation: none"),
+        "{}",
+        stdout(&out)
+    );
+    let out = run(
+        &["steady", tumbling.to_str().unwrap(), "-o", "tumbling.h5"],
+        &dir,
+    );
+    assert_eq!(out.status.code(), Some(3), "{}", stderr(&out));
+    assert!(stderr(&out).contains("tumble"), "{}", stderr(&out));
     std::fs::remove_dir_all(&dir).unwrap();
 }
 

@@ -97,6 +97,10 @@ pub struct Report {
     /// The bulk orientation (the homogeneous equilibrium of the layer's
     /// shear), if the orientation evolves.
     pub bulk: Option<SymTensor>,
+    /// Why there is no bulk orientation although the orientation evolves
+    /// (the homogeneous law has no equilibrium in simple shear: rods
+    /// without randomisation tumble).
+    pub no_bulk: Option<String>,
     /// The open range of slopes (rad) where the bulk flows steadily, and
     /// the regime at the scenario's slope, for an incline with orientation.
     pub window: Option<(Option<(f64, f64)>, Regime)>,
@@ -112,10 +116,13 @@ pub fn report(scenario: &Scenario) -> Result<Option<Report>, crate::Failure> {
     };
     let derived = scenario.derived().map_err(input)?;
     let (unknowns, jacobian_nonzeros) = transient_size(&layer, scenario);
-    let bulk = if derived.effects.orientation {
-        Some(steady::bulk_orientation(&layer).map_err(|e| Failure::Other(e.to_string()))?)
+    let (bulk, no_bulk) = if derived.effects.orientation {
+        match steady::bulk_orientation(&layer) {
+            Ok(bulk) => (Some(bulk), None),
+            Err(e) => (None, Some(e.to_string())),
+        }
     } else {
-        None
+        (None, None)
     };
     let window = match (bulk, derived.slope_rad) {
         (Some(bulk), Some(gamma)) => Some((
@@ -130,6 +137,7 @@ pub fn report(scenario: &Scenario) -> Result<Option<Report>, crate::Failure> {
         unknowns,
         jacobian_nonzeros,
         bulk,
+        no_bulk,
         window,
     }))
 }
