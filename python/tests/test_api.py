@@ -419,3 +419,13 @@ def test_rods_that_tumble_have_no_steady_orientation():
     # `check` still reports the scenario, and says why it has no bulk.
     c = tumbling.check()
     assert "bulk_a3" not in c and "no equilibrium" in c["no_bulk_orientation"]
+
+
+def test_a_homogeneous_equilibrium_is_checked_with_the_integrators_tolerance():
+    # It is the end of a time integration (docs/model.md Sec. 7.1): ten
+    # times the integrator's error scale atol + rtol, as a run's snapshots.
+    s = rodflow.Scenario.from_file(REPO / "scenarios" / "scenes" / "homogeneous-simple-shear.json")
+    t = s.to_dict()["transient"]
+    ds = rodflow.steady(s)
+    assert ds.attrs["admissibility_tolerance"] == pytest.approx(10 * (t["atol"] + t["rtol"]), rel=1e-15)
+    assert abs(np.trace(ds.A.values[0]) - 1) < 1e-12

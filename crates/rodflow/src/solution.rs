@@ -2,7 +2,10 @@
 
 use crate::failure::{Diagnosis, DiagnosisKind};
 use crate::problem::Problem;
-use crate::settings::{newton_options, steady_admissibility_tolerance, transient_options};
+use crate::settings::{
+    newton_options, steady_admissibility_tolerance, transient_admissibility_tolerance,
+    transient_options,
+};
 use crate::Failure;
 use model::admissibility::{Admissibility, Checked, Violation};
 use model::measures::{boundary_layer_thickness, theta_peak, BoundaryLayer, MIN_LAYER_CELLS};
@@ -106,7 +109,10 @@ pub fn solve(problem: &Layer, scenario: &Scenario) -> Result<Solved, Failure> {
         .map_err(|e| explain(&e, problem, scenario))?;
     let solve_ms = start.elapsed().as_secs_f64() * 1e3;
     let mut profiles = profiles(problem, &solution);
-    profiles.admissibility = Some(admissible(&profiles, scenario)?);
+    profiles.admissibility = Some(admissible(
+        &profiles,
+        steady_admissibility_tolerance(scenario),
+    )?);
     let summary = summarise(problem, &profiles, solve_ms)?;
     let layer = problem.bed_layer(&profiles.orientation);
     Ok(Solved {
@@ -165,7 +171,12 @@ pub fn solve_homogeneous(scene: &HomogeneousScene, scenario: &Scenario) -> Resul
         last_update: 0.0,
     };
     let profiles = SteadyProfiles {
-        admissibility: Some(admissible(&profiles, scenario)?),
+        // The equilibrium is the end of a time integration: checked with
+        // the integrator's tolerance, as a run's snapshots are.
+        admissibility: Some(admissible(
+            &profiles,
+            transient_admissibility_tolerance(scenario),
+        )?),
         ..profiles
     };
     let layer = model::measures::boundary_layer(&profiles.heights_m, &[inv]);
@@ -289,9 +300,10 @@ fn profiles(problem: &Layer, s: &SteadySolution) -> SteadyProfiles {
     }
 }
 
-/// The admissibility check of a steady result (docs/model.md Sec. 7.1):
-/// its worst values, or the diagnosis that it is not a state of the model.
-fn admissible(p: &SteadyProfiles, scenario: &Scenario) -> Result<Checked, Failure> {
+/// The admissibility check of a steady result (docs/model.md Sec. 7.1)
+/// against `tolerance`: its worst values, or the diagnosis that it is not
+/// a state of the model.
+fn admissible(p: &SteadyProfiles, tolerance: f64) -> Result<Checked, Failure> {
     Admissibility::of(
         &p.heights_m,
         &p.velocity_m_s,
@@ -299,7 +311,7 @@ fn admissible(p: &SteadyProfiles, scenario: &Scenario) -> Result<Checked, Failur
         &p.orientation,
         f64::NAN,
     )
-    .check(steady_admissibility_tolerance(scenario))
+    .check(tolerance)
     .map_err(|v| Failure::Diagnosis(inadmissible(&v)))
 }
 
