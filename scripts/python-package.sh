@@ -1,12 +1,13 @@
 #!/usr/bin/env bash
 # Builds rodflow's Python package (python/: PyO3, built by maturin from this
 # workspace) and installs it into .venv with `pip install ./python`
-# (docs/python.md), after the scripts' packages (scripts/venv.sh). Runs pip
-# only when a Rust or Python source of the workspace changed since the last
-# install.
+# (docs/python.md), after the system libraries (scripts/setup.sh) and the
+# scripts' packages (scripts/venv.sh). Runs pip only when a Rust or Python
+# source of the workspace changed since the last install.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
+bash scripts/setup.sh
 bash scripts/venv.sh
 stamp=.venv/.rodflow-package.sha256
 want="$( (cat Cargo.toml Cargo.lock; find crates python -type f \( -name '*.rs' -o -name '*.toml' -o -name '*.py' -o -name '*.pyi' \) -not -path '*/tests/*' -not -path '*/benches/*' | LC_ALL=C sort | xargs cat) | sha256sum | cut -d' ' -f1)"
