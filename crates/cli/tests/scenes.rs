@@ -55,8 +55,9 @@ fn read(file: &hdf5::File, name: &str) -> Vec<f64> {
     file.dataset(name).unwrap().read_raw().unwrap()
 }
 
-const SCENES: [&str; 9] = [
+const SCENES: [&str; 10] = [
     "homogeneous-simple-shear",
+    "homogeneous-shear-reversal",
     "homogeneous-uniaxial-extension",
     "homogeneous-jeffery-orbit",
     "incline-coupled",
@@ -217,5 +218,49 @@ fn couette_with_two_walls_meets_the_wall_speed_with_two_layers() {
         "{} vs {}",
         a3[0],
         a3[a3.len() - 1]
+    );
+}
+
+#[test]
+fn a_shear_reversal_runs_to_the_mirrored_state_and_has_no_steady_solve() {
+    let dir = temp_dir("scenes-reversal");
+    // The steady solver refuses a drive that changes in time (exit 2).
+    let o = rodflow(
+        &[
+            "steady",
+            scene("homogeneous-shear-reversal").to_str().unwrap(),
+            "-o",
+            "x.h5",
+        ],
+        &dir,
+    );
+    assert_eq!(o.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("geometry.rate_scale_schedule"));
+    // The run: forward shear to its equilibrium, reversed at 50 s, steady
+    // again at the mirrored one (θ → −θ, a_3 unchanged; x → −x maps the law
+    // for L onto the law for −L), within ten times the steady tolerance.
+    let reversed = dir.join("reversed.h5");
+    let forward = dir.join("forward.h5");
+    command("run", "homogeneous-shear-reversal", &reversed, 0);
+    command("run", "homogeneous-simple-shear", &forward, 0);
+    let last =
+        |path: &Path, name: &str| *read(&hdf5::File::open(path).unwrap(), name).last().unwrap();
+    let (theta_r, theta_f) = (
+        last(&reversed, "transient/theta"),
+        last(&forward, "transient/theta"),
+    );
+    assert!(
+        (theta_r + theta_f).abs() < 1e-3,
+        "θ {theta_r} vs {theta_f} (degree)"
+    );
+    let (a3_r, a3_f) = (
+        last(&reversed, "transient/nematic_order"),
+        last(&forward, "transient/nematic_order"),
+    );
+    assert!((a3_r - a3_f).abs() < 1e-5, "a_3 {a3_r} vs {a3_f}");
+    let times = read(&hdf5::File::open(&reversed).unwrap(), "transient/time");
+    assert!(
+        *times.last().unwrap() > 50.0,
+        "steady only after the reversal"
     );
 }

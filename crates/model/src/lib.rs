@@ -25,6 +25,7 @@
 pub mod accuracy;
 pub mod admissibility;
 pub mod measures;
+pub mod schedule;
 
 use orientation::{Grid, OrientationBalance, SymTensor};
 use rheology::{Anisotropy, ShearDiagnosis, ShearRheology, SteadyShear};

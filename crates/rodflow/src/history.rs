@@ -21,7 +21,7 @@ use rodflow_hdf5::{
 use rodflow_scenario::Scenario;
 use std::ops::ControlFlow;
 use std::path::{Path, PathBuf};
-use transient::homogeneous::run_homogeneous;
+use transient::homogeneous::run_homogeneous_driven;
 use transient::{Ending, RunStats, Snapshot, StepInfo, StepState, TransientError};
 
 /// What to run and where to write it.
@@ -296,7 +296,13 @@ fn record(
             .and_then(|flow| {
                 let start =
                     initial.map_or((0.0, h.initial_orientation), |s| (s.time, s.orientation[0]));
-                run_homogeneous(&flow, Some(start), options, &mut recorder)
+                run_homogeneous_driven(
+                    &flow,
+                    h.rate_scale.as_ref(),
+                    Some(start),
+                    options,
+                    &mut recorder,
+                )
             }),
     };
     let mut admissibility = std::mem::take(&mut recorder.admissibility);

@@ -126,6 +126,14 @@ pub fn solve(problem: &Layer, scenario: &Scenario) -> Result<Solved, Failure> {
 /// the end of its time integration from the initial orientation (Newton on
 /// `P = 0` alone may land on an inadmissible root in extension).
 pub fn solve_homogeneous(scene: &HomogeneousScene, scenario: &Scenario) -> Result<Solved, Failure> {
+    if scene.rate_scale.is_some() {
+        return Err(Failure::Input(
+            "geometry.rate_scale_schedule: a drive that changes in time has no steady state \
+             of its own; `rodflow run` follows it in time (remove the schedule for the steady \
+             orientation of a constant flow)"
+                .to_owned(),
+        ));
+    }
     let start = Instant::now();
     let flow = orientation::HomogeneousFlow::new(scene.velocity_gradient, scene.shape)
         .map_err(Failure::Input)?;

@@ -613,6 +613,38 @@ fn inconsistent_physics_is_refused_with_the_reason() {
     let e = parse(&v).unwrap_err();
     assert_eq!(e.field(), Some("geometry.velocity_gradient_per_s"));
     assert!(e.to_string().contains("traceless"), "{e}");
+    // A rate schedule: only for a homogeneous scene, and a valid table.
+    let homogeneous = |schedule: serde_json::Value| {
+        let mut v = with(
+            "/geometry",
+            json!({"kind": "homogeneous", "flow": "simple_shear", "rate_per_s": 1,
+                   "rate_scale_schedule": schedule}),
+        );
+        for k in ["orientation", "rheology", "velocity"] {
+            v.as_object_mut().unwrap().remove(k);
+        }
+        v
+    };
+    assert!(parse(&homogeneous(
+        json!({"times_s": [50, 50], "values": [1, -1]})
+    ))
+    .is_ok());
+    for (schedule, rule) in [
+        (json!({"times_s": [2, 1], "values": [1, -1]}), "decrease"),
+        (json!({"times_s": [1, 1, 1], "values": [1, 0, -1]}), "three"),
+        (json!({"times_s": [1], "values": [1, 2]}), "as many"),
+        (json!({"times_s": [-1], "values": [1]}), ">= 0"),
+    ] {
+        let e = parse(&homogeneous(schedule)).unwrap_err();
+        assert_eq!(e.field(), Some("geometry.rate_scale_schedule"), "{e}");
+        assert!(e.to_string().contains(rule), "{e}");
+    }
+    let e = parse(&with(
+        "/geometry/rate_scale_schedule",
+        json!({"times_s": [1], "values": [1]}),
+    ))
+    .unwrap_err();
+    assert_eq!(e.field(), Some("geometry.rate_scale_schedule"), "{e}");
 }
 
 /// No shipped scenario (paper cases, scenes) is outside the model's range.
@@ -632,5 +664,5 @@ fn every_shipped_scenario_is_inside_the_models_range() {
             }
         }
     }
-    assert_eq!(count, 28);
+    assert_eq!(count, 29);
 }

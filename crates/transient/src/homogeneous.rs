@@ -20,6 +20,7 @@ use diffsol::{
     NonLinearOpJacobian, OdeBuilder, OdeEquations, OdeEquationsRef, OdeSolverMethod,
     OdeSolverStopReason, Op, ParameterisedOp, UnitCallable, Vector,
 };
+use model::schedule::TimeTable;
 use orientation::{invariants, HomogeneousFlow, Sym6, SymTensor, NCOMP};
 use std::cell::RefCell;
 use std::time::Instant;
@@ -68,6 +69,24 @@ pub fn run_homogeneous(
     options: &TransientOptions,
     observer: &mut dyn Observer,
 ) -> Result<(Snapshot, Ending, RunStats), TransientError> {
+    run_homogeneous_driven(flow, None, initial, options, observer)
+}
+
+/// [`run_homogeneous`] with the velocity gradient scaled in time,
+/// `L(t) = s(t) L` (docs/model.md Sec. 6.1): a shear start-up, stop
+/// (`s = 0`) or reversal (`s = −1`).
+///
+/// The integrator stops at every time of the table; where the value jumps
+/// it restarts at first order from the state there, with the derivative
+/// after the jump, so that no step spans a change of the law. The run is
+/// steady only after the table's last time.
+pub fn run_homogeneous_driven(
+    flow: &HomogeneousFlow,
+    rate_scale: Option<&TimeTable>,
+    initial: Option<(f64, SymTensor)>,
+    options: &TransientOptions,
+    observer: &mut dyn Observer,
+) -> Result<(Snapshot, Ending, RunStats), TransientError> {
     let wall = Instant::now();
     options.validate()?;
     flow.check()
@@ -80,7 +99,7 @@ pub fn run_homogeneous(
         .t0(t0)
         .rtol(options.rtol)
         .atol([options.atol])
-        .build_from_eqn(Equations::new(flow, a0.0))
+        .build_from_eqn(Equations::new(flow, rate_scale, a0.0))
         .map_err(|e| TransientError::solver(t0, e))?;
     ode.ode_options.max_number_timesteps = options.max_steps;
     ode.ode_options.update_jacobian_after_steps = JACOBIAN_EVERY;
@@ -88,9 +107,20 @@ pub fn run_homogeneous(
     let mut solver = ode
         .bdf::<FaerLU<f64>>()
         .map_err(|e| TransientError::solver(t0, e))?;
+    // The table's times after the start, then t_end: where the law changes.
+    let mut stops: Vec<f64> = rate_scale
+        .map(|table| table.breakpoints().to_vec())
+        .unwrap_or_default()
+        .into_iter()
+        .filter(|&t| t > t0 && t < options.t_end)
+        .collect();
+    stops.dedup();
+    stops.push(options.t_end);
+    let mut next_stop = 0;
     solver
-        .set_stop_time(options.t_end)
+        .set_stop_time(stops[0])
         .map_err(|e| TransientError::solver(t0, e))?;
+    let steady_after = rate_scale.map_or(t0, |table| table.last_change());
 
     let mut feed = SnapshotFeed::new(options, t0);
     let mut monitor_evaluations = 0;
@@ -106,10 +136,11 @@ pub fn run_homogeneous(
         let y = slice_of(state.y);
         let a = tensor_of(y);
         monitor_evaluations += 1;
+        let here = scaled(flow, rate_scale, t);
         let info = StepInfo {
             time: t,
             step_size: h,
-            residual: flow.scaled_production(&a),
+            residual: here.scaled_production(&a),
             surface_velocity: f64::NAN,
             steps: solver.get_statistics().number_of_steps,
         };
@@ -129,11 +160,25 @@ pub fn run_homogeneous(
                 break (Ending::Interrupted, info, a);
             }
         }
-        if relaxes && info.residual < options.steady_tolerance {
+        if relaxes && t >= steady_after && info.residual < options.steady_tolerance {
             break (Ending::Steady, info, a);
         }
         if reason == OdeSolverStopReason::TstopReached {
-            break (Ending::TEnd, info, a);
+            next_stop += 1;
+            if next_stop == stops.len() {
+                break (Ending::TEnd, info, a);
+            }
+            // A change of the law: restart at first order from here, with
+            // the derivative of the law that holds from now on.
+            let restart = here.rhs(&a);
+            let state = solver.state_mut();
+            state.dy.copy_from(&FaerVec::from_slice(
+                restart.as_slice(),
+                FaerContext::default(),
+            ));
+            solver
+                .set_stop_time(stops[next_stop])
+                .map_err(|e| TransientError::solver(t, e))?;
         }
     };
     let stats = RunStats::of(&solver, &ode, monitor_evaluations, NCOMP, wall);
@@ -180,18 +225,31 @@ fn snapshot_of(time: f64, a: SymTensor) -> Snapshot {
 /// The matrix type of the integrator: dense, 6×6.
 type Mat = FaerMat<f64>;
 
-/// The equations `dA/dt = P(A, L)`, `A(t0) = A0` as diffsol [`OdeEquations`].
+/// The flow of `flow` at time `t`: its gradient scaled by `rate_scale(t)`.
+fn scaled(flow: &HomogeneousFlow, rate_scale: Option<&TimeTable>, t: f64) -> HomogeneousFlow {
+    match rate_scale {
+        None => *flow,
+        Some(table) => HomogeneousFlow {
+            gradient: flow.gradient * table.at(t),
+            shape: flow.shape,
+        },
+    }
+}
+
+/// The equations `dA/dt = P(A, s(t) L)`, `A(t0) = A0` as diffsol [`OdeEquations`].
 struct Equations<'f> {
     flow: &'f HomogeneousFlow,
+    rate_scale: Option<&'f TimeTable>,
     a0: Sym6,
     ctx: FaerContext,
     stats: RefCell<OpStatistics>,
 }
 
 impl<'f> Equations<'f> {
-    fn new(flow: &'f HomogeneousFlow, a0: Sym6) -> Self {
+    fn new(flow: &'f HomogeneousFlow, rate_scale: Option<&'f TimeTable>, a0: Sym6) -> Self {
         Self {
             flow,
+            rate_scale,
             a0,
             ctx: FaerContext::default(),
             stats: RefCell::new(OpStatistics::default()),
@@ -241,28 +299,31 @@ impl_op!(Rhs<'_, '_>, s => s.eqn);
 impl_op!(Init<'_, '_>, s => s.eqn);
 
 impl NonLinearOp for Rhs<'_, '_> {
-    fn call_inplace(&self, x: &FaerVec<f64>, _t: f64, y: &mut FaerVec<f64>) {
+    fn call_inplace(&self, x: &FaerVec<f64>, t: f64, y: &mut FaerVec<f64>) {
         self.eqn.stats.borrow_mut().increment_call();
+        let flow = scaled(self.eqn.flow, self.eqn.rate_scale, t);
         y.for_each_batch_host([x], |y, [x], _| {
-            y.copy_from_slice(self.eqn.flow.rhs(&tensor_of(x)).as_slice());
+            y.copy_from_slice(flow.rhs(&tensor_of(x)).as_slice());
         });
     }
 }
 
 impl NonLinearOpJacobian for Rhs<'_, '_> {
-    fn jac_mul_inplace(&self, x: &FaerVec<f64>, _t: f64, v: &FaerVec<f64>, y: &mut FaerVec<f64>) {
+    fn jac_mul_inplace(&self, x: &FaerVec<f64>, t: f64, v: &FaerVec<f64>, y: &mut FaerVec<f64>) {
         self.eqn.stats.borrow_mut().increment_jac_mul();
+        let flow = scaled(self.eqn.flow, self.eqn.rate_scale, t);
         y.for_each_batch_host([x, v], |y, [x, v], _| {
-            let jv = self.eqn.flow.jacobian(&tensor_of(x)) * Sym6::from_column_slice(v);
+            let jv = flow.jacobian(&tensor_of(x)) * Sym6::from_column_slice(v);
             y.copy_from_slice(jv.as_slice());
         });
     }
 
     /// The analytic `∂P/∂A` written into the dense matrix (one batch lane:
     /// the driver's context has one).
-    fn jacobian_inplace(&self, x: &FaerVec<f64>, _t: f64, y: &mut Mat) {
+    fn jacobian_inplace(&self, x: &FaerVec<f64>, t: f64, y: &mut Mat) {
         self.eqn.stats.borrow_mut().increment_matrix();
-        let jac = self.eqn.flow.jacobian(&tensor_of(slice_of(x)));
+        let flow = scaled(self.eqn.flow, self.eqn.rate_scale, t);
+        let jac = flow.jacobian(&tensor_of(slice_of(x)));
         let m = y.inner_mut();
         for j in 0..NCOMP {
             for i in 0..NCOMP {

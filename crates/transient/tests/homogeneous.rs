@@ -16,8 +16,8 @@
 use model::{Geometry, Layer, Material};
 use nalgebra::{Matrix3, SymmetricEigen, Vector3};
 use orientation::{
-    homogeneous_equilibrium, GrainShape, Grid, HomogeneousFlow, NamedFlow, OrientationBalance,
-    SymTensor, WallCondition,
+    homogeneous_equilibrium, invariants, GrainShape, Grid, HomogeneousFlow, NamedFlow,
+    OrientationBalance, SymTensor, WallCondition,
 };
 use rheology::{Anisotropy, Friction, PowerLaw, ShearRheology};
 use std::f64::consts::PI;
@@ -676,5 +676,114 @@ fn extensions_reach_their_closed_form_equilibria_admissibly() {
                 assert!(distance < bound, "{distance:.2e} ≥ {bound:.2e}");
             }
         }
+    }
+}
+
+/// The reflection `x → −x`: `A_xy` and `A_xz` change sign.
+fn mirrored(a: &SymTensor) -> SymTensor {
+    let c = a.0;
+    SymTensor::from_components([c[0], c[1], c[2], -c[3], -c[4], c[5]])
+}
+
+/// A driven run: the final tensor and ending, and every step's
+/// `(t, scaled production)`.
+fn run_driven(
+    flow: &HomogeneousFlow,
+    table: &model::schedule::TimeTable,
+    o: &TransientOptions,
+) -> (SymTensor, Ending, Recorder) {
+    let mut rec = Recorder::default();
+    let (fin, ending, stats) =
+        transient::homogeneous::run_homogeneous_driven(flow, Some(table), None, o, &mut rec)
+            .expect("run succeeds");
+    println!(
+        "{ending:?}: t = {:.4}, {} steps, {} factorisations",
+        fin.time, stats.steps, stats.factorisations
+    );
+    (fin.orientation[0], ending, rec)
+}
+
+#[test]
+fn reversed_shear_ends_at_the_mirrored_equilibrium() {
+    // Simple shear reversed (L → −L) after the law is steady: the reflection
+    // x → −x maps the law for L onto the law for −L, so the equilibrium is
+    // the mirrored one: θ → −θ, a_3 and ζ unchanged, A_xy → −A_xy. Both
+    // ends are steady to the steady tolerance 1e-6 per unit strain; the
+    // bound is ten times that.
+    let flow = HomogeneousFlow::named(NamedFlow::SimpleShear, 1.0, PAPER).unwrap();
+    // Snapshots every second through the reversal.
+    let every_second: Vec<f64> = (51..=100).map(f64::from).collect();
+    let o = options(1e-8, 1e-6, 400.0, every_second);
+    let (forward, ending, _, _) =
+        run_recorded(&flow, None, &options(1e-8, 1e-6, 400.0, Vec::new()));
+    assert_eq!(ending, Ending::Steady);
+    for (name, table) in [
+        ("step at 50 s", vec![50.0, 50.0]),
+        ("ramp over 50..60 s", vec![50.0, 60.0]),
+    ] {
+        let table = model::schedule::TimeTable::new(table, vec![1.0, -1.0]).unwrap();
+        let (end, ending, rec) = run_driven(&flow, &table, &o);
+        assert_eq!(ending, Ending::Steady, "{name}");
+        let expected = mirrored(&forward);
+        let gap = (end.0 - expected.0).amax();
+        assert!(gap < 1e-5, "{name}: |A − mirrored A| = {gap:e}");
+        let (i, j) = (invariants(&end), invariants(&forward));
+        assert!(
+            (i.theta + j.theta).abs() < 1e-4,
+            "{name}: θ {} vs {}",
+            i.theta,
+            j.theta
+        );
+        assert!((i.nematic_order - j.nematic_order).abs() < 1e-5, "{name}");
+        // Not steady before the reversal is over, though the law was.
+        let first_steady = rec.steps.iter().find(|&&(_, r)| r < 1e-6).unwrap().0;
+        assert!(first_steady < 50.0, "{name}: steady before the reversal");
+        // The grains counter-rotate through a less ordered state: a_3
+        // drops after the reversal and recovers.
+        let changed = table.last_change();
+        let lowest = rec
+            .snapshots
+            .iter()
+            .filter(|s| s.time > 50.0)
+            .map(|s| invariants(&s.orientation[0]).nematic_order)
+            .fold(f64::INFINITY, f64::min);
+        assert!(lowest < j.nematic_order - 0.01, "{name}: a_3 {lowest}");
+        let after: Vec<(f64, f64)> = rec
+            .steps
+            .iter()
+            .copied()
+            .filter(|&(t, _)| t > changed)
+            .collect();
+        println!(
+            "{name}: strain from the end of the reversal to the mirrored equilibrium {:.2}; \
+             lowest a_3 after the reversal {lowest:.4} (steady {:.4})",
+            strain_at_level(&after, 1e-6, 1.0) - changed,
+            j.nematic_order
+        );
+    }
+}
+
+#[test]
+fn a_constant_rate_scale_is_a_change_of_time() {
+    // The law is rate-independent in strain: P(A, sL) = s P(A, L) for s > 0,
+    // so with L(t) = 2 L the state at t is the unscaled state at 2t. The
+    // bound is a hundred times rtol.
+    let flow = HomogeneousFlow::named(NamedFlow::SimpleShear, 1.0, PAPER).unwrap();
+    let times = vec![1.0, 2.0, 5.0];
+    let doubled_times: Vec<f64> = times.iter().map(|t| 2.0 * t).collect();
+    let o = |snapshots: Vec<f64>| options(1e-8, 1e-12, 10.0, snapshots);
+    let (_, _, _, unscaled) = run_recorded(&flow, None, &o(doubled_times.clone()));
+    let table = model::schedule::TimeTable::new(vec![0.0], vec![2.0]).unwrap();
+    let (_, _, scaled) = run_driven(&flow, &table, &o(times.clone()));
+    for (t, t2) in times.iter().zip(&doubled_times) {
+        let at = |rec: &Recorder, t: f64| {
+            rec.snapshots
+                .iter()
+                .find(|s| s.time == t)
+                .map(|s| s.orientation[0])
+                .unwrap()
+        };
+        let gap = (at(&scaled, *t).0 - at(&unscaled, *t2).0).amax();
+        assert!(gap < 1e-6, "t = {t} s: |A(t; 2L) − A(2t; L)| = {gap:e}");
     }
 }

@@ -6,6 +6,7 @@
 
 use super::orientation_spec::Bed;
 use super::validate::{absent, exactly_one, finite, in_open, invalid, positive, Check, Either};
+use model::schedule::TimeTable;
 use model::CouetteDrive;
 use nalgebra::Matrix3;
 use orientation::SymTensor;
@@ -57,6 +58,35 @@ pub struct Geometry {
     /// Homogeneous: the orientation at `t = 0` (default `"isotropic"`).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub initial_orientation: Option<Bed>,
+    /// Homogeneous, `rodflow run` only: the velocity gradient's scale over
+    /// time, `L(t) = s(t) L` (a shear start-up, stop or reversal;
+    /// docs/model.md Sec. 6.1). Without it, `s = 1`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub rate_scale_schedule: Option<ScheduleSpec>,
+}
+
+/// A value over time: linear between the points, constant before the
+/// first and after the last; a time given twice is a step.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ScheduleSpec {
+    /// The times (s), `>= 0`, not decreasing, none more than twice.
+    pub times_s: Vec<f64>,
+    /// The value at each time.
+    pub values: Vec<f64>,
+}
+
+impl ScheduleSpec {
+    /// The table, or the error naming `field` and the rule that fails.
+    pub fn table(&self, field: &str) -> Check<TimeTable> {
+        TimeTable::new(self.times_s.clone(), self.values.clone()).map_err(|rule| {
+            invalid(
+                field,
+                format!("times_s {:?}, values {:?}", self.times_s, self.values),
+                rule,
+            )
+        })
+    }
 }
 
 /// `geometry.kind`.
@@ -179,6 +209,11 @@ impl Geometry {
             absent(
                 "geometry.initial_orientation",
                 &self.initial_orientation,
+                &why,
+            )?;
+            absent(
+                "geometry.rate_scale_schedule",
+                &self.rate_scale_schedule,
                 &why,
             )?;
         } else {

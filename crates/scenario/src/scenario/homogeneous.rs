@@ -3,6 +3,7 @@
 
 use super::validate::{absent, invalid, positive};
 use super::{GeometryKind, Scenario, ScenarioError, VelocitySpec};
+use model::schedule::TimeTable;
 use nalgebra::Matrix3;
 use orientation::{GrainShape, SymTensor};
 
@@ -17,6 +18,8 @@ pub struct HomogeneousScene {
     pub shape_factor: Option<f64>,
     /// Orientation at `t = 0`.
     pub initial_orientation: SymTensor,
+    /// The velocity gradient's scale over time, `L(t) = s(t) L`, if given.
+    pub rate_scale: Option<TimeTable>,
 }
 
 impl Scenario {
@@ -49,12 +52,19 @@ impl Scenario {
         };
         let velocity_gradient = self.geometry.velocity_gradient()?;
         let initial_orientation = self.geometry.initial_tensor()?;
+        let rate_scale = self
+            .geometry
+            .rate_scale_schedule
+            .as_ref()
+            .map(|s| s.table("geometry.rate_scale_schedule"))
+            .transpose()?;
         self.transient.check()?;
         Ok(HomogeneousScene {
             velocity_gradient,
             shape,
             shape_factor,
             initial_orientation,
+            rate_scale,
         })
     }
 }
