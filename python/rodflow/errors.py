@@ -23,6 +23,10 @@ from typing import Any, Optional
 class RodflowError(Exception):
     """The base class of rodflow's exceptions."""
 
+    def __str__(self) -> str:
+        # The message; the other arguments are for pickling.
+        return str(self.args[0]) if self.args else ""
+
 
 class InputError(RodflowError, ValueError):
     """Invalid input (an argument, a fit file)."""
@@ -49,9 +53,6 @@ class ScenarioError(InputError):
         self.value = value
         self.allowed = allowed
 
-    def __str__(self) -> str:
-        return str(self.args[0])
-
 
 class Diagnosis(RodflowError):
     """A physically impossible request, or a result that is not a state of
@@ -75,9 +76,6 @@ class Diagnosis(RodflowError):
         #: For a run that ended in the diagnosis, its history (as ``run``
         #: returns it, with ``status = "diagnosis"``); else None.
         self.result = result
-
-    def __str__(self) -> str:
-        return str(self.args[0])
 
 
 class SolverError(RodflowError):

@@ -211,10 +211,19 @@ fn steady(
     // A Ctrl-C during the solve.
     py.check_signals()?;
     let (file, warnings) = result.map_err(|f| failure(py, &f))?;
-    for w in &warnings {
+    delivered(py, &file, &warnings)
+}
+
+/// A result handed to Python: its warnings issued, its description converted.
+fn delivered(
+    py: Python<'_>,
+    file: &rodflow::hdf5::described::Described,
+    warnings: &[String],
+) -> PyResult<Py<PyAny>> {
+    for w in warnings {
         warn(py, w)?;
     }
-    described_to_python(py, &file)
+    described_to_python(py, file)
 }
 
 /// A run from rest kept in memory: the description of its file, and the
@@ -244,10 +253,7 @@ fn run(
     }
     py.check_signals()?;
     let (file, warnings, diagnosis) = result.map_err(|f| failure(py, &f))?;
-    for w in &warnings {
-        warn(py, w)?;
-    }
-    Ok((described_to_python(py, &file)?, diagnosis)
+    Ok((delivered(py, &file, &warnings)?, diagnosis)
         .into_pyobject(py)?
         .into_any()
         .unbind())

@@ -2,7 +2,7 @@
 //! `long_name` and `coordinates` on every dataset, the root attributes, and
 //! the boundary layer's resolution (docs/output.md).
 
-use crate::described::{Attribute, Value};
+use crate::described::{Attribute, Data, Value, Variable};
 use hdf5::types::VarLenUnicode;
 use hdf5::{Dataset, Group, Location};
 use model::accuracy::{ErrorEstimate, SCHEME_ORDER};
@@ -93,6 +93,58 @@ pub fn quantity_attributes(quantity: &Quantity) -> Vec<Attribute> {
         list.push(text("comment", &theta_nan_note()));
     }
     list
+}
+
+/// A real variable with the CF-style attributes of `quantity`.
+pub fn real_variable(
+    quantity: &Quantity,
+    dimensions: &[&str],
+    shape: Vec<usize>,
+    data: Vec<f64>,
+) -> Variable {
+    Variable {
+        name: quantity.name.to_owned(),
+        dimensions: dimensions.iter().map(|d| (*d).to_owned()).collect(),
+        shape,
+        data: Data::Real(data),
+        attributes: quantity_attributes(quantity),
+    }
+}
+
+/// The heights of a group with nodes (`/steady`, `/transient`): its
+/// attribute `height_m` (`coordinates` for a single point) and the node
+/// coordinate `y` (m), with `y_bar = y/h` where there is a layer.
+pub fn height_coordinates(heights_m: &[f64]) -> (Attribute, Vec<Variable>) {
+    let n = heights_m.len();
+    let h = heights_m[n - 1];
+    let node = |name, units, long_name, data: Vec<f64>| {
+        let quantity = Quantity {
+            name,
+            units,
+            long_name,
+            coordinates: "y",
+        };
+        real_variable(&quantity, &["y"], vec![n], data)
+    };
+    if n == 1 {
+        (
+            text("coordinates", SINGLE_POINT),
+            vec![node("y", "m", SINGLE_POINT, heights_m.to_vec())],
+        )
+    } else {
+        (
+            real("height_m", h),
+            vec![
+                node("y", "m", "height above the bed", heights_m.to_vec()),
+                node(
+                    "y_bar",
+                    "1",
+                    "height over layer height, y/h",
+                    heights_m.iter().map(|y| y / h).collect(),
+                ),
+            ],
+        )
+    }
 }
 
 /// A fixed-size `f64` dataset of the given shape (row-major `data`) with its

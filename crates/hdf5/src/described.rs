@@ -92,17 +92,4 @@ impl Described {
             ..Self::default()
         }
     }
-
-    /// The attribute `name`, if the group has it.
-    pub fn attribute(&self, name: &str) -> Option<&Value> {
-        self.attributes
-            .iter()
-            .find(|(n, _)| n == name)
-            .map(|(_, v)| v)
-    }
-
-    /// The variable `name`, if the group has it.
-    pub fn variable(&self, name: &str) -> Option<&Variable> {
-        self.variables.iter().find(|v| v.name == name)
-    }
 }

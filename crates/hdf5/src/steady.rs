@@ -5,7 +5,7 @@
 //! (partial) result file; an existing file is kept unless `force` is set.
 
 use crate::attributes::*;
-use crate::described::{Attribute, Data, Described, Value, Variable};
+use crate::described::{Attribute, Described, Value, Variable};
 use crate::dimensions::{tensor_coordinates, COLUMN, EIGENVALUE, ROW};
 use crate::in_use::{read_back, refuse_if_in_use};
 use crate::render::write_group;
@@ -70,8 +70,9 @@ pub fn write_steady(
     layer: Option<&BoundaryLayer>,
     force: bool,
 ) -> Result<(), OutputError> {
-    let n = profiles.check()?;
+    // Checks that the arrays fit together.
     let described = describe_steady_file(scenario_json, profiles, layer)?;
+    let n = profiles.heights_m.len();
     write_atomically(path, force, |file| {
         write_attributes(file, &described.attributes)?;
         described
@@ -204,25 +205,24 @@ fn text(name: &str, value: &str) -> Attribute {
     (name.to_owned(), Value::Text(value.to_owned()))
 }
 
-/// A variable over the nodes `[y]` with the attributes of `quantity`.
+/// A variable over the nodes (or faces) `[coordinates]` of `quantity`.
 fn node_variable(quantity: &Quantity, data: &[f64]) -> Variable {
-    variable(quantity, &[quantity.coordinates], vec![data.len()], data)
+    real_variable(
+        quantity,
+        &[quantity.coordinates],
+        vec![data.len()],
+        data.to_vec(),
+    )
 }
 
 /// A tensor over the nodes `[y, i, j]`.
 fn tensor_variable(quantity: &Quantity, data: &[f64], n: usize) -> Variable {
-    variable(quantity, &[HEIGHTS, ROW, COLUMN], vec![n, 3, 3], data)
-}
-
-/// A real variable with the CF-style attributes of `quantity`.
-fn variable(quantity: &Quantity, dimensions: &[&str], shape: Vec<usize>, data: &[f64]) -> Variable {
-    Variable {
-        name: quantity.name.to_owned(),
-        dimensions: dimensions.iter().map(|d| (*d).to_owned()).collect(),
-        shape,
-        data: Data::Real(data.to_vec()),
-        attributes: quantity_attributes(quantity),
-    }
+    real_variable(
+        quantity,
+        &[HEIGHTS, ROW, COLUMN],
+        vec![n, 3, 3],
+        data.to_vec(),
+    )
 }
 
 const HEIGHTS: &str = "y";
@@ -275,15 +275,11 @@ impl SteadyProfiles {
     /// [`describe_steady_file`] and every writer call first).
     pub(crate) fn describe(&self) -> Described {
         let n = self.heights_m.len();
-        let h = self.heights_m[n - 1];
         let mut group = Described::named("steady");
+        let (height, coordinates) = height_coordinates(&self.heights_m);
         let attributes = &mut group.attributes;
         attributes.push(text("geometry", &self.geometry));
-        if n > 1 {
-            attributes.push(("height_m".to_owned(), Value::Real(h)));
-        } else {
-            attributes.push(text("coordinates", SINGLE_POINT));
-        }
+        attributes.push(height);
         if let Some(tau) = self.top_shear_stress_pa {
             attributes.push(("top_shear_stress_pa".to_owned(), Value::Real(tau)));
         }
@@ -310,22 +306,7 @@ impl SteadyProfiles {
             coordinates: HEIGHTS,
         };
         let variables = &mut group.variables;
-        if n == 1 {
-            variables.push(node_variable(
-                &node("y", "m", SINGLE_POINT),
-                &self.heights_m,
-            ));
-        } else {
-            let y_bar: Vec<f64> = self.heights_m.iter().map(|y| y / h).collect();
-            variables.push(node_variable(
-                &node("y", "m", "height above the bed"),
-                &self.heights_m,
-            ));
-            variables.push(node_variable(
-                &node("y_bar", "1", "height over layer height, y/h"),
-                &y_bar,
-            ));
-        }
+        variables.extend(coordinates);
         if !self.velocity_m_s.is_empty() {
             variables.push(node_variable(
                 &node("v", "m/s", VELOCITY_LONG_NAME),
@@ -416,11 +397,11 @@ impl SteadyProfiles {
             &node("ordering", "1", "ordering zeta"),
             &ordering,
         ));
-        variables.push(variable(
+        variables.push(real_variable(
             &node("eigenvalues", "1", "eigenvalues of A, ascending"),
             &[HEIGHTS, EIGENVALUE],
             vec![n, 3],
-            &eigen,
+            eigen,
         ));
     }
 }

@@ -151,29 +151,19 @@ pub fn run(
         }
     };
     let options = transient_options(scenario);
-    let output = file.path().to_owned();
     let recorded = record(
         &mut file, scenario, problem, initial, &options, request, monitor,
     );
     let closed = file.close().map_err(|e| Failure::Other(e.to_string()));
-    let (ending, fin, stats, diagnosis, warnings, error_estimate) = recorded?;
+    let outcome = recorded?;
     closed?;
-    Ok(RunOutcome {
-        ending,
-        fin,
-        stats,
-        path: output,
-        fields,
-        diagnosis,
-        warnings,
-        error_estimate,
-    })
+    Ok(outcome)
 }
 
 /// A run's history kept in memory, and how the run ended.
 #[derive(Clone, Debug)]
 pub struct MemoryRun {
-    /// How the run ended (its `path` is empty).
+    /// How the run ended (its `path` is empty: there is no file).
     pub outcome: RunOutcome,
     /// The history, laid out as the file `rodflow run` writes.
     pub history: TransientMemory,
@@ -192,14 +182,13 @@ pub fn run_in_memory(
     monitor: &mut dyn Monitor,
 ) -> Result<MemoryRun, Failure> {
     let heights = problem.heights_m();
-    let fields = fields_of(problem);
-    let mut history = TransientMemory::new(&scenario.to_json(), &heights, fields);
+    let mut history = TransientMemory::new(&scenario.to_json(), &heights, fields_of(problem));
     let options = transient_options(scenario);
     let request = RunRequest {
         error_estimate,
         ..RunRequest::default()
     };
-    let (ending, fin, stats, diagnosis, warnings, error_estimate) = record(
+    let outcome = record(
         &mut history,
         scenario,
         problem,
@@ -208,19 +197,7 @@ pub fn run_in_memory(
         &request,
         monitor,
     )?;
-    Ok(MemoryRun {
-        outcome: RunOutcome {
-            ending,
-            fin,
-            stats,
-            path: PathBuf::new(),
-            fields,
-            diagnosis,
-            warnings,
-            error_estimate,
-        },
-        history,
-    })
+    Ok(MemoryRun { outcome, history })
 }
 
 /// The node fields a problem's run records.
@@ -237,17 +214,6 @@ fn fields_of(problem: &Problem) -> Fields {
     }
 }
 
-/// What [`record`] returns: the ending, the final state, the counters,
-/// the diagnosis, the warnings and the error estimate.
-type Recorded = (
-    Ending,
-    Snapshot,
-    RunStats,
-    Option<Diagnosis>,
-    Vec<String>,
-    Option<ErrorEstimate>,
-);
-
 /// Integrate from `initial` (rest if `None`) with `options`, recording
 /// into `history` and checking every snapshot; record how the run ended.
 /// On a failure the history's status says so.
@@ -259,7 +225,7 @@ fn record(
     options: &transient::TransientOptions,
     request: &RunRequest,
     monitor: &mut dyn Monitor,
-) -> Result<Recorded, Failure> {
+) -> Result<RunOutcome, Failure> {
     let heights = problem.heights_m();
     let fields = fields_of(problem);
     let tolerance = transient_admissibility_tolerance(scenario);
@@ -326,6 +292,7 @@ fn record(
                 problem.layer(),
                 scenario,
                 done,
+                fields,
                 request.error_estimate,
             )
         });
@@ -350,8 +317,9 @@ fn finish(
     problem: Option<&model::Layer>,
     scenario: &Scenario,
     (fin, ending, stats): (Snapshot, Ending, RunStats),
+    fields: Fields,
     error_estimate: bool,
-) -> Result<Recorded, Failure> {
+) -> Result<RunOutcome, Failure> {
     let write_failure = |e: OutputError| Failure::Other(e.to_string());
     file.write_statistics(&RunStatistics {
         steps: stats.steps as u64,
@@ -404,7 +372,16 @@ fn finish(
         }
     };
     file.set_status(&status).map_err(write_failure)?;
-    Ok((ending, fin, stats, diagnosis, warnings, estimate))
+    Ok(RunOutcome {
+        ending,
+        fin,
+        stats,
+        path: file.path().map(Path::to_owned).unwrap_or_default(),
+        fields,
+        diagnosis,
+        warnings,
+        error_estimate: estimate,
+    })
 }
 
 /// A file that cannot be resumed is invalid input, except when preparing

@@ -468,4 +468,7 @@ impl History for TransientFile {
     fn stored_admissibility(&self) -> Option<Admissibility> {
         TransientFile::stored_admissibility(self)
     }
+    fn path(&self) -> Option<&Path> {
+        Some(TransientFile::path(self))
+    }
 }

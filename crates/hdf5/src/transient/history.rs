@@ -7,6 +7,7 @@ use crate::steady::SteadyProfiles;
 use crate::OutputError;
 use model::admissibility::Admissibility;
 use model::measures::BoundaryLayer;
+use std::path::Path;
 
 /// The recipient of a run's history.
 pub trait History {
@@ -30,4 +31,6 @@ pub trait History {
     ) -> Result<(), OutputError>;
     /// The worst values recorded by an earlier session of this run, if any.
     fn stored_admissibility(&self) -> Option<Admissibility>;
+    /// The file the history goes to; `None` in memory.
+    fn path(&self) -> Option<&Path>;
 }

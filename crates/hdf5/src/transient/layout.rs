@@ -10,10 +10,10 @@ use super::records::{
     Field, Fields, RunStatistics, RunStatus, SnapshotFields, StepRecord, StoredSnapshot,
 };
 use crate::attributes::{
-    annotate, quantity_attributes, root_attributes, row_major_matrices, string_attr,
-    write_attributes, Quantity, SINGLE_POINT, VELOCITY_LONG_NAME,
+    annotate, height_coordinates, root_attributes, row_major_matrices, string_attr,
+    write_attributes, Quantity, VELOCITY_LONG_NAME,
 };
-use crate::described::{Attribute, Data, Value, Variable};
+use crate::described::{Attribute, Value, Variable};
 use crate::dimensions::{
     attach, attach_present, bare_dimension, set_scale, tensor_coordinates, COLUMN, ROW, STEP,
 };
@@ -255,44 +255,11 @@ pub(super) fn statistics_attributes(stats: &RunStatistics) -> Vec<Attribute> {
 /// attributes (`height_m`, or `coordinates` for a single point) and the
 /// node coordinates `y`, `y_bar` and the tensor axes.
 pub(super) fn fixed_part(heights_m: &[f64], fields: Fields) -> (Vec<Attribute>, Vec<Variable>) {
-    let n = heights_m.len();
-    let h = heights_m[n - 1];
-    let node = |name: &str, long_name: &str, units: &str, data: Vec<f64>| Variable {
-        name: name.to_owned(),
-        dimensions: vec!["y".to_owned()],
-        shape: vec![n],
-        data: Data::Real(data),
-        attributes: quantity_attributes(&Quantity {
-            name,
-            units,
-            long_name,
-            coordinates: "y",
-        }),
-    };
-    let text = |s: &str| Value::Text(s.to_owned());
-    let (attributes, mut variables) = if n == 1 {
-        (
-            vec![("coordinates".to_owned(), text(SINGLE_POINT))],
-            vec![node("y", SINGLE_POINT, "m", heights_m.to_vec())],
-        )
-    } else {
-        (
-            vec![("height_m".to_owned(), Value::Real(h))],
-            vec![
-                node("y", "height above the bed", "m", heights_m.to_vec()),
-                node(
-                    "y_bar",
-                    "height over layer height, y/h",
-                    "1",
-                    heights_m.iter().map(|y| y / h).collect(),
-                ),
-            ],
-        )
-    };
+    let (height, mut variables) = height_coordinates(heights_m);
     if fields.orientation {
         variables.extend(tensor_coordinates(false));
     }
-    (attributes, variables)
+    (vec![height], variables)
 }
 
 /// The root attributes and the empty `/transient` group.

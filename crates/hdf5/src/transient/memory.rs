@@ -10,9 +10,9 @@ use super::layout::{
 };
 use super::records::{Fields, RunStatistics, RunStatus, SnapshotFields, StepRecord};
 use crate::attributes::{
-    admissibility_attributes, boundary_layer_attributes, quantity_attributes, root_attribute_list,
+    admissibility_attributes, boundary_layer_attributes, real_variable, root_attribute_list,
 };
-use crate::described::{Attribute, Data, Described, Value, Variable};
+use crate::described::{Described, Value};
 use crate::dimensions::STEP;
 use crate::steady::SteadyProfiles;
 use crate::OutputError;
@@ -94,17 +94,6 @@ impl TransientMemory {
     fn describe_transient(&self) -> Described {
         let n = self.heights_m.len();
         let mut group = Described::named(TRANSIENT_GROUP);
-        let real = |name: &str,
-                    data: Vec<f64>,
-                    dims: &[&str],
-                    shape: Vec<usize>,
-                    attributes: Vec<Attribute>| Variable {
-            name: name.to_owned(),
-            dimensions: dims.iter().map(|d| (*d).to_owned()).collect(),
-            shape,
-            data: Data::Real(data),
-            attributes,
-        };
         let (attributes, fixed) = fixed_part(&self.heights_m, self.fields);
         group.attributes = attributes;
         group.variables = fixed;
@@ -114,35 +103,31 @@ impl TransientMemory {
                 .extend(admissibility_attributes(worst, *tolerance));
         }
         let t = self.times.len();
-        group.variables.push(real(
-            TIME.name,
-            self.times.clone(),
+        group.variables.push(real_variable(
+            &TIME,
             &[TIME.name],
             vec![t],
-            quantity_attributes(&TIME),
+            self.times.clone(),
         ));
         for (series, data) in recorded_series(self.fields).zip(&self.series) {
             let shape: Vec<usize> = [t, n]
                 .into_iter()
                 .chain(series.tail.iter().copied())
                 .collect();
-            let attributes = quantity_attributes(&series.quantity);
-            group.variables.push(real(
-                series.quantity.name,
-                data.clone(),
+            group.variables.push(real_variable(
+                &series.quantity,
                 series.dimensions,
                 shape,
-                attributes,
+                data.clone(),
             ));
         }
         let mut steps = Described::named(STEPS_GROUP);
         for column in &STEP_COLUMNS {
-            steps.variables.push(real(
-                column.quantity.name,
-                self.steps.iter().map(column.value).collect(),
+            steps.variables.push(real_variable(
+                &column.quantity,
                 &[STEP],
                 vec![self.steps.len()],
-                quantity_attributes(&column.quantity),
+                self.steps.iter().map(column.value).collect(),
             ));
         }
         group.groups.push(steps);
@@ -198,5 +183,9 @@ impl History for TransientMemory {
 
     fn stored_admissibility(&self) -> Option<Admissibility> {
         self.admissibility.map(|(worst, _)| worst)
+    }
+
+    fn path(&self) -> Option<&std::path::Path> {
+        None
     }
 }
