@@ -33,6 +33,12 @@ pub fn run(path: &Path) -> Result<(), Failure> {
         report.unknowns,
         report.jacobian_nonzeros
     );
+    if let Some(drive) = &d.drive {
+        println!(
+            "  drive: {drive}; `rodflow run` only, steady only after t = {} s",
+            drive.table.last_change()
+        );
+    }
     let Some(bulk) = report.bulk else {
         if let Some(why) = &report.no_bulk {
             println!(

@@ -557,6 +557,74 @@ fn more_invalid_input_exits_2_naming_the_field() {
     std::fs::remove_dir_all(&dir).unwrap();
 }
 
+/// The drives over time: `rodflow check` accepts a valid one (exit 0) and
+/// refuses each bad one with exit 2 and the field's name; `rodflow steady`
+/// refuses a valid one (exit 2: no steady state of its own).
+#[test]
+fn drive_schedules_are_checked_and_refused_by_the_steady_solver() {
+    let dir = temp_dir("invalid-drives");
+    let check = |v: &Value, name: &str| {
+        let path = scenario_file(&dir, name, &v.to_string());
+        let out = run(&["check", path.to_str().unwrap()], &dir);
+        (out.status.code(), stderr(&out), path)
+    };
+    let slope_table = |values: Value| {
+        let mut v = paper_value();
+        let g = v["geometry"].as_object_mut().unwrap();
+        g.remove("slope_deg");
+        g.insert(
+            "slope_deg_schedule".into(),
+            json!({"times_s": [0, 100, 100], "values": values}),
+        );
+        v
+    };
+    let (code, msg, valid) = check(&slope_table(json!([30, 30, 31])), "slope.json");
+    assert_eq!(code, Some(0), "{msg}");
+    let msg = expect_invalid(&dir, &valid, "geometry.slope_deg_schedule");
+    assert!(msg.contains("no steady state of its own"), "{msg}");
+    for (v, field) in [
+        (
+            slope_table(json!([30, 30, 95])),
+            "geometry.slope_deg_schedule.values",
+        ),
+        (slope_table(json!([30, 30])), "geometry.slope_deg_schedule"),
+        (
+            {
+                let mut v = paper_value();
+                v["geometry"]["drive_scale_schedule"] = json!({"times_s": [1], "values": [2]});
+                v
+            },
+            "geometry.drive_scale_schedule",
+        ),
+        (
+            {
+                let mut v = slope_table(json!([30, 30, 31]));
+                v["geometry"]["slope_deg"] = json!(30);
+                v
+            },
+            "geometry.slope_deg_schedule",
+        ),
+    ] {
+        let (code, msg, _) = check(&v, "bad.json");
+        assert_eq!(code, Some(2), "{msg}");
+        assert!(msg.contains(field), "message should name {field}: {msg}");
+    }
+    let reversal = std::fs::read_to_string(
+        Path::new(env!("CARGO_MANIFEST_DIR"))
+            .join("../../scenarios/scenes/couette-shear-reversal.json"),
+    )
+    .unwrap();
+    let mut v: Value = serde_json::from_str(&reversal).unwrap();
+    v["geometry"]["drive_scale_schedule"] = json!({"times_s": [20, 10], "values": [1, -1]});
+    let (code, msg, _) = check(&v, "bad.json");
+    assert_eq!(code, Some(2), "{msg}");
+    assert!(
+        msg.contains("geometry.drive_scale_schedule") && msg.contains("decrease"),
+        "{msg}"
+    );
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
 /// `--sensitivities`: one group per parameter under `/steady/sensitivities`
 /// with the field's units per the parameter's; the surface velocity's
 /// derivative matches two solves at slopes ±0.01° around the paper's 30°

@@ -55,7 +55,7 @@ fn read(file: &hdf5::File, name: &str) -> Vec<f64> {
     file.dataset(name).unwrap().read_raw().unwrap()
 }
 
-const SCENES: [&str; 10] = [
+const SCENES: [&str; 11] = [
     "homogeneous-simple-shear",
     "homogeneous-shear-reversal",
     "homogeneous-uniaxial-extension",
@@ -66,6 +66,7 @@ const SCENES: [&str; 10] = [
     "incline-prescribed-bagnold",
     "incline-no-diffusion",
     "couette-two-walls",
+    "couette-shear-reversal",
 ];
 
 #[test]
@@ -263,4 +264,60 @@ fn a_shear_reversal_runs_to_the_mirrored_state_and_has_no_steady_solve() {
         *times.last().unwrap() > 50.0,
         "steady only after the reversal"
     );
+}
+
+#[test]
+fn a_couette_reversal_runs_end_to_end_with_its_history_and_has_no_steady_solve() {
+    let dir = temp_dir("scenes-couette-reversal");
+    let o = rodflow(
+        &[
+            "steady",
+            scene("couette-shear-reversal").to_str().unwrap(),
+            "-o",
+            "x.h5",
+        ],
+        &dir,
+    );
+    assert_eq!(o.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("geometry.drive_scale_schedule"));
+    let o = rodflow(
+        &["check", scene("couette-shear-reversal").to_str().unwrap()],
+        &dir,
+    );
+    assert!(String::from_utf8_lossy(&o.stdout)
+        .contains("drive: the top wall's drive times s(t) = [1.0, -1.0] at t = [20.0, 20.0] s"));
+    let out = dir.join("reversal.h5");
+    command("run", "couette-shear-reversal", &out, 0);
+    let f = hdf5::File::open(&out).unwrap();
+    let status: hdf5::types::VarLenUnicode = f.attr("status").unwrap().read_scalar().unwrap();
+    assert_eq!(status.as_str(), "steady");
+    // The steps table holds the drive: the top wall at +U up to the step
+    // that ends at 20 s (the law before the reversal holds up to it), at −U
+    // after it, and the run steady only after the reversal.
+    let time = read(&f, "transient/steps/time");
+    let top = read(&f, "transient/steps/surface_velocity");
+    for (t, u) in time.iter().zip(&top) {
+        let expected = if *t <= 20.0 { 0.5 } else { -0.5 };
+        assert_eq!(*u, expected, "top wall at t = {t} s");
+    }
+    assert!(time.contains(&20.0), "a step ends at the reversal");
+    assert!(*time.last().unwrap() > 20.0);
+    // The end state: the mirror image of the forward steady state (θ → −θ)
+    // of the same cell without the reversal.
+    let forward = dir.join("forward.h5");
+    command("run", "couette-two-walls", &forward, 0);
+    let g = hdf5::File::open(&forward).unwrap();
+    let n = read(&f, "transient/y").len();
+    let mid = |file: &hdf5::File| {
+        let theta = read(file, "transient/theta");
+        theta[theta.len() - n + n / 2]
+    };
+    let (theta_r, theta_f) = (mid(&f), mid(&g));
+    assert!(theta_f > 1.0, "forward mid-gap θ = {theta_f}°");
+    assert!(
+        (theta_r + theta_f).abs() < 1e-3,
+        "mid-gap θ {theta_r}° reversed vs {theta_f}° forward"
+    );
+    // No /steady: the steady solver shears forwards only.
+    assert!(!names(&f.group("/").unwrap()).contains(&"steady".to_owned()));
 }

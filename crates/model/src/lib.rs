@@ -27,6 +27,8 @@ pub mod admissibility;
 pub mod measures;
 pub mod schedule;
 
+pub use schedule::{Drive, DriveTarget};
+
 use orientation::{Grid, OrientationBalance, SymTensor};
 use rheology::{Anisotropy, ShearDiagnosis, ShearRheology, SteadyShear};
 
@@ -50,6 +52,47 @@ pub enum Geometry {
         /// How the top wall moves.
         drive: CouetteDrive,
     },
+}
+
+impl Geometry {
+    /// Body force per unit mass along and across the layer, `(g sin γ, g cos γ)` (m/s²).
+    pub fn body_force(&self) -> (f64, f64) {
+        match *self {
+            Geometry::Incline { slope, gravity } => (gravity * slope.sin(), gravity * slope.cos()),
+            Geometry::Couette { .. } => (0.0, 0.0),
+        }
+    }
+
+    /// Normal stress `P` on the top of the layer (Pa): zero on a free surface.
+    pub fn top_normal_stress(&self) -> f64 {
+        match *self {
+            Geometry::Incline { .. } => 0.0,
+            Geometry::Couette { normal_stress, .. } => normal_stress,
+        }
+    }
+
+    /// Shear stress `τ` on the top of the layer (Pa), if it is given: zero on
+    /// a free surface, `None` for a Couette cell driven at a speed.
+    pub fn top_shear_stress(&self) -> Option<f64> {
+        match *self {
+            Geometry::Incline { .. } => Some(0.0),
+            Geometry::Couette { drive, .. } => match drive {
+                CouetteDrive::ShearStress(t) => Some(t),
+                CouetteDrive::Speed(_) => None,
+            },
+        }
+    }
+
+    /// Speed of the top wall (m/s), for a Couette cell driven at a speed.
+    pub fn top_speed(&self) -> Option<f64> {
+        match *self {
+            Geometry::Couette {
+                drive: CouetteDrive::Speed(u),
+                ..
+            } => Some(u),
+            _ => None,
+        }
+    }
 }
 
 /// How the top wall of a Couette cell is driven.
@@ -106,6 +149,9 @@ pub struct Layer {
     pub orientation: OrientationBalance,
     /// Which effects are simulated.
     pub physics: Physics,
+    /// The loads' change in time, if any (transient runs only; the steady
+    /// solver refuses a layer with one).
+    pub drive: Option<Drive>,
 }
 
 /// A face where no steady flowing state exists, with the diagnosis.
@@ -171,6 +217,7 @@ impl Layer {
             rheology,
             orientation,
             physics: Physics::default(),
+            drive: None,
         }
     }
 
@@ -239,47 +286,35 @@ impl Layer {
 
     /// Body force per unit mass along and across the layer, `(g sin γ, g cos γ)` (m/s²).
     pub fn body_force(&self) -> (f64, f64) {
-        match self.geometry {
-            Geometry::Incline { slope, gravity } => (gravity * slope.sin(), gravity * slope.cos()),
-            Geometry::Couette { .. } => (0.0, 0.0),
-        }
+        self.geometry.body_force()
     }
 
     /// Normal stress `P` on the top of the layer (Pa): zero on a free surface.
     pub fn top_normal_stress(&self) -> f64 {
-        match self.geometry {
-            Geometry::Incline { .. } => 0.0,
-            Geometry::Couette { normal_stress, .. } => normal_stress,
-        }
+        self.geometry.top_normal_stress()
     }
 
     /// Shear stress `τ` on the top of the layer (Pa), if it is given: zero on
     /// a free surface, `None` for a Couette cell driven at a speed.
     pub fn top_shear_stress(&self) -> Option<f64> {
-        match self.geometry {
-            Geometry::Incline { .. } => Some(0.0),
-            Geometry::Couette { drive, .. } => match drive {
-                CouetteDrive::ShearStress(t) => Some(t),
-                CouetteDrive::Speed(_) => None,
-            },
-        }
+        self.geometry.top_shear_stress()
     }
 
     /// Speed of the top wall (m/s), for a Couette cell driven at a speed.
     pub fn top_speed(&self) -> Option<f64> {
-        match self.geometry {
-            Geometry::Couette {
-                drive: CouetteDrive::Speed(u),
-                ..
-            } => Some(u),
-            _ => None,
-        }
+        self.geometry.top_speed()
     }
 
     /// `−σ_yy(y) = P + ρ g cos γ (h − y)` (Pa), the load the pressure closure carries.
     pub fn normal_load(&self, y: f64) -> f64 {
+        self.normal_load_under(&self.geometry, y)
+    }
+
+    /// [`Layer::normal_load`] under the loads of `geometry` (a drive's loads
+    /// at some time, [`Layer::geometry_at`]).
+    pub fn normal_load_under(&self, geometry: &Geometry, y: f64) -> f64 {
         let depth = (self.height() - y).max(0.0);
-        self.top_normal_stress() + self.bulk_density * self.body_force().1 * depth
+        geometry.top_normal_stress() + self.bulk_density * geometry.body_force().1 * depth
     }
 
     /// Steady shear stress `σ_xy(y) = τ + ρ g sin γ (h − y)` (Pa) for the top
@@ -307,12 +342,42 @@ impl Layer {
     /// incline (the layer's acceleration at rest), `P/(ρ h)` in a Couette
     /// cell (the normal stress over the layer's mass per area).
     pub fn acceleration_scale(&self) -> f64 {
-        match self.geometry {
-            Geometry::Incline { .. } => self.body_force().0,
+        self.acceleration_scale_under(&self.geometry)
+    }
+
+    /// [`Layer::acceleration_scale`] under the loads of `geometry`.
+    pub fn acceleration_scale_under(&self, geometry: &Geometry) -> f64 {
+        match *geometry {
+            Geometry::Incline { .. } => geometry.body_force().0,
             Geometry::Couette { normal_stress, .. } => {
                 normal_stress / (self.bulk_density * self.height())
             }
         }
+    }
+
+    /// The same layer with its loads changing in time (docs/model.md
+    /// Sec. 6.1); `geometry` then holds the loads the drive scales.
+    pub fn with_drive(mut self, drive: Drive) -> Self {
+        self.drive = Some(drive);
+        self
+    }
+
+    /// The loads at time `t` (s): [`Layer::geometry`] changed by the
+    /// drive, if there is one.
+    pub fn geometry_at(&self, t: f64) -> Geometry {
+        match &self.drive {
+            Some(d) => d.geometry_at(&self.geometry, t),
+            None => self.geometry,
+        }
+    }
+
+    /// The same layer with the loads it has at time `t`, fixed (no drive):
+    /// what a steady check at `t` sees.
+    pub fn at_time(&self, t: f64) -> Self {
+        let mut layer = self.clone();
+        layer.geometry = self.geometry_at(t);
+        layer.drive = None;
+        layer
     }
 
     /// Velocity at the bed, `v(0) = ν_t σ_xy(0)` (m/s).

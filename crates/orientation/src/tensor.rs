@@ -25,6 +25,17 @@ pub type Jac6 = SMatrix<f64, NCOMP, NCOMP>;
 pub struct SymTensor(pub Sym6);
 
 impl SymTensor {
+    /// The tensor seen in the mirror `x → −x`: the components with one `x`
+    /// index (`xy`, `xz`) change sign. The law maps a flow onto its mirror
+    /// image, so a layer sheared backwards is the mirror of one sheared
+    /// forwards.
+    pub fn mirrored_x(&self) -> SymTensor {
+        let mut m = *self;
+        m.0[3] = -m.0[3];
+        m.0[4] = -m.0[4];
+        m
+    }
+
     /// The isotropic orientation `I/3`.
     pub fn isotropic() -> Self {
         Self::from_components([1.0 / 3.0, 1.0 / 3.0, 1.0 / 3.0, 0.0, 0.0, 0.0])

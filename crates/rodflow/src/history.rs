@@ -345,7 +345,21 @@ fn finish(
             // The steady solver's own solution beside the history; a failure
             // there does not undo the transient result. (A homogeneous run's
             // end state is its equilibrium: there is no separate solver.)
-            if let Some(problem) = problem {
+            // A drive's loads are those of the end (constant after its last
+            // time); the steady solver shears forwards only.
+            let end_loads = problem.map(|p| p.at_time(fin.time));
+            let backwards = end_loads.as_ref().is_some_and(|p| {
+                p.top_speed().is_some_and(|u| u < 0.0)
+                    || p.top_shear_stress().is_some_and(|t| t < 0.0)
+            });
+            if backwards {
+                warnings.push(
+                    "/steady not written: the drive ends reversed, and the steady solver \
+                     shears forwards only (the reversed steady state is the mirror image \
+                     x -> -x of the forward one: v -> -v, A_xy -> -A_xy, theta -> -theta)"
+                        .to_owned(),
+                );
+            } else if let Some(problem) = end_loads.as_ref() {
                 match crate::solution::solve(problem, scenario) {
                     Ok(mut solved) => {
                         if error_estimate {

@@ -120,7 +120,11 @@ fn on_grid(d: &Derived, grid: Grid) -> Layer {
             gravity: d.gravity_m_s2,
         },
     };
-    Layer::new(geometry, material)
+    let layer = Layer::new(geometry, material);
+    match &d.drive {
+        Some(drive) => layer.with_drive(drive.clone()),
+        None => layer,
+    }
 }
 
 /// The node velocities of `physics.velocity` on the layer's grid (the

@@ -104,6 +104,7 @@ pub struct Summary {
 /// # Ok::<(), Box<dyn std::error::Error>>(())
 /// ```
 pub fn solve(problem: &Layer, scenario: &Scenario) -> Result<Solved, Failure> {
+    refuse_drive(problem)?;
     let start = Instant::now();
     let solution = steady::solve(problem, &newton_options(scenario))
         .map_err(|e| explain(&e, problem, scenario))?;
@@ -120,6 +121,21 @@ pub fn solve(problem: &Layer, scenario: &Scenario) -> Result<Solved, Failure> {
         summary,
         layer,
     })
+}
+
+/// A layer whose loads change in time has no steady state of its own.
+fn refuse_drive(problem: &Layer) -> Result<(), Failure> {
+    let Some(drive) = &problem.drive else {
+        return Ok(());
+    };
+    let field = match drive.target {
+        model::DriveTarget::Slope => "geometry.slope_deg_schedule",
+        model::DriveTarget::WallScale => "geometry.drive_scale_schedule",
+    };
+    Err(Failure::Input(format!(
+        "{field}: a drive that changes in time has no steady state of its own; `rodflow run` \
+         follows it in time (remove the schedule for the steady state of constant loads)"
+    )))
 }
 
 /// The equilibrium of a homogeneous scene, `P(A, L) = 0` with `tr A = 1`:

@@ -664,5 +664,73 @@ fn every_shipped_scenario_is_inside_the_models_range() {
             }
         }
     }
-    assert_eq!(count, 29);
+    assert_eq!(count, 30);
+}
+
+/// A layer's drive over time: an incline's slope table in degrees (in
+/// place of `slope_deg`), a Couette wall's scale table; each refused where it
+/// does not apply, with a prescribed velocity, or when its table breaks a rule.
+#[test]
+fn layer_drives_are_checked_field_by_field() {
+    let table = |t: Value, v: Value| json!({"times_s": t, "values": v});
+    // The slope over time replaces the slope: given alone, it is accepted and
+    // the layer starts at the table's first value.
+    let mut v = edited("/geometry/slope_deg", None);
+    v["geometry"]["slope_deg_schedule"] = table(json!([0, 100, 100]), json!([30, 30, 32]));
+    let s = parse(&v).expect("a slope schedule alone");
+    let l = layer(&s).unwrap();
+    let drive = l.drive.as_ref().expect("the layer has the drive");
+    assert_eq!(drive.target, model::DriveTarget::Slope);
+    assert_eq!(l.geometry_at(0.0), l.geometry);
+    let model::Geometry::Incline { slope, .. } = l.geometry_at(150.0) else {
+        panic!("an incline");
+    };
+    assert!((slope - 32f64.to_radians()).abs() < 1e-15);
+    // Both the slope and its table: refused.
+    let msg = rejects(
+        "/geometry/slope_deg_schedule",
+        table(json!([0]), json!([30])),
+        "geometry.slope_deg_schedule",
+    );
+    assert!(msg.contains("slope_deg is also given"), "{msg}");
+    // Each value a slope in (0, 90) degrees.
+    for bad in [0.0, 90.0, 95.0] {
+        let mut v = edited("/geometry/slope_deg", None);
+        v["geometry"]["slope_deg_schedule"] = table(json!([0, 1]), json!([30, bad]));
+        let msg = invalid(&v, "geometry.slope_deg_schedule.values");
+        assert!(msg.contains("must be in (0, 90)"), "{msg}");
+    }
+    // The table's own rules, named by the field.
+    let mut v = edited("/geometry/slope_deg", None);
+    v["geometry"]["slope_deg_schedule"] = table(json!([2, 1]), json!([30, 31]));
+    assert!(invalid(&v, "geometry.slope_deg_schedule").contains("decrease"));
+    // A Couette wall's scale: not on an incline.
+    rejects(
+        "/geometry/drive_scale_schedule",
+        table(json!([1, 1]), json!([1, -1])),
+        "geometry.drive_scale_schedule",
+    );
+    // On a Couette cell: accepted, any sign; a bad table is refused.
+    let couette = |schedule: Value| {
+        let mut v = base();
+        v["geometry"] = json!({"kind": "couette", "gap_diameters": 100,
+                               "normal_stress_pa": 100, "top_wall_speed_m_s": 0.5,
+                               "drive_scale_schedule": schedule});
+        v["orientation"]["top_wall"] = json!({"nu_bar_s": 0.05, "tensor": "flat"});
+        v
+    };
+    let s = parse(&couette(table(json!([20, 20]), json!([1, -1])))).expect("a reversal");
+    let l = layer(&s).unwrap();
+    assert_eq!(l.geometry_at(19.0).top_speed(), Some(0.5));
+    assert_eq!(l.geometry_at(20.0).top_speed(), Some(-0.5));
+    assert!(invalid(
+        &couette(table(json!([1, 1, 1]), json!([1, 0, -1]))),
+        "geometry.drive_scale_schedule"
+    )
+    .contains("three"));
+    // A drive needs the velocity solved.
+    let mut v = couette(table(json!([20, 20]), json!([1, -1])));
+    v["physics"] = json!({"velocity": {"from": "uniform_shear", "shear_rate_per_s": 2.6}});
+    let msg = invalid(&v, "geometry.drive_scale_schedule");
+    assert!(msg.contains("velocity solved"), "{msg}");
 }

@@ -11,8 +11,10 @@ use crate::{
     TransientOptions,
 };
 use diffsol::{
-    FaerSparseLU, FaerSparseMat, OdeBuilder, OdeEquations, OdeSolverMethod, OdeSolverStopReason,
+    FaerContext, FaerSparseLU, FaerSparseMat, FaerVec, OdeBuilder, OdeEquations, OdeSolverMethod,
+    OdeSolverStopReason, Vector,
 };
+use model::schedule::integration_stops;
 use model::Layer;
 use orientation::SymTensor;
 use std::time::Instant;
@@ -26,6 +28,16 @@ pub const MONITOR_EVERY: usize = 10;
 /// fresher `J` saves Newton iterations (paper case: 577 instead of 925 at
 /// diffsol's defaults of 50 and 20 steps).
 pub const JACOBIAN_EVERY: usize = 10;
+
+/// [`JACOBIAN_EVERY`] for a layer whose drive changes in time: a reversal
+/// or a stop sends zones at the regularisation's kink (`|v'| ~ ε`, where the
+/// face stress changes by `μ P` over a change `ε` of the rate) through the
+/// layer, and Newton there needs the Jacobian of the step's own start.
+/// Measured on the Couette reversal (400 cells, to 1 s after a step):
+/// 33,000 steps with a Jacobian every step, 129,000 every second step,
+/// 144,000 every tenth; a 2 s ramp on 100 cells stalls (10⁶ steps at
+/// t = 20.19 s) unless it is every step (docs/hard-cases.md).
+pub const JACOBIAN_EVERY_DRIVEN: usize = 1;
 
 /// Newton convergence failures allowed within one BDF step before the
 /// integrator gives up (diffsol's default is 10): on fine grids the yield
@@ -126,6 +138,7 @@ pub fn run(
         None => widest,
     };
     let sys = System::with_components(problem, options.regularisation, components);
+    sys.start_piece(initial.time);
     let y0 = sys.layout().pack(&initial.velocity, &initial.orientation);
     let t0 = initial.time;
     let atol = sys.absolute_tolerances(options.atol);
@@ -142,8 +155,13 @@ pub fn run(
         ))
         .map_err(|e| TransientError::solver(t0, e))?;
     ode.ode_options.max_number_timesteps = options.max_steps;
-    ode.ode_options.update_jacobian_after_steps = JACOBIAN_EVERY;
-    ode.ode_options.update_rhs_jacobian_after_steps = JACOBIAN_EVERY;
+    let every = if problem.drive.is_some() {
+        JACOBIAN_EVERY_DRIVEN
+    } else {
+        JACOBIAN_EVERY
+    };
+    ode.ode_options.update_jacobian_after_steps = every;
+    ode.ode_options.update_rhs_jacobian_after_steps = every;
     ode.ode_options.max_nonlinear_solver_failures = NEWTON_FAILURES_PER_STEP;
     let driver = Driver {
         problem,
@@ -229,9 +247,15 @@ impl Driver<'_, '_, '_> {
         let n = problem.grid().cells();
         let nstates = sys.len();
         let t0 = solver.state().t;
+        // The drive's times after the start, then t_end: where the loads
+        // change their law (docs/model.md Sec. 6.1).
+        let stops = integration_stops(problem.drive.as_ref().map(|d| &d.table), t0, options.t_end);
+        let mut next_stop = 0;
         solver
-            .set_stop_time(options.t_end)
+            .set_stop_time(stops[0])
             .map_err(|e| TransientError::solver(t0, e))?;
+        // A run is steady only once its loads no longer change.
+        let steady_after = problem.drive.as_ref().map_or(t0, |d| d.table.last_change());
 
         let mut feed = SnapshotFeed::new(options, t0);
         let mut scratch = vec![0.0; nstates];
@@ -273,6 +297,7 @@ impl Driver<'_, '_, '_> {
             let state = solver.state();
             let (t, h) = (state.t, state.h);
             y.copy_from_slice(slice_of(state.y));
+            sys.set_time(t);
             let steps = solver.get_statistics().number_of_steps;
             // Cheap screen with the BDF's own derivative estimate; the exact
             // F(y) (which also gives the inertia numbers for the runaway
@@ -317,7 +342,31 @@ impl Driver<'_, '_, '_> {
                     break (Ending::Interrupted, t);
                 }
             }
-            if monitor.residual < options.steady_tolerance {
+            if reason == OdeSolverStopReason::TstopReached && next_stop + 1 < stops.len() {
+                // A time of the drive: restart at first order from here, with
+                // the derivative of the law that holds from now on.
+                next_stop += 1;
+                sys.start_piece(t);
+                if sys.rhs(&y, &mut scratch).is_none() {
+                    match sys.failure() {
+                        Some(d) => break (Ending::Diagnosis(d), t),
+                        None => {
+                            return Err(TransientError::BadOption(format!(
+                                "the drive's new loads at t = {t} s cannot be evaluated"
+                            )))
+                        }
+                    }
+                }
+                solver
+                    .state_mut()
+                    .dy
+                    .copy_from(&FaerVec::from_slice(&scratch, FaerContext::default()));
+                solver
+                    .set_stop_time(stops[next_stop])
+                    .map_err(|e| TransientError::solver(t, e))?;
+                continue;
+            }
+            if monitor.residual < options.steady_tolerance && t >= steady_after {
                 break match sys.steady_diagnosis(&y) {
                     None => (Ending::Steady, t),
                     Some(d) => (Ending::Diagnosis(d), t),

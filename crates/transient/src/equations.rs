@@ -144,8 +144,9 @@ impl_op!(Rhs);
 impl_op!(Init);
 
 impl NonLinearOp for Rhs<'_, '_, '_> {
-    fn call_inplace(&self, x: &FaerVec<f64>, _t: f64, y: &mut FaerVec<f64>) {
+    fn call_inplace(&self, x: &FaerVec<f64>, t: f64, y: &mut FaerVec<f64>) {
         self.eqn.stats.borrow_mut().increment_call();
+        self.eqn.sys.set_time(t);
         y.for_each_batch_host([x], |y, [x], _| {
             self.eqn.sys.rhs_values(x, y);
         });
@@ -153,12 +154,14 @@ impl NonLinearOp for Rhs<'_, '_, '_> {
 }
 
 impl NonLinearOpJacobian for Rhs<'_, '_, '_> {
-    fn jac_mul_inplace(&self, x: &FaerVec<f64>, _t: f64, v: &FaerVec<f64>, y: &mut FaerVec<f64>) {
+    fn jac_mul_inplace(&self, x: &FaerVec<f64>, t: f64, v: &FaerVec<f64>, y: &mut FaerVec<f64>) {
         self.eqn.stats.borrow_mut().increment_jac_mul();
+        self.eqn.sys.set_time(t);
         y.for_each_batch_host([x, v], |y, [x, v], _| self.eqn.sys.jac_mul(x, v, y));
     }
-    fn jacobian_inplace(&self, x: &FaerVec<f64>, _t: f64, y: &mut Mat) {
+    fn jacobian_inplace(&self, x: &FaerVec<f64>, t: f64, y: &mut Mat) {
         self.eqn.stats.borrow_mut().increment_matrix();
+        self.eqn.sys.set_time(t);
         let x = x.clone_as_vec();
         match &self.eqn.shared {
             None => {

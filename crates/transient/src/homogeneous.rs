@@ -20,8 +20,9 @@ use diffsol::{
     NonLinearOpJacobian, OdeBuilder, OdeEquations, OdeEquationsRef, OdeSolverMethod,
     OdeSolverStopReason, Op, ParameterisedOp, UnitCallable, Vector,
 };
-use model::schedule::TimeTable;
+use model::schedule::{integration_stops, Piece, TimeTable};
 use orientation::{invariants, HomogeneousFlow, Sym6, SymTensor, NCOMP};
+use std::cell::Cell;
 use std::cell::RefCell;
 use std::time::Instant;
 
@@ -99,7 +100,11 @@ pub fn run_homogeneous_driven(
         .t0(t0)
         .rtol(options.rtol)
         .atol([options.atol])
-        .build_from_eqn(Equations::new(flow, rate_scale, a0.0))
+        .build_from_eqn(Equations::new(
+            flow,
+            rate_scale.map(|table| table.piece_after(t0)),
+            a0.0,
+        ))
         .map_err(|e| TransientError::solver(t0, e))?;
     ode.ode_options.max_number_timesteps = options.max_steps;
     ode.ode_options.update_jacobian_after_steps = JACOBIAN_EVERY;
@@ -108,14 +113,7 @@ pub fn run_homogeneous_driven(
         .bdf::<FaerLU<f64>>()
         .map_err(|e| TransientError::solver(t0, e))?;
     // The table's times after the start, then t_end: where the law changes.
-    let mut stops: Vec<f64> = rate_scale
-        .map(|table| table.breakpoints().to_vec())
-        .unwrap_or_default()
-        .into_iter()
-        .filter(|&t| t > t0 && t < options.t_end)
-        .collect();
-    stops.dedup();
-    stops.push(options.t_end);
+    let stops = integration_stops(rate_scale, t0, options.t_end);
     let mut next_stop = 0;
     solver
         .set_stop_time(stops[0])
@@ -136,7 +134,7 @@ pub fn run_homogeneous_driven(
         let y = slice_of(state.y);
         let a = tensor_of(y);
         monitor_evaluations += 1;
-        let here = scaled(flow, rate_scale, t);
+        let here = scaled(flow, ode.eqn.piece.get(), t);
         let info = StepInfo {
             time: t,
             step_size: h,
@@ -160,7 +158,10 @@ pub fn run_homogeneous_driven(
                 break (Ending::Interrupted, info, a);
             }
         }
-        if relaxes && t >= steady_after && info.residual < options.steady_tolerance {
+        // Steady only once the law no longer changes: past the table's last
+        // time, and restarted there (at that time the law before it holds).
+        let settled = t >= steady_after && next_stop + 1 == stops.len();
+        if relaxes && settled && info.residual < options.steady_tolerance {
             break (Ending::Steady, info, a);
         }
         if reason == OdeSolverStopReason::TstopReached {
@@ -170,7 +171,10 @@ pub fn run_homogeneous_driven(
             }
             // A change of the law: restart at first order from here, with
             // the derivative of the law that holds from now on.
-            let restart = here.rhs(&a);
+            ode.eqn
+                .piece
+                .set(rate_scale.map(|table| table.piece_after(t)));
+            let restart = scaled(flow, ode.eqn.piece.get(), t).rhs(&a);
             let state = solver.state_mut();
             state.dy.copy_from(&FaerVec::from_slice(
                 restart.as_slice(),
@@ -225,12 +229,13 @@ fn snapshot_of(time: f64, a: SymTensor) -> Snapshot {
 /// The matrix type of the integrator: dense, 6×6.
 type Mat = FaerMat<f64>;
 
-/// The flow of `flow` at time `t`: its gradient scaled by `rate_scale(t)`.
-fn scaled(flow: &HomogeneousFlow, rate_scale: Option<&TimeTable>, t: f64) -> HomogeneousFlow {
-    match rate_scale {
+/// The flow of `flow` at time `t`: its gradient scaled by the rate scale's
+/// piece in force.
+fn scaled(flow: &HomogeneousFlow, piece: Option<Piece>, t: f64) -> HomogeneousFlow {
+    match piece {
         None => *flow,
-        Some(table) => HomogeneousFlow {
-            gradient: flow.gradient * table.at(t),
+        Some(piece) => HomogeneousFlow {
+            gradient: flow.gradient * piece.at(t),
             shape: flow.shape,
         },
     }
@@ -239,17 +244,18 @@ fn scaled(flow: &HomogeneousFlow, rate_scale: Option<&TimeTable>, t: f64) -> Hom
 /// The equations `dA/dt = P(A, s(t) L)`, `A(t0) = A0` as diffsol [`OdeEquations`].
 struct Equations<'f> {
     flow: &'f HomogeneousFlow,
-    rate_scale: Option<&'f TimeTable>,
+    /// The piece of the rate scale's table in force (docs/model.md Sec. 6.1).
+    piece: Cell<Option<Piece>>,
     a0: Sym6,
     ctx: FaerContext,
     stats: RefCell<OpStatistics>,
 }
 
 impl<'f> Equations<'f> {
-    fn new(flow: &'f HomogeneousFlow, rate_scale: Option<&'f TimeTable>, a0: Sym6) -> Self {
+    fn new(flow: &'f HomogeneousFlow, piece: Option<Piece>, a0: Sym6) -> Self {
         Self {
             flow,
-            rate_scale,
+            piece: Cell::new(piece),
             a0,
             ctx: FaerContext::default(),
             stats: RefCell::new(OpStatistics::default()),
@@ -301,7 +307,7 @@ impl_op!(Init<'_, '_>, s => s.eqn);
 impl NonLinearOp for Rhs<'_, '_> {
     fn call_inplace(&self, x: &FaerVec<f64>, t: f64, y: &mut FaerVec<f64>) {
         self.eqn.stats.borrow_mut().increment_call();
-        let flow = scaled(self.eqn.flow, self.eqn.rate_scale, t);
+        let flow = scaled(self.eqn.flow, self.eqn.piece.get(), t);
         y.for_each_batch_host([x], |y, [x], _| {
             y.copy_from_slice(flow.rhs(&tensor_of(x)).as_slice());
         });
@@ -311,7 +317,7 @@ impl NonLinearOp for Rhs<'_, '_> {
 impl NonLinearOpJacobian for Rhs<'_, '_> {
     fn jac_mul_inplace(&self, x: &FaerVec<f64>, t: f64, v: &FaerVec<f64>, y: &mut FaerVec<f64>) {
         self.eqn.stats.borrow_mut().increment_jac_mul();
-        let flow = scaled(self.eqn.flow, self.eqn.rate_scale, t);
+        let flow = scaled(self.eqn.flow, self.eqn.piece.get(), t);
         y.for_each_batch_host([x, v], |y, [x, v], _| {
             let jv = flow.jacobian(&tensor_of(x)) * Sym6::from_column_slice(v);
             y.copy_from_slice(jv.as_slice());
@@ -322,7 +328,7 @@ impl NonLinearOpJacobian for Rhs<'_, '_> {
     /// the driver's context has one).
     fn jacobian_inplace(&self, x: &FaerVec<f64>, t: f64, y: &mut Mat) {
         self.eqn.stats.borrow_mut().increment_matrix();
-        let flow = scaled(self.eqn.flow, self.eqn.rate_scale, t);
+        let flow = scaled(self.eqn.flow, self.eqn.piece.get(), t);
         let jac = flow.jacobian(&tensor_of(slice_of(x)));
         let m = y.inner_mut();
         for j in 0..NCOMP {

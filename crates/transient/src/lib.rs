@@ -72,7 +72,9 @@ pub mod system;
 #[cfg(feature = "testing")]
 mod testing;
 
-pub use driver::{rest_state, run, JACOBIAN_EVERY, MONITOR_EVERY, NEWTON_FAILURES_PER_STEP};
+pub use driver::{
+    rest_state, run, JACOBIAN_EVERY, JACOBIAN_EVERY_DRIVEN, MONITOR_EVERY, NEWTON_FAILURES_PER_STEP,
+};
 pub use feed::default_snapshot_times;
 pub use observer::{Observer, Snapshot, StepInfo, StepState};
 pub use options::{LinearSolverKind, TransientOptions, DEFAULT_REGULARISATION};

@@ -61,9 +61,10 @@ pub use layout::{Components, Layout};
 
 use faces::{regularised_rate, Face};
 use jacobian::JacCache;
+use model::schedule::Piece;
 use model::{Layer, LocatedDiagnosis};
 use orientation::{NodeJacobian, Sym6, SymTensor};
-use std::cell::RefCell;
+use std::cell::{Cell, RefCell};
 
 /// Scratch storage of one evaluation.
 #[derive(Clone, Debug)]
@@ -91,21 +92,51 @@ pub struct Monitor {
     pub max_inertia: f64,
 }
 
+/// The loads of one time (docs/model.md Sec. 6.1): fixed without a drive,
+/// else those of the drive's value they were computed for.
+#[derive(Clone, Debug)]
+struct Loads {
+    /// The drive's value they are for (NaN without a drive).
+    value: f64,
+    /// `−σ_yy` at each face (Pa), the load of the pressure closure.
+    face_load: Vec<f64>,
+    /// `−σ_yy` at each node (Pa).
+    node_load: Vec<f64>,
+    /// Body force along the layer, `g sin γ` (m/s²).
+    g_sin: f64,
+    /// Shear stress on the top face (Pa), where `v_N` is an unknown.
+    top_stress: f64,
+    /// Acceleration scale of the steady measure (m/s²).
+    accel: f64,
+}
+
+impl Loads {
+    /// The loads of `problem` under `geometry` (its loads at some time).
+    fn of(problem: &Layer, geometry: &model::Geometry, value: f64) -> Self {
+        let g = problem.grid();
+        let load = |y: &f64| problem.normal_load_under(geometry, *y);
+        Self {
+            value,
+            face_load: g.faces().iter().map(load).collect(),
+            node_load: g.nodes().iter().map(load).collect(),
+            g_sin: geometry.body_force().0,
+            top_stress: geometry.top_shear_stress().unwrap_or(0.0),
+            accel: problem.acceleration_scale_under(geometry),
+        }
+    }
+}
+
 /// The discretised transient problem.
 pub struct System<'p> {
     problem: &'p Layer,
     epsilon: f64,
     layout: Layout,
-    face_load: Vec<f64>,
-    node_load: Vec<f64>,
-    /// Body force along the layer, `g sin γ` (m/s²).
-    g_sin: f64,
+    /// The loads at the time of the last [`System::set_time`].
+    loads: RefCell<Loads>,
+    /// The drive's piece in force, and the last time set (s).
+    drive: Cell<Option<(Piece, f64)>>,
     /// `1/ρ` (m³/kg).
     inverse_density: f64,
-    /// Shear stress on the top face (Pa), where `v_N` is an unknown.
-    top_stress: f64,
-    /// Acceleration scale of the steady measure (m/s²).
-    accel: f64,
     /// `d sqrt(ρ_s)`: the inertia number is `I = |D| d sqrt(ρ_s) / sqrt(p)`.
     k_rate: f64,
     /// Whether the velocity is solved (else the faces are fixed, set once).
@@ -159,12 +190,9 @@ impl<'p> System<'p> {
                 node_jac: work.node_jac.clone(),
             }),
             layout,
-            face_load: g.faces().iter().map(|&y| problem.normal_load(y)).collect(),
-            node_load: g.nodes().iter().map(|&y| problem.normal_load(y)).collect(),
-            g_sin: problem.body_force().0,
+            loads: RefCell::new(Loads::of(problem, &problem.geometry, f64::NAN)),
+            drive: Cell::new(None),
             inverse_density: 1.0 / problem.bulk_density,
-            top_stress: problem.top_shear_stress().unwrap_or(0.0),
-            accel: problem.acceleration_scale(),
             k_rate: problem.rheology.inertia_scale(),
             momentum: problem.solves_momentum(),
             evolve: problem.physics.orientation,
@@ -192,6 +220,54 @@ impl<'p> System<'p> {
             w.rate[f] = face.rate;
         }
         self.cache.get_mut().faces = faces;
+    }
+
+    /// Follow the layer's drive (docs/model.md Sec. 6.1) on the piece of its
+    /// table that holds from `t` (s) on, up to its next time: the driver
+    /// calls this at the start and at every time of the table. Without a
+    /// drive, nothing.
+    pub fn start_piece(&self, t: f64) {
+        if let Some(drive) = &self.problem.drive {
+            self.drive.set(Some((drive.table.piece_after(t), f64::NAN)));
+            self.set_time(t);
+        }
+    }
+
+    /// The loads at time `t` (s), on the piece set by [`System::start_piece`]:
+    /// every evaluation of the integrator sets its time first. The loads are
+    /// recomputed only when the drive's value changes, and then the
+    /// Jacobian data are stale.
+    pub fn set_time(&self, t: f64) {
+        let (Some(drive), Some((piece, last))) = (&self.problem.drive, self.drive.get()) else {
+            return;
+        };
+        if t == last {
+            return;
+        }
+        self.drive.set(Some((piece, t)));
+        let value = piece.at(t);
+        if value == self.loads.borrow().value {
+            return;
+        }
+        let geometry = drive.geometry_with(&self.problem.geometry, value);
+        *self.loads.borrow_mut() = Loads::of(self.problem, &geometry, value);
+        if let Some(u) = geometry.top_speed() {
+            self.layout.set_top_speed(u);
+        }
+        self.cache.borrow_mut().valid = false;
+    }
+
+    /// The layer with the loads of the time last set: what a steady check
+    /// of the current state sees.
+    fn current_problem(&self) -> std::borrow::Cow<'p, Layer> {
+        match (&self.problem.drive, self.drive.get()) {
+            (Some(drive), Some((piece, t))) if t.is_finite() => {
+                let mut layer = self.problem.at_time(t);
+                layer.geometry = drive.geometry_with(&self.problem.geometry, piece.at(t));
+                std::borrow::Cow::Owned(layer)
+            }
+            _ => std::borrow::Cow::Borrowed(self.problem),
+        }
     }
 
     /// The absolute tolerance of each unknown (docs/model.md Sec. 11.4):
@@ -297,6 +373,7 @@ impl<'p> System<'p> {
         let g = p.grid();
         let n = g.cells();
         let inv_vols = g.inverse_volumes();
+        let loads = self.loads.borrow();
         let mut monitor = Monitor {
             surface_velocity: w.v[n],
             ..Default::default()
@@ -314,7 +391,7 @@ impl<'p> System<'p> {
                     let right = if i < n {
                         w.faces[i].stress
                     } else {
-                        self.top_stress
+                        loads.top_stress
                     };
                     let left = if i > 0 {
                         w.faces[i - 1].stress
@@ -322,10 +399,10 @@ impl<'p> System<'p> {
                         // Slip law v_0 = ν_t σ_bed: the bed traction (only reached for ν_t > 0).
                         w.v[0] / p.slip
                     };
-                    let dv = (right - left) * inv_vols[i] * self.inverse_density + self.g_sin;
+                    let dv = (right - left) * inv_vols[i] * self.inverse_density + loads.g_sin;
                     out[k] = dv;
                     if MONITOR {
-                        monitor.residual = monitor.residual.max(dv.abs() / self.accel);
+                        monitor.residual = monitor.residual.max(dv.abs() / loads.accel);
                     }
                 }
             }
@@ -361,7 +438,7 @@ impl<'p> System<'p> {
         let lay = &self.layout;
         let eps2 = self.epsilon * self.epsilon;
         let inverse_widths = g.inverse_widths();
-        let inverse_accel = 1.0 / self.accel;
+        let inverse_accel = 1.0 / self.loads.borrow().accel;
         let count = lay.components.count();
         // Face rates in one pass, each face once.
         let mut v_prev = lay.velocity_of(0, y);
@@ -409,12 +486,13 @@ impl<'p> System<'p> {
         let rate = g.face_to_nodes(&w.rate);
         let dbar: Vec<f64> = w.faces.iter().map(|f| f.dbar).collect();
         let dbar = g.face_to_nodes(&dbar);
+        let loads = self.loads.borrow();
         (0..=n)
             .map(|i| {
                 let (c, _) = self.problem.rheology.normal_factor(dbar[i], &w.a[i]);
                 self.problem
                     .rheology
-                    .pressure_closure(self.node_load[i], rate[i], c)
+                    .pressure_closure(loads.node_load[i], rate[i], c)
                     .map(|cl| cl.pressure)
                     .map_err(|diagnosis| LocatedDiagnosis {
                         height: g.nodes()[i],
@@ -425,26 +503,35 @@ impl<'p> System<'p> {
     }
 
     /// The steady solver's diagnosis for the orientation of `y`: `Some` if no
-    /// steady flowing state exists for it (see [`model::Layer::steady_face_shear`]).
-    /// The top shear stress is the given one, or, for a Couette cell driven
-    /// at a speed, the mean face stress of `y` (uniform at steady state).
-    /// `None` with a prescribed velocity, where the rheology is not solved.
+    /// steady flowing state exists for it (see [`model::Layer::steady_face_shear`])
+    /// under the loads of the time last set. The top shear stress is the
+    /// given one, or, for a Couette cell driven at a speed, the mean face
+    /// stress of `y` (uniform at steady state). A cell sheared backwards (a
+    /// reversed wall) is checked as its mirror image `x → −x`, which shears
+    /// it forwards. `None` with a prescribed velocity, where the rheology is
+    /// not solved.
     pub fn steady_diagnosis(&self, y: &[f64]) -> Option<LocatedDiagnosis> {
         if !self.momentum {
             return None;
         }
-        let tau = match self.problem.top_shear_stress() {
+        let problem = self.current_problem();
+        let tau = match problem.top_shear_stress() {
             Some(t) => t,
             None => match self.face_stresses(y) {
                 Ok(s) => s.iter().sum::<f64>() / s.len() as f64,
                 Err(d) => return Some(d),
             },
         };
-        let n = self.problem.grid().cells();
+        let n = problem.grid().cells();
         let mut v = vec![0.0; n + 1];
         let mut a = vec![SymTensor::isotropic(); n + 1];
         self.layout.unpack(y, &mut v, &mut a);
-        self.problem.steady_face_shear(&a, tau).err()
+        if tau < 0.0 {
+            for ai in &mut a {
+                *ai = ai.mirrored_x();
+            }
+        }
+        problem.steady_face_shear(&a, tau.abs()).err()
     }
 
     /// Face shear stresses (Pa) at `y` (feature `testing`).

@@ -5,8 +5,11 @@
 //! effects as well as on the `orientation` section.
 
 use super::validate::{absent, exactly_one, invalid, non_negative, positive, Check, Either};
-use super::{Bed, Effects, GeometryKind, Scenario, ScenarioError, StressSpec, WallConditionSpec};
-use model::CouetteDrive;
+use super::{
+    Bed, Effects, GeometryKind, Scenario, ScenarioError, StressSpec, VelocitySource,
+    WallConditionSpec,
+};
+use model::{CouetteDrive, Drive};
 use orientation::{GrainShape, SymTensor, WallCondition};
 use rheology::ShearRheology;
 
@@ -42,6 +45,9 @@ pub struct Derived {
     pub slip_m_per_pa_s: f64,
     /// A Couette cell's top wall: its normal stress `P` (Pa) and its drive.
     pub couette: Option<(f64, CouetteDrive)>,
+    /// The loads' change in time (`rodflow run` only): an incline's slope or
+    /// a Couette wall's drive over time.
+    pub drive: Option<Drive>,
     /// The effects, resolved.
     pub effects: Effects,
 }
@@ -62,9 +68,12 @@ impl Scenario {
         self.geometry.check_fields(kind)?;
         let diameter = self.grains.diameter(kind)?;
         let height_m = self.geometry.height(diameter)?;
-        let slope_rad = match kind {
-            GeometryKind::Incline => Some(self.geometry.slope_rad()?),
-            _ => None,
+        let (slope_rad, slope_drive) = match kind {
+            GeometryKind::Incline => {
+                let (slope, drive) = self.geometry.slope_rad()?;
+                (Some(slope), drive)
+            }
+            _ => (None, None),
         };
         let (shape_factor, shape) = self.grains.shape(diameter)?;
         let rheology_spec = self.rheology.as_ref().ok_or_else(|| {
@@ -80,11 +89,27 @@ impl Scenario {
         let (alpha_m2, bed, top) = self.walls(kind, height_m, &effects)?;
         self.numerics.check()?;
         self.transient.check()?;
-        let couette = match kind {
-            GeometryKind::Couette => Some(self.geometry.couette_loads()?),
-            _ => None,
+        let (couette, wall_drive) = match kind {
+            GeometryKind::Couette => (
+                Some(self.geometry.couette_loads()?),
+                self.geometry.wall_drive()?,
+            ),
+            _ => (None, None),
         };
         self.physics.velocity.check(height_m)?;
+        let drive = slope_drive.or(wall_drive);
+        if drive.is_some() && self.physics.velocity != VelocitySource::Momentum {
+            let field = match kind {
+                GeometryKind::Incline => "geometry.slope_deg_schedule",
+                _ => "geometry.drive_scale_schedule",
+            };
+            return Err(invalid(
+                field,
+                "given",
+                "a drive that changes in time needs the velocity solved (physics.velocity \
+                 prescribes it)",
+            ));
+        }
         Ok(Derived {
             kind,
             height_m,
@@ -103,6 +128,7 @@ impl Scenario {
                 self.velocity.slip_m_per_pa_s,
             )?,
             couette,
+            drive,
             effects,
         })
     }

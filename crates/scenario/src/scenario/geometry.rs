@@ -7,7 +7,7 @@
 use super::orientation_spec::Bed;
 use super::validate::{absent, exactly_one, finite, in_open, invalid, positive, Check, Either};
 use model::schedule::TimeTable;
-use model::CouetteDrive;
+use model::{CouetteDrive, Drive, DriveTarget};
 use nalgebra::Matrix3;
 use orientation::SymTensor;
 use serde::{Deserialize, Serialize};
@@ -31,9 +31,14 @@ pub struct Geometry {
         skip_serializing_if = "Option::is_none"
     )]
     pub height_diameters: Option<f64>,
-    /// Incline: slope angle `γ` (degrees), `0 < γ < 90`.
+    /// Incline: slope angle `γ` (degrees), `0 < γ < 90`; exactly one of
+    /// this and `slope_deg_schedule`.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub slope_deg: Option<f64>,
+    /// Incline, `rodflow run` only: the slope over time (degrees, each in
+    /// `(0, 90)`; docs/model.md Sec. 6.1).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub slope_deg_schedule: Option<ScheduleSpec>,
     /// Couette: normal stress `P` on the top wall (Pa), `> 0`.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub normal_stress_pa: Option<f64>,
@@ -44,6 +49,11 @@ pub struct Geometry {
     /// Couette: shear stress on the top wall `τ` (Pa), `> 0`.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub top_wall_shear_stress_pa: Option<f64>,
+    /// Couette, `rodflow run` only: the top wall's drive (its speed or its
+    /// shear stress) over time, as a dimensionless factor `s(t)` of the
+    /// given value (`−1` reverses it, `0` stops it; docs/model.md Sec. 6.1).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub drive_scale_schedule: Option<ScheduleSpec>,
     /// Homogeneous: a named flow (with `rate_per_s`); exactly one of this and
     /// `velocity_gradient_per_s`.
     #[serde(default, skip_serializing_if = "Option::is_none")]
@@ -184,6 +194,11 @@ impl Geometry {
         let why = format!("not a field of a {} geometry", kind.name());
         if kind != GeometryKind::Incline {
             absent("geometry.slope_deg", &self.slope_deg, &why)?;
+            absent(
+                "geometry.slope_deg_schedule",
+                &self.slope_deg_schedule,
+                &why,
+            )?;
         }
         if kind != GeometryKind::Couette {
             absent("geometry.normal_stress_pa", &self.normal_stress_pa, &why)?;
@@ -195,6 +210,11 @@ impl Geometry {
             absent(
                 "geometry.top_wall_shear_stress_pa",
                 &self.top_wall_shear_stress_pa,
+                &why,
+            )?;
+            absent(
+                "geometry.drive_scale_schedule",
+                &self.drive_scale_schedule,
                 &why,
             )?;
         }
@@ -223,16 +243,55 @@ impl Geometry {
         Ok(())
     }
 
-    /// An incline's slope `γ` (rad), given in degrees in `(0, 90)`.
-    pub(super) fn slope_rad(&self) -> Check<f64> {
-        let slope = self.slope_deg.ok_or_else(|| {
-            invalid(
+    /// An incline's slope `γ` (rad), given in degrees in `(0, 90)`, and its
+    /// change in time if it has one: the slope at `t = 0` is then the
+    /// table's first value.
+    pub(super) fn slope_rad(&self) -> Check<(f64, Option<Drive>)> {
+        match (self.slope_deg, &self.slope_deg_schedule) {
+            (Some(slope), None) => Ok((
+                in_open("geometry.slope_deg", slope, 0.0, 90.0)?.to_radians(),
+                None,
+            )),
+            (None, Some(spec)) => {
+                let field = "geometry.slope_deg_schedule";
+                let degrees = spec.table(field)?;
+                for &v in degrees.values() {
+                    in_open(&format!("{field}.values"), v, 0.0, 90.0)?;
+                }
+                let radians: Vec<f64> = spec.values.iter().map(|v| v.to_radians()).collect();
+                let table = TimeTable::new(spec.times_s.clone(), radians)
+                    .expect("the degrees made a table");
+                let slope = table.at(0.0);
+                let drive = Drive {
+                    target: DriveTarget::Slope,
+                    table,
+                };
+                Ok((slope, Some(drive)))
+            }
+            (None, None) => Err(invalid(
                 "geometry.slope_deg",
                 "missing",
-                "an incline needs its slope, in (0, 90)",
-            )
-        })?;
-        Ok(in_open("geometry.slope_deg", slope, 0.0, 90.0)?.to_radians())
+                "an incline needs its slope, in (0, 90) degrees (or geometry.slope_deg_schedule)",
+            )),
+            (Some(slope), Some(_)) => Err(invalid(
+                "geometry.slope_deg_schedule",
+                format!("given with slope_deg = {slope}"),
+                "geometry.slope_deg is also given: give exactly one",
+            )),
+        }
+    }
+
+    /// A Couette cell's drive over time, if it has one.
+    pub(super) fn wall_drive(&self) -> Check<Option<Drive>> {
+        self.drive_scale_schedule
+            .as_ref()
+            .map(|spec| {
+                Ok(Drive {
+                    target: DriveTarget::WallScale,
+                    table: spec.table("geometry.drive_scale_schedule")?,
+                })
+            })
+            .transpose()
     }
 
     /// A homogeneous flow's velocity gradient `L` (1/s): a named flow at its

@@ -59,6 +59,7 @@ impl System<'_> {
         f: usize,
         kinematics: (f64, f64, f64),
         a: &[SymTensor],
+        load: f64,
         derivatives: bool,
     ) -> Result<Face, ShearDiagnosis> {
         let p = self.problem;
@@ -72,7 +73,7 @@ impl System<'_> {
         let c = dbar * c_unit;
         let k_rate = self.k_rate;
         let big_k = r * k_rate;
-        let closure = rheo.pressure_closure_of_inertia_rate(self.face_load[f], big_k, c)?;
+        let closure = rheo.pressure_closure_of_inertia_rate(load, big_k, c)?;
         let (pr, mu) = (closure.pressure, closure.friction);
         let shear_factor = dbar * s_unit;
         let stress = pr * mu * shear_factor;
@@ -133,10 +134,11 @@ impl System<'_> {
             *shear = s;
             (*rate, *dbar) = rate_and_direction(s, eps2);
         }
+        let loads = self.loads.borrow();
         for f in 0..n {
             let kinematics = (w.shear[f], w.rate[f], w.dbar[f]);
             w.faces[f] = self
-                .face(f, kinematics, &w.a, derivatives)
+                .face(f, kinematics, &w.a, loads.face_load[f], derivatives)
                 .map_err(|diagnosis| LocatedDiagnosis {
                     height: self.problem.grid().faces()[f],
                     diagnosis,

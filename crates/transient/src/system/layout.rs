@@ -4,6 +4,7 @@
 
 use model::{Layer, VelocityField};
 use orientation::{Sym6, SymTensor, WallCondition, NCOMP};
+use std::cell::Cell;
 
 /// Which orientation components are unknowns.
 ///
@@ -102,8 +103,12 @@ impl Components {
 pub struct Layout {
     /// Index of `v_i` in the state, `None` if `v_i` is prescribed.
     pub velocity: Vec<Option<usize>>,
-    /// The velocity of each node that is not an unknown (m/s; 0 elsewhere).
+    /// The velocity of each node that is not an unknown (m/s; 0 elsewhere),
+    /// at `t = 0`.
     pub fixed_velocity: Vec<f64>,
+    /// The top wall's speed now (m/s), where it is prescribed: a drive
+    /// changes it in time ([`Layout::set_top_speed`]).
+    top_speed: Cell<f64>,
     /// Index of the first orientation unknown of node `i`, `None` if fixed.
     pub orientation: Vec<Option<usize>>,
     /// Which components are unknowns.
@@ -135,7 +140,11 @@ impl Layout {
             VelocityField::Momentum => None,
         };
         for i in 0..=n {
-            let top_wall = if i == n { problem.top_speed() } else { None };
+            let top_wall = if i == n {
+                problem.geometry_at(0.0).top_speed()
+            } else {
+                None
+            };
             match (prescribed, top_wall) {
                 (Some(v), _) => {
                     velocity.push(None);
@@ -165,9 +174,11 @@ impl Layout {
                 orientation.push(None);
             }
         }
+        let top_speed = Cell::new(fixed_velocity[n]);
         Self {
             velocity,
             fixed_velocity,
+            top_speed,
             orientation,
             components,
             fixed,
@@ -187,8 +198,21 @@ impl Layout {
     }
 
     /// The velocity of node `i` (m/s) in state `y`.
+    #[inline(always)]
     pub(crate) fn velocity_of(&self, i: usize, y: &[f64]) -> f64 {
-        self.velocity[i].map_or(self.fixed_velocity[i], |k| y[k])
+        match self.velocity[i] {
+            Some(k) => y[k],
+            None if i + 1 == self.velocity.len() => self.top_speed.get(),
+            None => self.fixed_velocity[i],
+        }
+    }
+
+    /// Move the top wall at `speed` (m/s) from now on (a drive's value); only
+    /// where the top wall's speed is prescribed.
+    pub(crate) fn set_top_speed(&self, speed: f64) {
+        if self.velocity.last().is_some_and(Option::is_none) {
+            self.top_speed.set(speed);
+        }
     }
 
     /// Node fields from a state vector (prescribed values filled in).
