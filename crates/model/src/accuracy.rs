@@ -13,6 +13,8 @@ pub const SURFACE_VELOCITY: &str = "surface_velocity_m_s";
 /// Headline name of the top wall's speed of a Couette cell driven by a
 /// stress (m/s).
 pub const TOP_WALL_VELOCITY: &str = "top_wall_velocity_m_s";
+/// Headline name of a chute's fastest velocity, its plug's (m/s).
+pub const PLUG_VELOCITY: &str = "plug_velocity_m_s";
 /// Headline name of the top wall's shear stress of a Couette cell driven
 /// at a speed (Pa).
 pub const TOP_SHEAR_STRESS: &str = "top_shear_stress_pa";

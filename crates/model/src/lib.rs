@@ -21,14 +21,24 @@
 //! inversion at the face's stress ratio with `A_f = (A_i + A_{i+1})/2`.
 //! A Couette cell driven at a wall speed `U` has `τ` as one more unknown,
 //! fixed by `v(h) = U`.
+//!
+//! A vertical chute (docs/model.md Sec. 12) is the same layer turned upright:
+//! `y` across the width `W = h`, `x` down along the walls, the whole of
+//! gravity along the flow (`γ = π/2`: `σ_xy = τ + ρ g (W − y)`) and none
+//! across it (`−σ_yy = P`, the walls' normal stress), the wall at `y = W`
+//! at rest. Its `τ` is an unknown fixed by that wall's slip condition;
+//! where `|σ_xy| ≤ μ_s (−σ_yy)` the grains form a plug, a [`StaticZone`].
 
 pub mod accuracy;
 pub mod admissibility;
 pub mod measures;
 pub mod schedule;
+pub mod static_zone;
+
+pub use static_zone::StaticZone;
 
 use orientation::{Grid, OrientationBalance, SymTensor};
-use rheology::{Anisotropy, ShearDiagnosis, ShearRheology, SteadyShear};
+use rheology::{Anisotropy, FrictionLaw, ShearDiagnosis, ShearRheology, SteadyShear};
 
 /// Gravitational acceleration used when a scenario does not set one (m/s²).
 pub const STANDARD_GRAVITY: f64 = 9.81;
@@ -49,6 +59,34 @@ pub enum Geometry {
         normal_stress: f64,
         /// How the top wall moves.
         drive: CouetteDrive,
+    },
+    /// Grains falling between two vertical walls at rest a width `W = h`
+    /// apart (docs/model.md Sec. 12): gravity along the walls (`+x`, down),
+    /// the normal stress `P` on both walls.
+    Chute {
+        /// Normal stress `P` on the walls (Pa), `> 0`.
+        normal_stress: f64,
+        /// Gravitational acceleration `g` (m/s²).
+        gravity: f64,
+    },
+}
+
+/// How the top of the layer (`y = h`) holds the grains: what fixes the top
+/// shear stress `τ`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum TopBoundary {
+    /// A free surface: `τ = 0` (an incline).
+    FreeSurface,
+    /// A wall carrying a given shear stress `τ` (Pa).
+    Stress(f64),
+    /// A wall moving at a given speed `U` (m/s), the grains sticking to it.
+    Speed(f64),
+    /// A wall at rest with the slip law `v(h) = −ν_t σ_xy(h)` (a chute's
+    /// second wall, docs/model.md Eq. (12.3)), `slip = ν_t` (m/(Pa·s)); no
+    /// slip (`v(h) = 0`) when it is 0.
+    WallAtRest {
+        /// Tangential slip coefficient `ν_t` (m/(Pa·s)), the bed's.
+        slip: f64,
     },
 }
 
@@ -106,6 +144,16 @@ pub struct Layer {
     pub orientation: OrientationBalance,
     /// Which effects are simulated.
     pub physics: Physics,
+}
+
+/// The steady shear of every face with the static zone it leaves
+/// ([`Layer::steady_faces`]).
+#[derive(Clone, Debug, PartialEq)]
+pub struct SteadyFaces {
+    /// The steady shear at each face (static faces: no rate).
+    pub shear: Vec<SteadyShear>,
+    /// The static faces and the yield positions.
+    pub static_zone: StaticZone,
 }
 
 /// A face where no steady flowing state exists, with the diagnosis.
@@ -222,6 +270,25 @@ impl Layer {
             && self.physics.velocity == VelocityField::Momentum
     }
 
+    /// Whether the geometry's loads leave a static zone inside a flowing
+    /// layer (a chute's plug) rather than no steady flow at all: there the
+    /// steady solvers follow docs/model.md Sec. 12.4 instead of diagnosing.
+    pub fn admits_static_zone(&self) -> bool {
+        matches!(self.geometry, Geometry::Chute { .. })
+    }
+
+    /// How the top of the layer holds the grains.
+    pub fn top_boundary(&self) -> TopBoundary {
+        match self.geometry {
+            Geometry::Incline { .. } => TopBoundary::FreeSurface,
+            Geometry::Couette { drive, .. } => match drive {
+                CouetteDrive::ShearStress(t) => TopBoundary::Stress(t),
+                CouetteDrive::Speed(u) => TopBoundary::Speed(u),
+            },
+            Geometry::Chute { .. } => TopBoundary::WallAtRest { slip: self.slip },
+        }
+    }
+
     /// Whether the velocity is solved from the momentum balance.
     pub fn solves_momentum(&self) -> bool {
         self.physics.velocity == VelocityField::Momentum
@@ -242,6 +309,7 @@ impl Layer {
         match self.geometry {
             Geometry::Incline { slope, gravity } => (gravity * slope.sin(), gravity * slope.cos()),
             Geometry::Couette { .. } => (0.0, 0.0),
+            Geometry::Chute { gravity, .. } => (gravity, 0.0),
         }
     }
 
@@ -250,18 +318,30 @@ impl Layer {
         match self.geometry {
             Geometry::Incline { .. } => 0.0,
             Geometry::Couette { normal_stress, .. } => normal_stress,
+            Geometry::Chute { normal_stress, .. } => normal_stress,
         }
     }
 
     /// Shear stress `τ` on the top of the layer (Pa), if it is given: zero on
-    /// a free surface, `None` for a Couette cell driven at a speed.
+    /// a free surface, `None` for a Couette cell driven at a speed and a
+    /// chute (where a wall condition fixes it).
     pub fn top_shear_stress(&self) -> Option<f64> {
+        match self.top_boundary() {
+            TopBoundary::FreeSurface => Some(0.0),
+            TopBoundary::Stress(t) => Some(t),
+            TopBoundary::Speed(_) | TopBoundary::WallAtRest { .. } => None,
+        }
+    }
+
+    /// A chute's top shear stress when its two walls are alike,
+    /// `τ = −ρ g W/2` (Pa), Eq. (12.4): the stress `σ_xy = ρ g (W/2 − y)` is
+    /// then odd about the centre. `None` for the other geometries.
+    pub fn symmetric_top_shear_stress(&self) -> Option<f64> {
         match self.geometry {
-            Geometry::Incline { .. } => Some(0.0),
-            Geometry::Couette { drive, .. } => match drive {
-                CouetteDrive::ShearStress(t) => Some(t),
-                CouetteDrive::Speed(_) => None,
-            },
+            Geometry::Chute { gravity, .. } => {
+                Some(-0.5 * self.bulk_density * gravity * self.height())
+            }
+            _ => None,
         }
     }
 
@@ -298,17 +378,18 @@ impl Layer {
         } else {
             match self.geometry {
                 Geometry::Incline { slope, .. } => slope.tan(),
-                Geometry::Couette { .. } => 0.0,
+                Geometry::Couette { .. } | Geometry::Chute { .. } => 0.0,
             }
         }
     }
 
     /// Acceleration scale of the momentum balance (m/s²): `g sin γ` on an
     /// incline (the layer's acceleration at rest), `P/(ρ h)` in a Couette
-    /// cell (the normal stress over the layer's mass per area).
+    /// cell (the normal stress over the layer's mass per area), `g` in a
+    /// chute.
     pub fn acceleration_scale(&self) -> f64 {
         match self.geometry {
-            Geometry::Incline { .. } => self.body_force().0,
+            Geometry::Incline { .. } | Geometry::Chute { .. } => self.body_force().0,
             Geometry::Couette { normal_stress, .. } => {
                 normal_stress / (self.bulk_density * self.height())
             }
@@ -322,21 +403,83 @@ impl Layer {
 
     /// The steady shear at every face for node orientations `a` and top
     /// shear stress `τ`; the first face where no steady state exists is
-    /// reported with its height.
+    /// reported with its height. In a geometry that admits a static zone
+    /// ([`Layer::admits_static_zone`]) a static face is no failure: it has
+    /// no shear ([`Layer::steady_faces`]).
     pub fn steady_face_shear(
         &self,
         a: &[SymTensor],
         top_shear_stress: f64,
     ) -> Result<Vec<SteadyShear>, LocatedDiagnosis> {
-        self.grid()
-            .faces()
-            .iter()
-            .enumerate()
-            .map(|(f, &y)| {
-                let af = SymTensor((a[f].0 + a[f + 1].0) * 0.5);
-                self.steady_shear_at(y, top_shear_stress, &af)
-            })
-            .collect()
+        self.steady_faces(a, top_shear_stress).map(|f| f.shear)
+    }
+
+    /// The steady shear at every face and the static zone (docs/model.md
+    /// Sec. 12.4). Where the geometry admits one, a face whose demanded
+    /// friction is at or below `μ_s` is static: zero rate and zero
+    /// gradients, the pressure the normal load (the stress is indeterminate
+    /// in a rigid zone; this is its value at `η = 0`), inertia number 0. A
+    /// layer that is static everywhere has no flow to solve: the diagnosis
+    /// at the wall `y = 0`. Elsewhere a static face is the diagnosis it
+    /// always was.
+    pub fn steady_faces(
+        &self,
+        a: &[SymTensor],
+        top_shear_stress: f64,
+    ) -> Result<SteadyFaces, LocatedDiagnosis> {
+        let faces = self.grid().faces();
+        let mut shear = Vec::with_capacity(faces.len());
+        let mut excess = Vec::with_capacity(faces.len());
+        let mu_s = self.rheology.friction.static_friction();
+        for (f, &y) in faces.iter().enumerate() {
+            let af = SymTensor((a[f].0 + a[f + 1].0) * 0.5);
+            match self.steady_shear_at(y, top_shear_stress, &af) {
+                Ok(s) => {
+                    excess.push(s.friction - mu_s);
+                    shear.push(s);
+                }
+                Err(LocatedDiagnosis {
+                    diagnosis: ShearDiagnosis::Static { friction, .. },
+                    ..
+                }) if self.admits_static_zone() => {
+                    excess.push(friction - mu_s);
+                    shear.push(self.static_shear(y, top_shear_stress, friction));
+                }
+                Err(d) => return Err(d),
+            }
+        }
+        let static_zone = if self.admits_static_zone() {
+            StaticZone::from_excess_friction(self.grid(), &excess)
+        } else {
+            StaticZone::none(faces.len())
+        };
+        if static_zone.is_everywhere() {
+            return Err(LocatedDiagnosis {
+                height: 0.0,
+                diagnosis: ShearDiagnosis::Static {
+                    friction: excess[0] + mu_s,
+                    static_friction: mu_s,
+                },
+            });
+        }
+        Ok(SteadyFaces { shear, static_zone })
+    }
+
+    /// The face values of a static face at `y` (docs/model.md Sec. 12.4).
+    fn static_shear(&self, y: f64, top_shear_stress: f64, friction: f64) -> SteadyShear {
+        SteadyShear {
+            friction,
+            inertia_number: 0.0,
+            pressure: self.normal_load(y),
+            rate: 0.0,
+            rate_gradient: orientation::Sym6::zeros(),
+            pressure_gradient: orientation::Sym6::zeros(),
+            direction: if self.shear_stress(y, top_shear_stress) < 0.0 {
+                -1.0
+            } else {
+                1.0
+            },
+        }
     }
 
     /// Node pressures (Pa) of a steady state from the node orientations, by the
@@ -350,10 +493,17 @@ impl Layer {
             .nodes()
             .iter()
             .zip(a)
-            .map(|(&y, ai)| {
-                self.steady_shear_at(y, top_shear_stress, ai)
-                    .map(|s| s.pressure)
-            })
+            .map(
+                |(&y, ai)| match self.steady_shear_at(y, top_shear_stress, ai) {
+                    Ok(s) => Ok(s.pressure),
+                    // A node in a static zone: the static face's pressure.
+                    Err(LocatedDiagnosis {
+                        diagnosis: ShearDiagnosis::Static { .. },
+                        ..
+                    }) if self.admits_static_zone() => Ok(self.normal_load(y)),
+                    Err(d) => Err(d),
+                },
+            )
             .collect()
     }
 
@@ -402,10 +552,7 @@ impl Layer {
         let iso = self.clone().isotropic();
         let a = vec![SymTensor::isotropic(); self.grid().cells() + 1];
         let faces = iso.steady_face_shear(&a, top_shear_stress)?;
-        let shear: Vec<f64> = faces
-            .iter()
-            .map(|f| std::f64::consts::SQRT_2 * f.rate)
-            .collect();
+        let shear: Vec<f64> = faces.iter().map(SteadyShear::shear_rate).collect();
         let bed = self.bed_velocity(self.shear_stress(0.0, top_shear_stress));
         Ok(self.velocity_from_shear(bed, &shear))
     }

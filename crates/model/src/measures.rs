@@ -167,12 +167,12 @@ pub fn boundary_layer(heights_m: &[f64], nodes: &[Invariants]) -> BoundaryLayer 
 impl Layer {
     /// The bed's boundary layer of an orientation profile on this layer's
     /// grid: on an incline against the free-surface value; in a Couette cell
-    /// over the lower half, against the mid-gap value.
+    /// and a chute over the lower half, against the mid-gap value.
     pub fn bed_layer(&self, orientation: &[SymTensor]) -> BoundaryLayer {
         let nodes = self.grid().nodes();
         let end = match self.geometry {
             Geometry::Incline { .. } => nodes.len(),
-            Geometry::Couette { .. } => nodes.len() / 2 + 1,
+            Geometry::Couette { .. } | Geometry::Chute { .. } => nodes.len() / 2 + 1,
         }
         .min(orientation.len());
         let inv: Vec<Invariants> = orientation[..end].iter().map(invariants).collect();

@@ -24,4 +24,4 @@ pub use production::{
     production, production_jacobian, randomisation, randomisation_jacobian, shape_factor,
     simple_shear_production, unit_simple_shear, FlowProduction, GrainShape,
 };
-pub use tensor::{Jac6, Sym6, SymTensor, COMPONENT_NAMES, NCOMP};
+pub use tensor::{reflect_y, Jac6, Sym6, SymTensor, COMPONENT_NAMES, NCOMP};

@@ -83,6 +83,22 @@ impl SymTensor {
         c[k] = 1.0;
         Self(c)
     }
+
+    /// The mirror image under the reflection `y → −y` (`R = diag(1, −1, 1)`,
+    /// `R A R`): `A_xy` and `A_yz` change sign, the other components stay.
+    pub fn reflected_y(&self) -> Self {
+        Self(reflect_y(&self.0))
+    }
+}
+
+/// The reflection `y → −y` of six components (of a tensor, or of a gradient
+/// `∂f/∂A`, which transforms alike): components `xy` and `yz` change sign.
+pub fn reflect_y(c: &Sym6) -> Sym6 {
+    // 0 − x rather than −x: a zero stays +0 (printed as 0, not −0).
+    let mut r = *c;
+    r[3] = 0.0 - r[3];
+    r[5] = 0.0 - r[5];
+    r
 }
 
 /// Symmetric part of a 3×3 matrix, `(M + Mᵀ)/2`.

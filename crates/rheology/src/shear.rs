@@ -8,8 +8,8 @@
 
 use crate::friction::{Friction, FrictionLaw};
 use crate::stress::Anisotropy;
-use orientation::{Sym6, SymTensor};
-use std::f64::consts::FRAC_1_SQRT_2;
+use orientation::{reflect_y, Sym6, SymTensor};
+use std::f64::consts::{FRAC_1_SQRT_2, SQRT_2};
 
 /// Why no steady flowing state exists at a point.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -95,6 +95,16 @@ pub struct SteadyShear {
     pub rate_gradient: Sym6,
     /// `∂p/∂A` over the six components.
     pub pressure_gradient: Sym6,
+    /// The shear direction, the sign of `v'` and of the stress ratio: `+1`
+    /// or `−1` (docs/model.md Sec. 12.3, the reflection `y → −y`).
+    pub direction: f64,
+}
+
+impl SteadyShear {
+    /// The signed shear rate `v' = ±√2 |D|` (1/s).
+    pub fn shear_rate(&self) -> f64 {
+        self.direction * SQRT_2 * self.rate
+    }
 }
 
 /// The solution of the pressure closure at one height.
@@ -197,9 +207,37 @@ impl ShearRheology {
     }
 
     /// The steady shear at a height where the overburden is `normal_load =
-    /// ρ g cos γ (h − y)` (Pa): `p = N/(1 − μc)`, `I = μ⁻¹(μ)`,
-    /// `|D| = I sqrt(p/ρ_s)/d`, with gradients in `A`.
+    /// ρ g cos γ (h − y)` (Pa) and the stress ratio `σ_xy/(−σ_yy)` is
+    /// `tan_slope`: `p = N/(1 − μc)`, `I = μ⁻¹(μ)`, `|D| = I sqrt(p/ρ_s)/d`,
+    /// with gradients in `A`.
+    ///
+    /// A negative stress ratio (the upper half of a chute, docs/model.md
+    /// Sec. 12.3) is the mirror image of a positive one under `y → −y`, which
+    /// maps `(σ_xy, A_xy, v') → (−σ_xy, −A_xy, −v')`: the inversion runs at
+    /// `−tan_slope` with the reflected `A`, and the answer is reflected back
+    /// (`|D|`, `p`, `μ`, `I` unchanged, the gradients' `xy` and `yz`
+    /// components and the direction negated). This is the one place the
+    /// steady inversion meets a sign.
     pub fn steady_shear(
+        &self,
+        tan_slope: f64,
+        normal_load: f64,
+        a: &SymTensor,
+    ) -> Result<SteadyShear, ShearDiagnosis> {
+        if tan_slope < 0.0 {
+            let mirror = self.positive_steady_shear(-tan_slope, normal_load, &a.reflected_y())?;
+            return Ok(SteadyShear {
+                rate_gradient: reflect_y(&mirror.rate_gradient),
+                pressure_gradient: reflect_y(&mirror.pressure_gradient),
+                direction: -1.0,
+                ..mirror
+            });
+        }
+        self.positive_steady_shear(tan_slope, normal_load, a)
+    }
+
+    /// [`ShearRheology::steady_shear`] for a stress ratio `≥ 0`.
+    fn positive_steady_shear(
         &self,
         tan_slope: f64,
         normal_load: f64,
@@ -228,6 +266,7 @@ impl ShearRheology {
             rate,
             rate_gradient,
             pressure_gradient: dp,
+            direction: 1.0,
         })
     }
 

@@ -339,3 +339,52 @@ fn linear_law_closure_solves_its_equation_for_either_sign_of_c() {
         }
     }
 }
+
+/// The reflection `y → −y` (docs/model.md Sec. 12.3): at a negative stress
+/// ratio the steady inversion is the reflected problem's, and its answer
+/// satisfies the full stress (3.2) with the shear reversed: for a
+/// reflected-and-negated problem `(−tan, R A)` the rate, pressure, friction
+/// and inertia number are those of `(tan, A)`, `v'` changes sign, and the
+/// gradients are the reflected ones (checked against finite differences at
+/// the negative ratio, and against the tensor stress of Eq. (3.2) built with
+/// `D = v'/2 (e_x e_y + e_y e_x)`, which knows nothing of the reflection).
+#[test]
+fn a_negative_stress_ratio_is_the_reflected_problem() {
+    let mut rng = Rng(77);
+    let r = paper_rheology();
+    for _ in 0..20 {
+        let a = rng.orientation();
+        let (tan, load) = (0.3 + 0.3 * rng.uniform(), 50.0 * (1.0 + rng.uniform()));
+        let pos = r.steady_shear(tan, load, &a).expect("flows");
+        let neg = r.steady_shear(-tan, load, &a.reflected_y()).expect("flows");
+        assert_eq!(pos.direction, 1.0);
+        assert_eq!(neg.direction, -1.0);
+        assert_eq!(neg.rate, pos.rate);
+        assert_eq!(neg.pressure, pos.pressure);
+        assert_eq!(neg.friction, pos.friction);
+        assert_eq!(neg.shear_rate(), -pos.shear_rate());
+        // The tensor stress of the reversed shear at the reflected A.
+        let ar = a.reflected_y();
+        let mut d = Matrix3::zeros();
+        d[(0, 1)] = 0.5 * neg.shear_rate();
+        d[(1, 0)] = d[(0, 1)];
+        let sigma = stress(neg.pressure, neg.friction, &r.anisotropy, &d, &ar);
+        assert!((-sigma[(1, 1)] - load).abs() < 1e-10 * load);
+        assert!((sigma[(0, 1)] / -sigma[(1, 1)] + tan).abs() < 1e-12);
+        // Gradients at the negative ratio by central differences.
+        for k in 0..6 {
+            let h = 1e-7;
+            let (mut ap, mut am) = (ar, ar);
+            ap.0[k] += h;
+            am.0[k] -= h;
+            let (sp, sm) = (
+                r.steady_shear(-tan, load, &ap).unwrap(),
+                r.steady_shear(-tan, load, &am).unwrap(),
+            );
+            let fd_rate = (sp.rate - sm.rate) / (2.0 * h);
+            let fd_p = (sp.pressure - sm.pressure) / (2.0 * h);
+            assert!((neg.rate_gradient[k] - fd_rate).abs() < 1e-6 * neg.rate.max(1.0));
+            assert!((neg.pressure_gradient[k] - fd_p).abs() < 1e-6 * neg.pressure);
+        }
+    }
+}

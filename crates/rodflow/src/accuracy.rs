@@ -4,7 +4,8 @@
 //!
 //! The headlines are the drive's response (the surface velocity of an
 //! incline, the top wall's shear stress of a Couette cell driven at a
-//! speed, the wall's speed of one driven by a stress), the bed's `a_3` and
+//! speed, the wall's speed of one driven by a stress, a chute's plug
+//! velocity), the bed's `a_3` and
 //! the `θ` peak between the nodes
 //! ([`model::measures::theta_peak_between_nodes`]). The clustered grids of `N` and `N/2` cells nest (every
 //! other node), so the coarse solve sees the same geometry; it costs about
@@ -14,7 +15,7 @@ use crate::problem::Problem;
 use crate::solution::{solve, Solved};
 use crate::Failure;
 use model::accuracy::{
-    ErrorEstimate, Headline, BED_A3, SURFACE_VELOCITY, THETA_MAX, TOP_SHEAR_STRESS,
+    ErrorEstimate, Headline, BED_A3, PLUG_VELOCITY, SURFACE_VELOCITY, THETA_MAX, TOP_SHEAR_STRESS,
     TOP_WALL_VELOCITY,
 };
 use model::measures::theta_peak_between_nodes;
@@ -44,6 +45,17 @@ pub fn headlines(layer: &Layer, p: &SteadyProfiles) -> Vec<Headline> {
             units: "m/s",
             value: v,
         }),
+        Geometry::Chute { .. } => {
+            p.velocity_m_s
+                .iter()
+                .copied()
+                .reduce(f64::max)
+                .map(|v| Headline {
+                    name: PLUG_VELOCITY,
+                    units: "m/s",
+                    value: v,
+                })
+        }
         Geometry::Incline { .. } => p.velocity_m_s.last().map(|&v| Headline {
             name: SURFACE_VELOCITY,
             units: "m/s",

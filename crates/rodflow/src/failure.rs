@@ -122,6 +122,13 @@ pub fn diagnosis_sentence(located: &LocatedDiagnosis, problem: &Layer) -> String
     let h = problem.height();
     let couette = matches!(problem.geometry, Geometry::Couette { .. });
     let hint = match (located.diagnosis, couette) {
+        (ShearDiagnosis::Static { .. }, false) if problem.admits_static_zone() => {
+            "The wall stress times the static friction holds the grains' weight across the \
+             whole width (mu_s P >= rho g W/2 in the isotropic case): the chute is jammed."
+        }
+        (ShearDiagnosis::Runaway { .. }, false) if problem.admits_static_zone() => {
+            "The walls' friction cannot carry the grains' weight: they accelerate."
+        }
         (ShearDiagnosis::Static { .. }, false) => {
             "The slope is too gentle for this material to flow; \
              `rodflow check` prints the range of slopes that flow."

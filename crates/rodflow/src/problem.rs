@@ -110,12 +110,16 @@ fn on_grid(d: &Derived, grid: Grid) -> Layer {
             top: d.top,
         },
     };
-    let geometry = match d.couette {
-        Some((normal_stress, drive)) => Geometry::Couette {
+    let geometry = match (d.couette, d.chute_normal_stress_pa) {
+        (Some((normal_stress, drive)), _) => Geometry::Couette {
             normal_stress,
             drive,
         },
-        None => Geometry::Incline {
+        (None, Some(normal_stress)) => Geometry::Chute {
+            normal_stress,
+            gravity: d.gravity_m_s2,
+        },
+        (None, None) => Geometry::Incline {
             slope: d.slope_rad.expect("an incline has a slope"),
             gravity: d.gravity_m_s2,
         },
@@ -136,14 +140,17 @@ fn prescribed_velocity(
             nodes.iter().map(|y| shear_rate_per_s * y).collect()
         }
         VelocitySource::Bagnold => {
-            let tau = layer.top_shear_stress().ok_or_else(|| {
-                ScenarioError::invalid(
-                    "physics.velocity.from",
-                    "\"bagnold\"",
-                    "a Couette cell driven at a wall speed has no stress to invert: \
+            let tau = layer
+                .top_shear_stress()
+                .or(layer.symmetric_top_shear_stress())
+                .ok_or_else(|| {
+                    ScenarioError::invalid(
+                        "physics.velocity.from",
+                        "\"bagnold\"",
+                        "a Couette cell driven at a wall speed has no stress to invert: \
                      use \"uniform_shear\" (its isotropic steady profile)",
-                )
-            })?;
+                    )
+                })?;
             layer.isotropic_velocity(tau).map_err(|d| {
                 ScenarioError::invalid(
                     "physics.velocity.from",

@@ -22,6 +22,15 @@
 //! as one more unknown. It is found by a secant iteration on `ln τ` for
 //! `v(h) = U` (the top speed grows monotonically with `τ`), each iterate a
 //! warm-started solve at a given `τ`.
+//!
+//! A chute (docs/model.md Sec. 12) has its top shear stress `τ` fixed by the
+//! slip condition of its second wall, `v(W) = −ν_t τ`: a secant iteration on
+//! `τ` from the symmetric value `−ρ g W/2` (exact, and then the first
+//! iterate, when the two walls are alike). Its plug is a static zone
+//! ([`model::StaticZone`]): zero shear at the static faces, and in place of
+//! the degenerate balance of a node inside it (no production, no
+//! diffusion), the rule of docs/model.md Eq. (12.8): `∂²A/∂y² = 0`, the
+//! orientation linear between the plug's edge nodes.
 
 #![warn(missing_docs)]
 
@@ -29,7 +38,7 @@ mod block;
 pub mod sensitivity;
 
 use block::BlockTridiagonal;
-use model::{Layer, LocatedDiagnosis, VelocityField};
+use model::{Geometry, Layer, LocatedDiagnosis, StaticZone, VelocityField};
 use orientation::{
     homogeneous_equilibrium, unit_simple_shear, Jac6, NodeJacobian, Sym6, SymTensor,
 };
@@ -74,6 +83,9 @@ pub struct SteadySolution {
     pub top_shear_stress: Option<f64>,
     /// Newton iterations taken (summed over the secant iterates on `τ`).
     pub iterations: usize,
+    /// The static zone (a chute's plug; empty elsewhere): its faces have no
+    /// shear, and its nodes' orientation follows docs/model.md Eq. (12.8).
+    pub static_zone: StaticZone,
     /// Largest update of the last iteration.
     pub last_update: f64,
 }
@@ -147,12 +159,22 @@ pub fn bulk_orientation(problem: &Layer) -> Result<SymTensor, SteadyError> {
         .ok_or(SteadyError::NoHomogeneousEquilibrium)
 }
 
-/// The starting orientation: the homogeneous equilibrium, fixed nodes at their wall tensor.
+/// The starting orientation: the homogeneous equilibrium, fixed nodes at
+/// their wall tensor; in a chute, the mirrored equilibrium where the
+/// symmetric stress is negative (the shear there is `v' < 0`).
 fn initial_orientation(problem: &Layer) -> Result<Vec<SymTensor>, SteadyError> {
     let bulk = bulk_orientation(problem)?;
-    let n = problem.grid().cells();
-    Ok((0..=n)
-        .map(|i| problem.orientation.fixed_value(i).unwrap_or(bulk))
+    let tau = problem.symmetric_top_shear_stress();
+    let g = problem.grid();
+    Ok(g.nodes()
+        .iter()
+        .enumerate()
+        .map(|(i, &y)| {
+            problem.orientation.fixed_value(i).unwrap_or(match tau {
+                Some(t) if problem.shear_stress(y, t) < 0.0 => bulk.reflected_y(),
+                _ => bulk,
+            })
+        })
         .collect())
 }
 
@@ -185,6 +207,9 @@ fn solve_with(
 ) -> Result<SteadySolution, SteadyError> {
     if let VelocityField::Prescribed(v) = &problem.physics.velocity {
         return solve_prescribed(problem, v, a, options);
+    }
+    if let Geometry::Chute { .. } = problem.geometry {
+        return solve_chute(problem, a, options);
     }
     match (problem.top_shear_stress(), problem.top_speed()) {
         (Some(tau), _) => solve_at_stress(problem, a, tau, options),
@@ -219,7 +244,10 @@ fn rates_at_stress(problem: &Layer, tau: f64) -> Result<FaceRates, SteadyError> 
         .steady_face_shear(&iso, tau)
         .map_err(SteadyError::Diagnosis)?;
     Ok(FaceRates::fixed(
-        faces.iter().map(|f| SQRT_2 * f.rate).collect(),
+        faces
+            .iter()
+            .map(rheology::SteadyShear::shear_rate)
+            .collect(),
     ))
 }
 
@@ -275,6 +303,7 @@ fn solve_prescribed(
         inertia_number,
         top_shear_stress: None,
         iterations,
+        static_zone: StaticZone::none(problem.grid().cells()),
         last_update,
     })
 }
@@ -332,6 +361,48 @@ fn solve_at_speed(
             Err(e) => return Err(e),
         };
         tau = next.exp();
+    }
+    Err(SteadyError::WallStressNotFound {
+        iterations: MAX_SECANT,
+        speed: last_speed,
+    })
+}
+
+/// A chute: secant on `τ` for the second wall's slip condition
+/// `v(W) = −ν_t τ` (docs/model.md Eq. (12.3)), from the symmetric `τ = −ρ g W/2`.
+/// The miss `v(W) + ν_t τ` grows with `τ` (every face stress does).
+fn solve_chute(
+    problem: &Layer,
+    mut a: Vec<SymTensor>,
+    options: &NewtonOptions,
+) -> Result<SteadySolution, SteadyError> {
+    let mut tau = problem
+        .symmetric_top_shear_stress()
+        .expect("a chute has a symmetric stress");
+    let mut iterations = 0;
+    let mut previous: Option<(f64, f64)> = None;
+    let mut last_speed = f64::NAN;
+    for _ in 0..MAX_SECANT {
+        let sol = solve_at_stress(problem, a.clone(), tau, options)?;
+        iterations += sol.iterations;
+        let top = *sol.velocity.last().expect("nodes");
+        last_speed = top;
+        let miss = top + problem.slip * tau;
+        // The speed scale: the fastest node (round-off of the face sums).
+        let scale = sol.velocity.iter().fold(0.0, |m: f64, v| m.max(v.abs()));
+        if miss.abs() <= 1e-11 * scale {
+            return Ok(SteadySolution { iterations, ..sol });
+        }
+        if problem.physics.orientation {
+            a.clone_from(&sol.orientation);
+        }
+        let next = match previous {
+            Some((t, m)) if m != miss => tau - miss * (tau - t) / (miss - m),
+            // First step: a small one gives the secant its slope.
+            _ => tau - miss.signum() * 1e-3 * tau.abs(),
+        };
+        previous = Some((tau, miss));
+        tau = next;
     }
     Err(SteadyError::WallStressNotFound {
         iterations: MAX_SECANT,
@@ -420,10 +491,16 @@ fn finish(
     } else {
         &a
     };
-    let faces = problem
-        .steady_face_shear(a_used, tau)
+    let model::SteadyFaces {
+        shear: faces,
+        static_zone,
+    } = problem
+        .steady_faces(a_used, tau)
         .map_err(SteadyError::Diagnosis)?;
-    let shear_rate: Vec<f64> = faces.iter().map(|f| SQRT_2 * f.rate).collect();
+    let shear_rate: Vec<f64> = faces
+        .iter()
+        .map(rheology::SteadyShear::shear_rate)
+        .collect();
     let bed_stress = problem.shear_stress(0.0, tau);
     let velocity = problem.velocity_from_shear(problem.bed_velocity(bed_stress), &shear_rate);
     let pressure = problem
@@ -437,6 +514,7 @@ fn finish(
         shear_rate,
         top_shear_stress: Some(tau),
         iterations,
+        static_zone,
         last_update,
     })
 }
@@ -471,7 +549,11 @@ struct Assembly {
     shear: Vec<f64>,
     rate: Vec<f64>,
     rate_gradient: Vec<Sym6>,
+    /// The sign of `v'` at each face.
+    direction: Vec<f64>,
     fixed: Vec<Option<SymTensor>>,
+    /// Whether the layer may have a static zone (docs/model.md Sec. 12.4).
+    static_zones: bool,
     matrix: BlockTridiagonal,
     /// The top shear stress when the rates follow `A`; `None` when they are fixed.
     coupled: Option<f64>,
@@ -491,6 +573,8 @@ impl Assembly {
             rate,
             coupled,
             rate_gradient: vec![Sym6::zeros(); n],
+            direction: vec![1.0; n],
+            static_zones: problem.admits_static_zone(),
             fixed: (0..=n)
                 .map(|i| problem.orientation.fixed_value(i))
                 .collect(),
@@ -504,8 +588,9 @@ impl Assembly {
             let faces = problem.steady_face_shear(a, tau)?;
             for (f, s) in faces.iter().enumerate() {
                 self.rate[f] = s.rate;
-                self.shear[f] = SQRT_2 * s.rate;
+                self.shear[f] = s.shear_rate();
                 self.rate_gradient[f] = s.rate_gradient;
+                self.direction[f] = s.direction;
             }
         }
         problem.orientation.evaluate(
@@ -523,6 +608,10 @@ impl Assembly {
                     .set_row(i, Jac6::zeros(), Jac6::identity(), Jac6::zeros());
                 continue;
             }
+            if self.static_zones && self.in_static_zone(i) {
+                self.plug_row(problem, a, i);
+                continue;
+            }
             let nj = &self.node_jac[i];
             let mut diag = nj.diag;
             let mut lower = Jac6::identity() * nj.lower;
@@ -534,13 +623,13 @@ impl Assembly {
             // The face rates depend on A_f = (A_i + A_{i+1})/2: chain rule,
             // with v' = √2 D' at steady state.
             if i > 0 {
-                let dr = nj.d_shear[0] * SQRT_2 + nj.d_rate[0];
+                let dr = nj.d_shear[0] * (SQRT_2 * self.direction[i - 1]) + nj.d_rate[0];
                 let outer = dr * self.rate_gradient[i - 1].transpose() * 0.5;
                 lower += outer;
                 diag += outer;
             }
             if i < n {
-                let dr = nj.d_shear[1] * SQRT_2 + nj.d_rate[1];
+                let dr = nj.d_shear[1] * (SQRT_2 * self.direction[i]) + nj.d_rate[1];
                 let outer = dr * self.rate_gradient[i].transpose() * 0.5;
                 upper += outer;
                 diag += outer;
@@ -548,6 +637,38 @@ impl Assembly {
             self.matrix.set_row(i, lower, diag, upper);
         }
         Ok(self.residual_norm(problem))
+    }
+
+    /// Whether node `i` lies inside a static zone: every face next to it
+    /// has no shear (the faces [`Layer::steady_faces`] finds static).
+    fn in_static_zone(&self, i: usize) -> bool {
+        let n = self.rate.len();
+        (i == 0 || self.rate[i - 1] == 0.0) && (i == n || self.rate[i] == 0.0)
+    }
+
+    /// The row of a node inside a static zone, docs/model.md Eq. (12.8): the
+    /// flux-form `∂²A/∂y² = 0`, `(A_{i+1} − A_i)/Δ_{i+1/2} − (A_i − A_{i−1})/Δ_{i−1/2}`
+    /// (a zero gradient at an end of the grid), in place of the balance
+    /// that has no production and no diffusion there.
+    fn plug_row(&mut self, problem: &Layer, a: &[SymTensor], i: usize) {
+        let n = a.len() - 1;
+        let inv = problem.grid().inverse_widths();
+        let (mut r, mut lower, mut upper) = (Sym6::zeros(), 0.0, 0.0);
+        if i < n {
+            upper = inv[i];
+            r += (a[i + 1].0 - a[i].0) * upper;
+        }
+        if i > 0 {
+            lower = inv[i - 1];
+            r -= (a[i].0 - a[i - 1].0) * lower;
+        }
+        self.residual[i] = r;
+        self.matrix.set_row(
+            i,
+            Jac6::identity() * lower,
+            Jac6::identity() * -(lower + upper),
+            Jac6::identity() * upper,
+        );
     }
 
     /// Residual norm in units of a rate of change of `A` (1/s) per node, so

@@ -9,7 +9,8 @@
 //! wherever that is exact (no out-of-plane wall or start tensor), else all
 //! six components `[xx, yy, zz, xy, xz, yz]`. Left out (they
 //! are not unknowns): `v_0` under no slip (`ν_t = 0`, then `v_0 = 0`), the
-//! top wall's `v_N` in a Couette cell driven at a speed, and the orientation
+//! top wall's `v_N` in a Couette cell driven at a speed (and a chute's
+//! second wall without slip, `v_N = 0`), and the orientation
 //! of a node with a fixed (Dirichlet, `ν = 0`) wall condition.
 //!
 //! # Only the effects the scene names ([`model::Physics`])
@@ -48,6 +49,9 @@
 //! left face: `ρ vol_0 dv_0/dt = σ_{1/2} − v_0/ν_t + ρ g sin γ vol_0`. Summing
 //! the balances at steady state gives `σ_f = ρ g sin γ (h − y_f)` at every face
 //! and `v_0 = ν_t ρ g sin γ h`, exactly what the steady solver assumes.
+//! A chute's second wall (docs/model.md Eq. (12.3)) with slip makes `v_N` an
+//! unknown with the wall's traction `σ_{N+1/2} = −v_N/ν_t`; without slip
+//! `v_N = 0` is not an unknown.
 //!
 //! Orientation, Eq. (2.6) in the flux form of
 //! [`orientation::OrientationBalance`]: `dA_i/dt = R_i / vol_i`, with the face
@@ -104,6 +108,9 @@ pub struct System<'p> {
     inverse_density: f64,
     /// Shear stress on the top face (Pa), where `v_N` is an unknown.
     top_stress: f64,
+    /// A chute's second wall with slip: `ν_t` (m/(Pa·s)), the top traction
+    /// `−v_N/ν_t` in place of `top_stress`.
+    top_slip: Option<f64>,
     /// Acceleration scale of the steady measure (m/s²).
     accel: f64,
     /// `d sqrt(ρ_s)`: the inertia number is `I = |D| d sqrt(ρ_s) / sqrt(p)`.
@@ -164,6 +171,10 @@ impl<'p> System<'p> {
             g_sin: problem.body_force().0,
             inverse_density: 1.0 / problem.bulk_density,
             top_stress: problem.top_shear_stress().unwrap_or(0.0),
+            top_slip: match problem.top_boundary() {
+                model::TopBoundary::WallAtRest { slip } if slip > 0.0 => Some(slip),
+                _ => None,
+            },
             accel: problem.acceleration_scale(),
             k_rate: problem.rheology.inertia_scale(),
             momentum: problem.solves_momentum(),
@@ -216,7 +227,7 @@ impl<'p> System<'p> {
                 model::CouetteDrive::ShearStress(_) => Some(n),
                 model::CouetteDrive::Speed(_) => Some(n - 1),
             },
-            model::Geometry::Incline { .. } => None,
+            model::Geometry::Incline { .. } | model::Geometry::Chute { .. } => None,
         };
         for (i, k) in self.layout.velocity.iter().enumerate() {
             let Some(k) = *k else { continue };
@@ -313,6 +324,9 @@ impl<'p> System<'p> {
                 if let Some(k) = self.layout.velocity[i] {
                     let right = if i < n {
                         w.faces[i].stress
+                    } else if let Some(slip) = self.top_slip {
+                        // A chute's second wall: v_N = −ν_t σ_top.
+                        -w.v[n] / slip
                     } else {
                         self.top_stress
                     };
@@ -427,7 +441,8 @@ impl<'p> System<'p> {
     /// The steady solver's diagnosis for the orientation of `y`: `Some` if no
     /// steady flowing state exists for it (see [`model::Layer::steady_face_shear`]).
     /// The top shear stress is the given one, or, for a Couette cell driven
-    /// at a speed, the mean face stress of `y` (uniform at steady state).
+    /// at a speed and a chute, the mean over the faces of `y` of
+    /// `σ_f − ρ g sin γ (h − y_f)` (uniform, `τ`, at steady state).
     /// `None` with a prescribed velocity, where the rheology is not solved.
     pub fn steady_diagnosis(&self, y: &[f64]) -> Option<LocatedDiagnosis> {
         if !self.momentum {
@@ -436,7 +451,16 @@ impl<'p> System<'p> {
         let tau = match self.problem.top_shear_stress() {
             Some(t) => t,
             None => match self.face_stresses(y) {
-                Ok(s) => s.iter().sum::<f64>() / s.len() as f64,
+                Ok(s) => {
+                    let faces = self.problem.grid().faces();
+                    let weight = self.problem.bulk_density * self.g_sin;
+                    let h = self.problem.height();
+                    s.iter()
+                        .zip(faces)
+                        .map(|(s, y)| s - weight * (h - y))
+                        .sum::<f64>()
+                        / s.len() as f64
+                }
                 Err(d) => return Some(d),
             },
         };

@@ -42,6 +42,8 @@ pub struct Derived {
     pub slip_m_per_pa_s: f64,
     /// A Couette cell's top wall: its normal stress `P` (Pa) and its drive.
     pub couette: Option<(f64, CouetteDrive)>,
+    /// A chute's normal stress on its walls `P` (Pa).
+    pub chute_normal_stress_pa: Option<f64>,
     /// The effects, resolved.
     pub effects: Effects,
 }
@@ -84,6 +86,10 @@ impl Scenario {
             GeometryKind::Couette => Some(self.geometry.couette_loads()?),
             _ => None,
         };
+        let chute_normal_stress_pa = match kind {
+            GeometryKind::Chute => Some(self.geometry.chute_normal_stress()?),
+            _ => None,
+        };
         self.physics.velocity.check(height_m)?;
         Ok(Derived {
             kind,
@@ -103,6 +109,7 @@ impl Scenario {
                 self.velocity.slip_m_per_pa_s,
             )?,
             couette,
+            chute_normal_stress_pa,
             effects,
         })
     }
@@ -157,8 +164,10 @@ impl Scenario {
             &spec.bed,
             height,
         )?;
-        let top = match kind {
-            GeometryKind::Couette => {
+        let top = match (kind, &spec.top_wall) {
+            // A chute's second wall is the first one's mirror image unless given.
+            (GeometryKind::Chute, None) => mirrored(bed),
+            (GeometryKind::Couette | GeometryKind::Chute, _) => {
                 let t = spec.top_wall.as_ref().ok_or_else(|| {
                     invalid(
                         "orientation.top_wall",
@@ -186,6 +195,20 @@ impl Scenario {
             }
         };
         Ok((alpha, bed, top))
+    }
+}
+
+/// The condition of a wall that faces the other way: the same `ν`, the
+/// wall tensor reflected by `y → −y` (a chute's second wall when
+/// `orientation.top_wall` is absent, docs/model.md Sec. 12.2).
+fn mirrored(wall: WallCondition) -> WallCondition {
+    match wall {
+        WallCondition::Fixed(a) => WallCondition::Fixed(a.reflected_y()),
+        WallCondition::Jump { nu, wall } => WallCondition::Jump {
+            nu,
+            wall: wall.reflected_y(),
+        },
+        WallCondition::ZeroFlux => WallCondition::ZeroFlux,
     }
 }
 

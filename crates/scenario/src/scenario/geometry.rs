@@ -17,24 +17,33 @@ use serde::{Deserialize, Serialize};
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Geometry {
-    /// `incline` (default), `couette` or `homogeneous`.
+    /// `incline` (default), `couette`, `chute` or `homogeneous`.
     #[serde(default)]
     pub kind: GeometryKind,
     /// Layer height `h` (m): an incline's depth, a Couette cell's gap (alias
-    /// `gap_m`); exactly one of this and `height_diameters`.
-    #[serde(default, alias = "gap_m", skip_serializing_if = "Option::is_none")]
+    /// `gap_m`), a chute's width `W` (alias `width_m`); exactly one of this
+    /// and `height_diameters`.
+    #[serde(
+        default,
+        alias = "gap_m",
+        alias = "width_m",
+        skip_serializing_if = "Option::is_none"
+    )]
     pub height_m: Option<f64>,
-    /// Layer height in grain diameters, `h/d` (alias `gap_diameters`).
+    /// Layer height in grain diameters, `h/d` (aliases `gap_diameters`,
+    /// `width_diameters`).
     #[serde(
         default,
         alias = "gap_diameters",
+        alias = "width_diameters",
         skip_serializing_if = "Option::is_none"
     )]
     pub height_diameters: Option<f64>,
     /// Incline: slope angle `γ` (degrees), `0 < γ < 90`.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub slope_deg: Option<f64>,
-    /// Couette: normal stress `P` on the top wall (Pa), `> 0`.
+    /// Couette: normal stress `P` on the top wall (Pa), `> 0`; chute: the
+    /// normal stress on both walls.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub normal_stress_pa: Option<f64>,
     /// Couette: speed of the top wall `U` (m/s), `> 0`; exactly one of this
@@ -98,6 +107,9 @@ pub enum GeometryKind {
     Incline,
     /// Plane shear between a fixed bottom wall and a moving top wall, gravity off.
     Couette,
+    /// Grains falling under gravity between two vertical walls at rest
+    /// (docs/model.md Sec. 12).
+    Chute,
     /// No space: the orientation law alone in a constant velocity gradient.
     Homogeneous,
 }
@@ -108,6 +120,7 @@ impl GeometryKind {
         match self {
             GeometryKind::Incline => "incline",
             GeometryKind::Couette => "couette",
+            GeometryKind::Chute => "chute",
             GeometryKind::Homogeneous => "homogeneous",
         }
     }
@@ -166,6 +179,20 @@ impl Geometry {
         Ok((p, drive))
     }
 
+    /// A chute's normal stress on its walls `P` (Pa), `> 0`.
+    pub(super) fn chute_normal_stress(&self) -> Check<f64> {
+        positive(
+            "geometry.normal_stress_pa",
+            self.normal_stress_pa.ok_or_else(|| {
+                invalid(
+                    "geometry.normal_stress_pa",
+                    "missing",
+                    "a chute needs the normal stress on its walls, > 0",
+                )
+            })?,
+        )
+    }
+
     /// The layer height `h` (m), given in metres or in grain diameters
     /// `diameter` (m).
     pub(super) fn height(&self, diameter: f64) -> Check<f64> {
@@ -185,8 +212,10 @@ impl Geometry {
         if kind != GeometryKind::Incline {
             absent("geometry.slope_deg", &self.slope_deg, &why)?;
         }
-        if kind != GeometryKind::Couette {
+        if kind != GeometryKind::Couette && kind != GeometryKind::Chute {
             absent("geometry.normal_stress_pa", &self.normal_stress_pa, &why)?;
+        }
+        if kind != GeometryKind::Couette {
             absent(
                 "geometry.top_wall_speed_m_s",
                 &self.top_wall_speed_m_s,

@@ -95,8 +95,13 @@ impl System<'_> {
         #[allow(clippy::needless_range_loop)] // i indexes nodes, faces i−1 and i, and the layout
         for i in 0..=n {
             if let Some(k) = lay.velocity[i] {
-                // The top stress τ is given: no perturbation.
-                let right = if i < n { d_stress[i] } else { 0.0 };
+                // The top stress τ is given (no perturbation), or a chute's
+                // second wall's traction −v_N/ν_t.
+                let right = if i < n {
+                    d_stress[i]
+                } else {
+                    self.top_slip.map_or(0.0, |slip| -dv(n) / slip)
+                };
                 let left = if i > 0 {
                     d_stress[i - 1]
                 } else {
@@ -192,8 +197,8 @@ impl System<'_> {
         };
         // The velocity residual of node i from the face-stress derivatives
         // `dsig(f)` (faces i−1 and i) and the bed traction's `bed`.
-        let vel_row = |i: usize, dsig: &dyn Fn(usize) -> f64, bed: f64| {
-            let right = if i < n { dsig(i) } else { 0.0 };
+        let vel_row = |i: usize, dsig: &dyn Fn(usize) -> f64, bed: f64, top: f64| {
+            let right = if i < n { dsig(i) } else { top };
             let left = if i > 0 { dsig(i - 1) } else { bed };
             (right - left) / (rho * vols[i])
         };
@@ -206,7 +211,12 @@ impl System<'_> {
                     if let Some(row) = lay.velocity[i] {
                         // Slip law: the bed traction v_0/ν_t (v_0 is an unknown only for ν_t > 0).
                         let bed = if i == 0 && j == 0 { 1.0 / p.slip } else { 0.0 };
-                        emit(row, col, cache.map_or(0.0, |_| vel_row(i, &dsig, bed)));
+                        // A chute's second wall: the traction −v_N/ν_t.
+                        let top = match self.top_slip {
+                            Some(slip) if i == n && j == n => -1.0 / slip,
+                            _ => 0.0,
+                        };
+                        emit(row, col, cache.map_or(0.0, |_| vel_row(i, &dsig, bed, top)));
                     }
                     if let Some(row) = lay.orientation[i] {
                         let r = cache.map_or(Sym6::zeros(), |c| {
@@ -244,7 +254,7 @@ impl System<'_> {
                     };
                     for i in near.clone() {
                         if let Some(row) = lay.velocity[i].filter(|_| self.feedback) {
-                            emit(row, col, cache.map_or(0.0, |_| vel_row(i, &dsig, 0.0)));
+                            emit(row, col, cache.map_or(0.0, |_| vel_row(i, &dsig, 0.0, 0.0)));
                         }
                         if let Some(row) = lay.orientation[i] {
                             if i == j {

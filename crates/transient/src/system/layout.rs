@@ -135,7 +135,16 @@ impl Layout {
             VelocityField::Momentum => None,
         };
         for i in 0..=n {
-            let top_wall = if i == n { problem.top_speed() } else { None };
+            let top_wall = if i == n {
+                match problem.top_boundary() {
+                    model::TopBoundary::Speed(u) => Some(u),
+                    // A chute's second wall without slip holds the grains at rest.
+                    model::TopBoundary::WallAtRest { slip } if slip == 0.0 => Some(0.0),
+                    _ => None,
+                }
+            } else {
+                None
+            };
             match (prescribed, top_wall) {
                 (Some(v), _) => {
                     velocity.push(None);

@@ -1,0 +1,286 @@
+//! Physics tests of the vertical chute (docs/model.md Sec. 12): grains
+//! falling between two walls at rest a width `W` apart under the wall
+//! normal stress `P`, shear bands at both walls and a plug in the middle.
+//!
+//! Run with `cargo test --release -p rodflow-acceptance --test chute -- --nocapture`
+//! to see the measured numbers.
+//!
+//! # Tolerances
+//!
+//! - Round-off: identities that hold in exact arithmetic (the mirror
+//!   symmetry of the symmetric chute, the yield positions of a linear
+//!   demanded friction) at [`ROUND_OFF`] relative, a few hundred ulps, or
+//!   that times the `N` terms of a sum where one is accumulated.
+//! - The grid's order: the isotropic velocity against an independent
+//!   quadrature of the μ(I) law converges at the scheme's order 2 (the
+//!   face-midpoint rule of the velocity); the measured order must be within
+//!   0.2 of it on three refinements.
+
+use model::{Layer, StaticZone};
+use orientation::invariants;
+use rheology::{Friction, FrictionLaw, JopLaw};
+use rodflow_acceptance::{load, newton_options};
+use std::f64::consts::SQRT_2;
+use steady::SteadySolution;
+
+/// Relative round-off allowance of a short chain of floating-point operations.
+const ROUND_OFF: f64 = 1e-13;
+
+/// The shipped chute scene on `cells` cells.
+fn chute(cells: usize) -> Layer {
+    let mut s = load("scenes/chute.json");
+    s.numerics.cells = cells;
+    rodflow::problem::layer(&s).expect("valid scene")
+}
+
+fn solve(layer: &Layer) -> SteadySolution {
+    let s = load("scenes/chute.json");
+    steady::solve(layer, &newton_options(&s)).unwrap_or_else(|e| panic!("steady solve: {e}"))
+}
+
+fn max_abs(x: impl IntoIterator<Item = f64>) -> f64 {
+    x.into_iter().fold(0.0, |m, v| m.max(v.abs()))
+}
+
+/// The plug's half-width of the isotropic rheology, docs/model.md Eq. (12.7):
+/// a face is static where the demanded friction `μ = √2 |σ_xy|/(φ P)` is at
+/// most `μ_s`, i.e. `|W/2 − y| ≤ μ_s φ P/(√2 ρ g)` (`μ_s P/(ρ g)` for `φ = √2`).
+fn isotropic_half_width(layer: &Layer) -> f64 {
+    let mu_s = layer.rheology.friction.static_friction();
+    let phi = layer.rheology.anisotropy.phi;
+    let (g, _) = layer.body_force();
+    mu_s * phi * layer.top_normal_stress() / (SQRT_2 * layer.bulk_density * g)
+}
+
+/// 1. The symmetric chute (both walls alike: the same `ν`, mirrored flat
+///    `A_s`): the reflection `y → W − y` with `x` kept maps the problem onto
+///    itself, taking `σ_xy → −σ_xy`, `v' → −v'`, `A_xy → −A_xy` and leaving
+///    `v`, `A_xx`, `A_yy`, `A_zz` unchanged. The discrete problem has the
+///    same symmetry (a symmetric grid, the reflection in one place of the
+///    steady inversion), so the solution is symmetric to round-off, and the
+///    wall stress is `τ = −ρ g W/2` at the first secant iterate.
+#[test]
+fn symmetric_chute_is_symmetric_to_round_off() {
+    let layer = chute(200);
+    let s = solve(&layer);
+    let n = layer.grid().cells();
+    let tau = s.top_shear_stress.expect("solved stress");
+    let expected = -0.5 * layer.bulk_density * layer.body_force().0 * layer.height();
+    println!("  tau = {tau:.12e} Pa (rho g W/2 = {:.12e})", -expected);
+    assert!(
+        (tau - expected).abs() <= ROUND_OFF * expected.abs(),
+        "{tau}"
+    );
+    let v_max = max_abs(s.velocity.iter().copied());
+    // The velocity is a sum of N face terms from either wall.
+    let dv = max_abs((0..=n).map(|i| s.velocity[i] - s.velocity[n - i]));
+    println!("  max |v(y) − v(W − y)| / max v = {:.3e}", dv / v_max);
+    assert!(dv <= ROUND_OFF * n as f64 * v_max, "{dv}");
+    let a = &s.orientation;
+    let mut worst = [0.0f64; 4];
+    for i in 0..=n {
+        let (p, q) = (a[i].0, a[n - i].0);
+        for (k, w) in worst.iter_mut().take(3).enumerate() {
+            *w = w.max((p[k] - q[k]).abs());
+        }
+        worst[3] = worst[3].max((p[3] + q[3]).abs());
+    }
+    println!("  max |ΔA_xx, ΔA_yy, ΔA_zz, A_xy + A_xy'| = {worst:?}");
+    assert!(worst.iter().all(|&w| w <= ROUND_OFF), "{worst:?}");
+    // The plug is centred and its edges mirror each other.
+    let zone = &s.static_zone;
+    assert_eq!(zone.intervals().len(), 1, "one plug");
+    let (lo, hi) = zone.intervals()[0];
+    println!(
+        "  plug [{lo:.6e}, {hi:.6e}] m, width {:.3} d (isotropic estimate {:.3} d)",
+        zone.width() / layer.rheology.diameter,
+        2.0 * isotropic_half_width(&layer) / layer.rheology.diameter
+    );
+    assert!((lo + hi - layer.height()).abs() <= ROUND_OFF * layer.height());
+    // v' = 0 at the static faces: the plug moves rigidly.
+    for (f, &st) in zone.static_faces().iter().enumerate() {
+        if st {
+            assert_eq!(s.shear_rate[f], 0.0, "face {f}");
+        }
+    }
+}
+
+/// The inertia number of the friction `μ > μ_s` by the closed-form inverse
+/// of the law, written out here rather than taken from `rheology`.
+fn inverse_law(friction: &Friction, mu: f64) -> f64 {
+    match *friction {
+        Friction::Power(l) => ((mu - l.mu_s) / l.mu_1).powf(1.0 / l.beta),
+        Friction::Jop(l) => l.i_0 * (mu - l.mu_s) / (l.mu_2 - mu),
+    }
+}
+
+/// The isotropic shear rate `v'(y)` (1/s) along `σ_xy(y) = ρ g (W/2 − y)`:
+/// `v' = sign(σ) √2 |D|`, `|D| = I sqrt(P/ρ_s)/d` with `μ(I) = √2 |σ|/(φ P)`
+/// (`p = P`: with `η = 0` the normal stress is the pressure), zero where
+/// `μ ≤ μ_s`.
+fn isotropic_shear_rate(layer: &Layer, y: f64) -> f64 {
+    let r = &layer.rheology;
+    let p = layer.top_normal_stress();
+    let sigma = layer.bulk_density * layer.body_force().0 * (0.5 * layer.height() - y);
+    let mu = SQRT_2 * sigma.abs() / (r.anisotropy.phi * p);
+    if mu <= r.friction.static_friction() {
+        return 0.0;
+    }
+    let i = inverse_law(&r.friction, mu);
+    sigma.signum() * SQRT_2 * i * (p / r.solid_density).sqrt() / r.diameter
+}
+
+/// The isotropic velocity at `y` by an independent quadrature of
+/// [`isotropic_shear_rate`] from `v(0) = ν_t σ(0)`: composite Simpson on
+/// 2000 intervals between the yield positions (where `v'` has its kink).
+fn quadrature_velocity(layer: &Layer, y: f64) -> f64 {
+    let simpson = |a: f64, b: f64| {
+        let steps = 2000;
+        let h = (b - a) / steps as f64;
+        let f = |s: f64| isotropic_shear_rate(layer, s);
+        let mut sum = f(a) + f(b);
+        for k in 1..steps {
+            sum += f(a + k as f64 * h) * if k % 2 == 1 { 4.0 } else { 2.0 };
+        }
+        sum * h / 3.0
+    };
+    let (w, half) = (layer.height(), isotropic_half_width(layer));
+    let mut cuts = vec![0.0];
+    cuts.extend(
+        [0.5 * w - half, 0.5 * w + half]
+            .into_iter()
+            .filter(|&c| c < y),
+    );
+    cuts.push(y);
+    let bed = layer.slip * layer.bulk_density * layer.body_force().0 * 0.5 * w;
+    bed + cuts.windows(2).map(|c| simpson(c[0], c[1])).sum::<f64>()
+}
+
+/// The last node of the shear band at the wall `y = 0` whose velocity the
+/// kink does not reach: the lower node of the cell the first yield
+/// position cuts.
+fn band_nodes(layer: &Layer, zone: &StaticZone) -> usize {
+    let y_c = zone.intervals()[0].0;
+    layer.grid().nodes().partition_point(|&y| y <= y_c) - 1
+}
+
+/// 2. The isotropic chute (`η = 0`) of the scene, with its power law of
+///    `β = 1`: in the shear bands `v'` is linear in `y`, which the
+///    face-midpoint sums of the scheme integrate exactly, so the band's
+///    velocity is the quadrature's to round-off. The plug is
+///    `|y − W/2| < μ_s φ P/(√2 ρ g)`, its edges exact to round-off (the
+///    demanded friction is linear on each side), and rigid. Its velocity
+///    carries the error of the one cell the yield point cuts: there the face
+///    value stands for a `v'` with a kink, which misses at most
+///    `|dv'/dy| Δ_c²/2` (the linear part over a width `≤ Δ_c`), an `O(Δ²)`
+///    bound whose constant is fixed, though the error itself depends on
+///    where in its cell the yield point falls.
+#[test]
+fn isotropic_chute_is_the_quadrature_of_the_law_and_its_plug_is_exact() {
+    for cells in [50, 100, 200, 400] {
+        let layer = chute(cells).isotropic();
+        let s = solve(&layer);
+        let nodes = layer.grid().nodes();
+        let exact: Vec<f64> = nodes
+            .iter()
+            .map(|&y| quadrature_velocity(&layer, y))
+            .collect();
+        let scale = max_abs(exact.iter().copied());
+        let band = band_nodes(&layer, &s.static_zone);
+        let e_band = max_abs((0..=band).map(|i| s.velocity[i] - exact[i])) / scale;
+        let half = isotropic_half_width(&layer);
+        let (lo, hi) = s.static_zone.intervals()[0];
+        let w = layer.height();
+        // The kink cell and the slope of v' in the band (constant for β = 1).
+        let width = layer.grid().widths()[band];
+        let slope = (isotropic_shear_rate(&layer, 0.0) - isotropic_shear_rate(&layer, lo * 0.5))
+            / (lo * 0.5);
+        let plug: Vec<usize> = s.static_zone.static_nodes();
+        let e_plug = (s.velocity[plug[0]] - exact[plug[0]]).abs();
+        let bound = 0.5 * slope.abs() * width * width;
+        println!(
+            "  {cells:4} cells: band error {e_band:.3e}, plug error {e_plug:.3e} m/s \
+             (bound {bound:.3e}); plug [{lo:.9e}, {hi:.9e}] m, expected W/2 ∓ {half:.9e} m"
+        );
+        assert!(e_band <= ROUND_OFF * cells as f64, "{e_band}");
+        assert!(e_plug <= bound, "{e_plug} > {bound}");
+        assert_eq!(s.static_zone.intervals().len(), 1);
+        assert!((lo - (0.5 * w - half)).abs() <= ROUND_OFF * w, "{lo}");
+        assert!((hi - (0.5 * w + half)).abs() <= ROUND_OFF * w, "{hi}");
+        // The plug is rigid: one velocity over its nodes.
+        assert!(plug.iter().all(|&i| s.velocity[i] == s.velocity[plug[0]]));
+    }
+}
+
+/// 3. With a law whose inverse is not linear (Jop's, `I = I_0 (μ − μ_s)/(μ_2 − μ)`,
+///    `μ_2 = 0.3`, `I_0 = 0.01`: smooth up to the yield point), the shear
+///    band's velocity converges to the quadrature at the scheme's order 2
+///    (docs/model.md Sec. 11), measured on the nested clustered grids of 50
+///    to 400 cells (within 0.2).
+#[test]
+fn isotropic_band_converges_at_second_order() {
+    let mut errors = Vec::new();
+    for cells in [50, 100, 200, 400] {
+        let mut layer = chute(cells).isotropic();
+        layer.rheology.friction = Friction::Jop(JopLaw {
+            mu_s: layer.rheology.friction.static_friction(),
+            mu_2: 0.3,
+            i_0: 0.01,
+        });
+        let s = solve(&layer);
+        let nodes = layer.grid().nodes();
+        let band = band_nodes(&layer, &s.static_zone);
+        let exact: Vec<f64> = nodes[..=band]
+            .iter()
+            .map(|&y| quadrature_velocity(&layer, y))
+            .collect();
+        let scale = max_abs(exact.iter().copied());
+        let e = max_abs((0..=band).map(|i| s.velocity[i] - exact[i])) / scale;
+        println!("  {cells:4} cells: band error {e:.3e}");
+        errors.push(e);
+    }
+    let orders: Vec<f64> = errors.windows(2).map(|e| (e[0] / e[1]).log2()).collect();
+    println!("  observed orders {orders:.3?}");
+    for p in &orders {
+        assert!((p - 2.0).abs() < 0.2, "order {p}");
+    }
+}
+
+/// 4. Every state of the anisotropic scene is a state of the model: trace
+///    1 to round-off, the smallest eigenvalue `≥ 0`, and the plug's
+///    orientation (docs/model.md Eq. (12.8), linear between its edges) is a
+///    convex combination of the edge tensors.
+#[test]
+fn chute_scene_keeps_the_invariants() {
+    let layer = chute(400);
+    let s = solve(&layer);
+    let zone: &StaticZone = &s.static_zone;
+    for (i, a) in s.orientation.iter().enumerate() {
+        assert!(
+            (a.trace() - 1.0).abs() <= ROUND_OFF,
+            "trace at {i}: {}",
+            a.trace()
+        );
+        let eig = a.to_matrix().symmetric_eigenvalues();
+        assert!(eig.min() >= 0.0, "eigenvalues at {i}: {eig}");
+    }
+    let nodes = zone.static_nodes();
+    let (first, last) = (nodes[0] - 1, nodes[nodes.len() - 1] + 1);
+    let (ya, yb) = (layer.grid().nodes()[first], layer.grid().nodes()[last]);
+    let worst = max_abs(nodes.iter().flat_map(|&i| {
+        let t = (layer.grid().nodes()[i] - ya) / (yb - ya);
+        let lin = s.orientation[first].0 * (1.0 - t) + s.orientation[last].0 * t;
+        (s.orientation[i].0 - lin)
+            .iter()
+            .copied()
+            .collect::<Vec<_>>()
+    }));
+    println!(
+        "  {} plug nodes; max departure from the linear rule {worst:.3e}; a_3 at the wall {:.4}, \
+         at the centre {:.4}",
+        nodes.len(),
+        invariants(&s.orientation[0]).nematic_order,
+        invariants(&s.orientation[layer.grid().cells() / 2]).nematic_order
+    );
+    assert!(worst <= ROUND_OFF, "{worst}");
+}
