@@ -247,7 +247,7 @@ fn isotropic_band_converges_at_second_order() {
 }
 
 /// 4. Every state of the anisotropic scene is a state of the model: trace
-///    1 to round-off, the smallest eigenvalue `≥ 0`, and the plug's
+///    1 and the smallest eigenvalue `≥ 0` to the Newton tolerance, and the plug's
 ///    orientation (docs/model.md Eq. (12.8), linear between its edges) is a
 ///    convex combination of the edge tensors.
 #[test]
@@ -255,15 +255,24 @@ fn chute_scene_keeps_the_invariants() {
     let layer = chute(400);
     let s = solve(&layer);
     let zone: &StaticZone = &s.static_zone;
+    // The discrete solution has trace 1 exactly (every row conserves it,
+    // the plug rule is linear); Newton's iterate lies within its last
+    // update, below the tolerance, of it.
+    let tol = newton_options(&load("scenes/chute.json")).tolerance;
+    let mut worst_trace = 0.0f64;
+    let mut smallest = f64::INFINITY;
     for (i, a) in s.orientation.iter().enumerate() {
+        worst_trace = worst_trace.max((a.trace() - 1.0).abs());
+        let eig = a.to_matrix().symmetric_eigenvalues();
+        smallest = smallest.min(eig.min());
         assert!(
-            (a.trace() - 1.0).abs() <= ROUND_OFF,
+            (a.trace() - 1.0).abs() <= tol,
             "trace at {i}: {}",
             a.trace()
         );
-        let eig = a.to_matrix().symmetric_eigenvalues();
-        assert!(eig.min() >= 0.0, "eigenvalues at {i}: {eig}");
+        assert!(eig.min() >= -tol, "eigenvalues at {i}: {eig}");
     }
+    println!("  max |tr A − 1| = {worst_trace:.3e}, smallest eigenvalue {smallest:.4}");
     let nodes = zone.static_nodes();
     let (first, last) = (nodes[0] - 1, nodes[nodes.len() - 1] + 1);
     let (ya, yb) = (layer.grid().nodes()[first], layer.grid().nodes()[last]);
@@ -283,4 +292,84 @@ fn chute_scene_keeps_the_invariants() {
         invariants(&s.orientation[layer.grid().cells() / 2]).nematic_order
     );
     assert!(worst <= ROUND_OFF, "{worst}");
+}
+
+/// 5. From rest to the steady state: the transient (regularised rate
+///    `|D|_ε`, docs/model.md Sec. 6) ends, in the flowing zones, at the
+///    steady solver's solution; in the plug it moves rigidly up to its
+///    creep and keeps the orientation the grains had when they stopped
+///    (the steady rule of Eq. (12.8) is a choice the transient need not
+///    share: the difference is reported, not asserted).
+///
+///    Tolerances: the creep (`|D|_ε ≈ ε` at the plug's edge faces) couples
+///    the plug's orientation, which differs from the steady rule's by
+///    O(0.3), into the flowing zones, most at the edge nodes, whose own
+///    rate vanishes at the yield point, least at the walls. So: at the
+///    walls `END_STATE_TOL` = 1e-5 for `A`, 10 × the transient's steady
+///    tolerance as in `scenes.rs`; over the flowing zones 1e-3 for `A` and
+///    1e-4 for `v`/max v (measured at 100 cells, ε = 1e-5 1/s: 3.8e-6 at
+///    the walls, 1.5e-4 at the edge nodes, 2.2e-5 for `v`). The cores of
+///    the bands (node shear at least half the wall's) are reported. In the plug the creep
+///    rate is `|v'| ≤ √2 ε` (the regularised stress `p μ φ v'/(2|D|_ε)`
+///    stays below the yield stress `p μ_s φ/√2`), so its velocity spreads
+///    by at most `√2 ε` times its width.
+#[test]
+fn transient_from_rest_ends_at_the_steady_solution_in_the_flowing_zones() {
+    const END_STATE_TOL: f64 = 1e-5;
+    let scenario = load("scenes/chute.json");
+    let layer = chute(100);
+    let st = solve(&layer);
+    let options = rodflow_acceptance::transient_options(&scenario);
+    let start = std::time::Instant::now();
+    let mut observer =
+        |_: &transient::Snapshot, _: &transient::StepInfo| std::ops::ControlFlow::Continue(());
+    let (fin, ending, stats) =
+        transient::run(&layer, None, &options, &mut observer).expect("run succeeds");
+    let zone = &st.static_zone;
+    let n = layer.grid().cells();
+    let node_shear = layer.grid().face_to_nodes(&st.shear_rate);
+    let wall_shear = node_shear[0].abs();
+    let v_max = max_abs(st.velocity.iter().copied());
+    let da = |i: usize| max_abs((fin.orientation[i].0 - st.orientation[i].0).iter().copied());
+    let dv = |i: usize| (fin.velocity[i] - st.velocity[i]).abs() / v_max;
+    let flowing: Vec<usize> = (0..=n).filter(|&i| !zone.is_static_node(i)).collect();
+    let core: Vec<usize> = flowing
+        .iter()
+        .copied()
+        .filter(|&i| node_shear[i].abs() >= 0.5 * wall_shear)
+        .collect();
+    let worst = |nodes: &[usize], f: &dyn Fn(usize) -> f64| max_abs(nodes.iter().map(|&i| f(i)));
+    let plug = zone.static_nodes();
+    let (lo, hi) = plug
+        .iter()
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &i| {
+            (a.min(fin.velocity[i]), b.max(fin.velocity[i]))
+        });
+    let creep_bound = SQRT_2 * options.regularisation * zone.width();
+    println!(
+        "  {ending:?} at t = {:.3e} s after {} steps ({:.2?}); band cores ({} nodes): \
+         |Δv|/max v = {:.3e}, |ΔA| = {:.3e}; all flowing nodes: {:.3e}, {:.3e}; plug: velocity \
+         spread {:.3e} m/s (bound {creep_bound:.3e}), |v − v_steady| {:.3e} m/s, |ΔA| = {:.3e}",
+        fin.time,
+        stats.steps,
+        start.elapsed(),
+        core.len(),
+        worst(&core, &dv),
+        worst(&core, &da),
+        worst(&flowing, &dv),
+        worst(&flowing, &da),
+        hi - lo,
+        (fin.velocity[plug[0]] - st.velocity[plug[0]]).abs(),
+        worst(&plug, &da),
+    );
+    assert!(core.len() >= 20, "{core:?}");
+    assert!(
+        da(0) <= END_STATE_TOL && da(n) <= END_STATE_TOL,
+        "{} {}",
+        da(0),
+        da(n)
+    );
+    assert!(worst(&flowing, &dv) <= 1e-4);
+    assert!(worst(&flowing, &da) <= 1e-3);
+    assert!(hi - lo <= creep_bound, "{} > {creep_bound}", hi - lo);
 }

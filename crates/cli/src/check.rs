@@ -33,6 +33,25 @@ pub fn run(path: &Path) -> Result<(), Failure> {
         report.unknowns,
         report.jacobian_nonzeros
     );
+    if let Some(plug) = report.plug {
+        println!(
+            "  plug ({} orientation): stress ratio below {:.6}, |y - W/2| < {:.6e} m \
+             (width {:.4} grain diameters){}",
+            if report.bulk.is_some() {
+                "bulk"
+            } else {
+                "isotropic"
+            },
+            plug.yield_stress_ratio,
+            plug.half_width_m,
+            2.0 * plug.half_width_m / d.diameter_m,
+            if plug.jammed {
+                ": it fills the chute, nothing flows"
+            } else {
+                ""
+            }
+        );
+    }
     let Some(bulk) = report.bulk else {
         if let Some(why) = &report.no_bulk {
             println!(
@@ -101,7 +120,7 @@ fn print_homogeneous(h: &HomogeneousScene) {
 fn print_derived(d: &Derived, slope_deg: Option<f64>) {
     let geometry = match slope_deg {
         Some(slope) => format!("incline, slope = {slope} deg"),
-        None => "couette".to_owned(),
+        None => d.kind.name().to_owned(),
     };
     println!(
         "  {geometry}: h = {:.6e} m ({:.6} grain diameters), g = {} m/s^2",

@@ -1,7 +1,7 @@
 //! `rodflow steady`: solve a scenario for its steady state and write `/steady`.
 
 use rodflow::accuracy::with_error;
-use rodflow::model::accuracy::TOP_SHEAR_STRESS;
+use rodflow::model::accuracy::{PLUG_VELOCITY, TOP_SHEAR_STRESS};
 use rodflow::solution::{output_path, write, Solved};
 use rodflow::solve::{steady, SteadyRequest, SteadyResult};
 use rodflow::{load, Failure, Problem};
@@ -65,6 +65,14 @@ fn summary_line(solved: &Solved, out: &Path) -> String {
             "surface velocity {}, ",
             with_error(s.surface_velocity_m_s, "m/s", e)
         );
+    }
+    // A chute: its plug's velocity and width.
+    if s.static_zone_width_m.is_finite() {
+        surface.push_str(&format!(
+            "plug velocity {}, plug width {:.4e} m, ",
+            with_error(s.plug_velocity_m_s, "m/s", error(PLUG_VELOCITY)),
+            s.static_zone_width_m
+        ));
     }
     // A Couette cell driven at a speed: the wall's stress is the result.
     if let (Some(tau), Some(e)) = (solved.profiles.top_shear_stress_pa, error(TOP_SHEAR_STRESS)) {

@@ -13,6 +13,7 @@ use crate::OutputError;
 use model::accuracy::ErrorEstimate;
 use model::admissibility::Checked;
 use model::measures::BoundaryLayer;
+use model::StaticZone;
 use orientation::{invariants, SymTensor};
 use std::path::{Path, PathBuf};
 
@@ -23,7 +24,7 @@ use std::path::{Path, PathBuf};
 /// orientation (at a single point, `y = [0]`) for a homogeneous scene.
 #[derive(Clone, Debug, PartialEq)]
 pub struct SteadyProfiles {
-    /// `incline`, `couette` or `homogeneous` (the `/steady` attribute `geometry`).
+    /// `incline`, `couette`, `chute` or `homogeneous` (the `/steady` attribute `geometry`).
     pub geometry: String,
     /// Node heights `y` above the bed (m), from 0 to `h`; `[0]` for a homogeneous scene.
     pub heights_m: Vec<f64>,
@@ -55,6 +56,35 @@ pub struct SteadyProfiles {
     pub sensitivities: Vec<SensitivityProfiles>,
     /// Largest Newton update of the last iteration.
     pub last_update: f64,
+    /// The static zone (a chute's plug), if the geometry admits one: its
+    /// edges and width, and how its orientation was obtained, as
+    /// attributes of `/steady`.
+    pub static_zone: Option<StaticZone>,
+}
+
+/// How the steady solver obtains the orientation inside a static zone,
+/// the `/steady` attribute `static_zone_orientation`.
+pub const STATIC_ZONE_ORIENTATION: &str =
+    "linear in y between the static zone's edge nodes (d2A/dy2 = 0, docs/model.md Eq. (12.8)): \
+     with no shear there the equations leave it undetermined; a transient run keeps \
+     instead the orientation the grains had when they stopped";
+
+/// The attributes of a static zone: its first start, last end and total
+/// width (m), the count of its nodes and how its orientation was obtained;
+/// `static_zone_width_m = 0` and no edges when the zone is empty.
+fn static_zone_attributes(zone: &StaticZone) -> Vec<Attribute> {
+    let mut list = Vec::new();
+    if let (Some(first), Some(last)) = (zone.intervals().first(), zone.intervals().last()) {
+        list.push(("static_zone_start_m".to_owned(), Value::Real(first.0)));
+        list.push(("static_zone_end_m".to_owned(), Value::Real(last.1)));
+    }
+    list.push(("static_zone_width_m".to_owned(), Value::Real(zone.width())));
+    list.push((
+        "static_zone_nodes".to_owned(),
+        Value::Count(zone.static_nodes().len() as u64),
+    ));
+    list.push(text("static_zone_orientation", STATIC_ZONE_ORIENTATION));
+    list
 }
 
 /// Write a steady result to `path`: the root attributes (`scenario_json`,
@@ -287,6 +317,9 @@ impl SteadyProfiles {
             "newton_iterations".to_owned(),
             Value::Count(self.iterations as u64),
         ));
+        if let Some(zone) = &self.static_zone {
+            attributes.extend(static_zone_attributes(zone));
+        }
         if let Some(checked) = &self.admissibility {
             attributes.extend(admissibility_attributes(&checked.worst, checked.tolerance));
         }

@@ -38,6 +38,7 @@ fn profiles(n: usize) -> SteadyProfiles {
         error_estimate: None,
         sensitivities: Vec::new(),
         last_update: 1e-12,
+        static_zone: None,
     }
 }
 

@@ -163,6 +163,18 @@ impl ShearRheology {
         (k * a.0[XY], g)
     }
 
+    /// The stress ratio `|σ_xy|/(−σ_yy)` at which the friction demanded at
+    /// orientation `a` (for `v' > 0`) is the static friction, the edge of a
+    /// static zone (docs/model.md Eq. (12.7)): from `μ_s = t/(S + t c)`,
+    /// `t_c = μ_s S/(1 − μ_s c)`; `None` if no positive ratio yields there.
+    pub fn yield_stress_ratio(&self, a: &SymTensor) -> Option<f64> {
+        let (s, _) = self.shear_factor(FRAC_1_SQRT_2, a);
+        let (c, _) = self.normal_factor(FRAC_1_SQRT_2, a);
+        let mu_s = self.friction.static_friction();
+        let t = mu_s * s / (1.0 - mu_s * c);
+        (t > 0.0 && t.is_finite() && 1.0 - mu_s * c > 0.0).then_some(t)
+    }
+
     /// Steady inversion (docs/model.md Sec. 5): the friction that balances the slope,
     /// `μ = tan γ / (S + tan γ · c)` with `D̄_xy = 1/√2`, and `∂μ/∂A`;
     /// also `c` and `∂c/∂A`. A diagnosis where no flowing steady state exists.

@@ -104,6 +104,40 @@ pub struct Report {
     /// The open range of slopes (rad) where the bulk flows steadily, and
     /// the regime at the scenario's slope, for an incline with orientation.
     pub window: Option<(Option<(f64, f64)>, Regime)>,
+    /// A chute's plug at the bulk orientation (the isotropic one when the
+    /// orientation is off).
+    pub plug: Option<Plug>,
+}
+
+/// A chute's plug for a uniform orientation (docs/model.md Eq. (12.7)):
+/// where `|σ_xy| = ρ g |W/2 − y|` is below `t_c P`, `t_c` the yield stress
+/// ratio ([`ShearRheology::yield_stress_ratio`]).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Plug {
+    /// The yield stress ratio `t_c` (1).
+    pub yield_stress_ratio: f64,
+    /// Half-width `t_c P/(ρ g)` (m), at most `W/2`.
+    pub half_width_m: f64,
+    /// Whether the plug fills the chute (`t_c P ≥ ρ g W/2`): no flow.
+    pub jammed: bool,
+}
+
+/// The plug of a chute of width `width` (m), wall stress `p` (Pa), weight
+/// `rho_g` (N/m³) for orientation `a`; `None` if it never yields.
+pub fn plug(
+    rheology: &ShearRheology,
+    a: &SymTensor,
+    width: f64,
+    p: f64,
+    rho_g: f64,
+) -> Option<Plug> {
+    let t = rheology.yield_stress_ratio(a)?;
+    let half = t * p / rho_g;
+    Some(Plug {
+        yield_stress_ratio: t,
+        half_width_m: half.min(0.5 * width),
+        jammed: half >= 0.5 * width,
+    })
 }
 
 /// The [`Report`] of a layer scenario; `None` for a homogeneous scene.
@@ -131,7 +165,13 @@ pub fn report(scenario: &Scenario) -> Result<Option<Report>, crate::Failure> {
         )),
         _ => None,
     };
+    let plug = derived.chute_normal_stress_pa.and_then(|p| {
+        let a = bulk.unwrap_or_else(SymTensor::isotropic);
+        let rho_g = derived.bulk_density_kg_m3 * derived.gravity_m_s2;
+        plug(&derived.rheology, &a, derived.height_m, p, rho_g)
+    });
     Ok(Some(Report {
+        plug,
         derived,
         slope_deg: scenario.geometry.slope_deg,
         unknowns,

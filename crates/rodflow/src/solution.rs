@@ -41,7 +41,8 @@ pub struct Solved {
 /// The numbers a steady run reports (in its summary line and in a sweep index).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Summary {
-    /// Velocity at the free surface (m/s).
+    /// Velocity at the free surface (m/s), at the top wall of a Couette
+    /// cell; NaN for a chute.
     pub surface_velocity_m_s: f64,
     /// θ of the homogeneous (bulk) equilibrium (degree).
     pub bulk_theta_deg: f64,
@@ -58,6 +59,12 @@ pub struct Summary {
     pub theta_max_height_m: f64,
     /// Newton iterations taken.
     pub newton_iterations: usize,
+    /// Width of the static zone (m), a chute's plug; NaN where the geometry
+    /// has none.
+    pub static_zone_width_m: f64,
+    /// Velocity of the static zone (m/s), which moves rigidly: the largest
+    /// node velocity of a chute; NaN where the geometry has none.
+    pub plug_velocity_m_s: f64,
     /// Wall time of the solve (ms).
     pub solve_ms: f64,
 }
@@ -177,6 +184,7 @@ pub fn solve_homogeneous(scene: &HomogeneousScene, scenario: &Scenario) -> Resul
         error_estimate: None,
         sensitivities: Vec::new(),
         last_update: 0.0,
+        static_zone: None,
     };
     let profiles = SteadyProfiles {
         // The equilibrium is the end of a time integration: checked with
@@ -198,6 +206,8 @@ pub fn solve_homogeneous(scene: &HomogeneousScene, scenario: &Scenario) -> Resul
             boundary_layer_thickness_m: f64::NAN,
             theta_max_deg: inv.theta.to_degrees(),
             theta_max_height_m: f64::NAN,
+            static_zone_width_m: f64::NAN,
+            plug_velocity_m_s: f64::NAN,
             newton_iterations: 0,
             solve_ms,
         },
@@ -306,6 +316,7 @@ fn profiles(problem: &Layer, s: &SteadySolution) -> SteadyProfiles {
         error_estimate: None,
         sensitivities: Vec::new(),
         last_update: s.last_update,
+        static_zone: problem.admits_static_zone().then(|| s.static_zone.clone()),
     }
 }
 
@@ -353,7 +364,11 @@ fn summarise(problem: &Layer, p: &SteadyProfiles, solve_ms: f64) -> Result<Summa
     let nodes: Vec<Invariants> = p.orientation.iter().map(invariants).collect();
     let (theta_max_height_m, theta_max_deg) = theta_peak(&p.heights_m, &nodes);
     Ok(Summary {
-        surface_velocity_m_s: p.velocity_m_s.last().copied().unwrap_or(f64::NAN),
+        // A chute has no free surface: its walls are at rest, its plug moves.
+        surface_velocity_m_s: match problem.geometry {
+            Geometry::Chute { .. } => f64::NAN,
+            _ => p.velocity_m_s.last().copied().unwrap_or(f64::NAN),
+        },
         bulk_theta_deg: bulk.theta.to_degrees(),
         bulk_a3: bulk.nematic_order,
         bulk_zeta: bulk.ordering,
@@ -361,6 +376,11 @@ fn summarise(problem: &Layer, p: &SteadyProfiles, solve_ms: f64) -> Result<Summa
         theta_max_deg,
         theta_max_height_m,
         newton_iterations: p.iterations,
+        static_zone_width_m: p.static_zone.as_ref().map_or(f64::NAN, |z| z.width()),
+        plug_velocity_m_s: match &p.static_zone {
+            Some(_) => p.velocity_m_s.iter().copied().fold(f64::NAN, f64::max),
+            None => f64::NAN,
+        },
         solve_ms,
     })
 }
