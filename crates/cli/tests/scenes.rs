@@ -55,7 +55,7 @@ fn read(file: &hdf5::File, name: &str) -> Vec<f64> {
     file.dataset(name).unwrap().read_raw().unwrap()
 }
 
-const SCENES: [&str; 10] = [
+const SCENES: [&str; 11] = [
     "homogeneous-simple-shear",
     "homogeneous-shear-reversal",
     "homogeneous-uniaxial-extension",
@@ -66,6 +66,7 @@ const SCENES: [&str; 10] = [
     "incline-prescribed-bagnold",
     "incline-no-diffusion",
     "couette-two-walls",
+    "chute",
 ];
 
 #[test]
