@@ -373,3 +373,88 @@ fn transient_from_rest_ends_at_the_steady_solution_in_the_flowing_zones() {
     assert!(worst(&flowing, &da) <= 1e-3);
     assert!(hi - lo <= creep_bound, "{} > {creep_bound}", hi - lo);
 }
+
+/// 6. The chute's transient system: without slip both wall velocities are
+///    fixed (`v = 0`), so it has the unknowns and the Jacobian of a Couette
+///    cell driven at a wall speed (docs/scenes.md), `(N − 1) + c(N + 1)`
+///    and `(3N − 5) + 3c(N − 1) + c(3(N − 1) + c(N + 1) + 2N)` non-zeros;
+///    with slip both are unknowns, `(N + 1) + c(N + 1)`. Either way the
+///    declared pattern is the one diffsol detects.
+#[test]
+fn the_transient_system_has_the_declared_pattern() {
+    use transient::system::{Components, System};
+    let n = 60;
+    let eps = 1e-6;
+    let no_slip = chute(n);
+    let mut slip = chute(n);
+    slip.slip = 1e-5;
+    for components in [Components::InPlane, Components::Full] {
+        let c = components.count();
+        let scenes = [
+            (
+                "no slip",
+                &no_slip,
+                Some((
+                    (n - 1) + c * (n + 1),
+                    (3 * n - 5) + 3 * c * (n - 1) + c * (3 * (n - 1) + c * (n + 1) + 2 * n),
+                )),
+            ),
+            ("slip", &slip, None),
+        ];
+        for (name, layer, counts) in scenes {
+            let sys = System::with_components(layer, eps, components);
+            println!(
+                "  {name} (c = {c}): {} unknowns, {} non-zeros",
+                sys.len(),
+                sys.jacobian_nonzeros()
+            );
+            match counts {
+                Some((len, nonzeros)) => {
+                    assert_eq!(sys.len(), len, "{name}");
+                    assert_eq!(sys.jacobian_nonzeros(), nonzeros, "{name}");
+                }
+                None => assert_eq!(sys.len(), (n + 1) + c * (n + 1), "{name}"),
+            }
+            let detected = transient::detected_pattern_with(layer, eps, components);
+            assert_eq!(detected, sys.pattern(), "{name}, c = {c}");
+        }
+    }
+}
+
+/// 7. With slip at both walls (`ν_t > 0`, the second wall's law
+///    `v(W) = −ν_t σ_xy(W)`, Eq. (12.3)) the symmetric chute stays
+///    symmetric, both walls slip at `ν_t ρ g W/2`, and the transient ends
+///    at the same state in the flowing zones.
+#[test]
+fn slip_at_both_walls_is_symmetric_and_the_transient_agrees() {
+    let mut layer = chute(100);
+    layer.slip = 1e-6;
+    let st = solve(&layer);
+    let n = layer.grid().cells();
+    let slip_velocity =
+        layer.slip * layer.bulk_density * layer.body_force().0 * 0.5 * layer.height();
+    let v_max = max_abs(st.velocity.iter().copied());
+    println!(
+        "  wall velocities {:.6e}, {:.6e} m/s (ν_t ρ g W/2 = {slip_velocity:.6e}), plug {v_max:.6e}",
+        st.velocity[0], st.velocity[n]
+    );
+    assert!((st.velocity[0] - slip_velocity).abs() <= ROUND_OFF * slip_velocity);
+    assert!((st.velocity[n] - slip_velocity).abs() <= ROUND_OFF * n as f64 * v_max);
+    let scenario = load("scenes/chute.json");
+    let options = rodflow_acceptance::transient_options(&scenario);
+    let mut observer =
+        |_: &transient::Snapshot, _: &transient::StepInfo| std::ops::ControlFlow::Continue(());
+    let (fin, _, stats) =
+        transient::run(&layer, None, &options, &mut observer).expect("run succeeds");
+    let dv = max_abs(
+        (0..=n)
+            .filter(|&i| !st.static_zone.is_static_node(i))
+            .map(|i| fin.velocity[i] - st.velocity[i]),
+    ) / v_max;
+    println!(
+        "  transient: {} steps, flowing zones max |Δv|/max v = {dv:.3e}",
+        stats.steps
+    );
+    // The tolerance of test 5 for the flowing zones.
+    assert!(dv <= 1e-4, "{dv}");
+}
