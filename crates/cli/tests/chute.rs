@@ -182,6 +182,29 @@ fn a_jammed_chute_exits_3() {
     std::fs::remove_dir_all(&dir).unwrap();
 }
 
+/// Sensitivities are refused for a chute (exit 2), with the reason.
+#[test]
+fn sensitivities_are_refused_for_a_chute() {
+    let dir = temp_dir("chute-sensitivities");
+    let out = dir.join("never.h5");
+    let o = rodflow(
+        &[
+            "steady",
+            scene().to_str().unwrap(),
+            "-o",
+            out.to_str().unwrap(),
+            "--sensitivities",
+            "orientation.alpha_bar",
+        ],
+        &dir,
+    );
+    let msg = stderr(&o);
+    assert_eq!(o.status.code(), Some(2), "{msg}");
+    assert!(msg.contains("not available for a chute"), "{msg}");
+    assert!(!out.exists());
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
 /// Every field a chute reads, given badly: exit 2 and the field named.
 #[test]
 fn bad_chute_input_exits_2_naming_the_field() {

@@ -62,6 +62,15 @@ pub fn sensitivities(
                 .to_owned(),
         ));
     }
+    if base.admits_static_zone() {
+        // Its wall stress follows the second wall's slip law and its plug's
+        // edges move with the parameters: neither is differentiated here.
+        return Err(Failure::Input(
+            "sensitivities are not available for a chute (geometry.kind = \"chute\"): \
+             its wall stress and its plug's edges move with every parameter"
+                .to_owned(),
+        ));
+    }
     if let Some((k, p)) = parameters
         .iter()
         .enumerate()
