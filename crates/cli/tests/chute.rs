@@ -205,11 +205,14 @@ fn sensitivities_are_refused_for_a_chute() {
     std::fs::remove_dir_all(&dir).unwrap();
 }
 
+/// An edit of a scenario's JSON.
+type Edit = Box<dyn Fn(&mut Value)>;
+
 /// Every field a chute reads, given badly: exit 2 and the field named.
 #[test]
 fn bad_chute_input_exits_2_naming_the_field() {
     let dir = temp_dir("chute-invalid");
-    let cases: Vec<(&str, Box<dyn Fn(&mut Value)>)> = vec![
+    let cases: Vec<(&str, Edit)> = vec![
         (
             "geometry.normal_stress_pa",
             Box::new(|v| {

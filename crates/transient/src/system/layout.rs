@@ -139,7 +139,7 @@ impl Layout {
                 match problem.top_boundary() {
                     model::TopBoundary::Speed(u) => Some(u),
                     // A chute's second wall without slip holds the grains at rest.
-                    model::TopBoundary::WallAtRest { slip } if slip == 0.0 => Some(0.0),
+                    model::TopBoundary::WallAtRest { slip: 0.0 } => Some(0.0),
                     _ => None,
                 }
             } else {
