@@ -146,6 +146,11 @@ fn check<'py>(py: Python<'py>, scenario: &Scenario) -> PyResult<Py<PyAny>> {
         out.set_item("bulk_a3", inv.nematic_order)?;
         out.set_item("bulk_zeta", inv.ordering)?;
     }
+    if let Some(plug) = r.plug {
+        out.set_item("plug_yield_stress_ratio", plug.yield_stress_ratio)?;
+        out.set_item("plug_half_width_m", plug.half_width_m)?;
+        out.set_item("plug_jammed", plug.jammed)?;
+    }
     if let Some((window, here)) = r.window {
         out.set_item(
             "flow_window_deg",
