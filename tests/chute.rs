@@ -295,24 +295,18 @@ fn chute_scene_keeps_the_invariants() {
 }
 
 /// 5. From rest to the steady state: the transient (regularised rate
-///    `|D|_ε`, docs/model.md Sec. 6) ends, in the flowing zones, at the
-///    steady solver's solution; in the plug it moves rigidly up to its
-///    creep and keeps the orientation the grains had when they stopped
-///    (the steady rule of Eq. (12.8) is a choice the transient need not
-///    share: the difference is reported, not asserted).
-///
-///    Tolerances: the creep (`|D|_ε ≈ ε` at the plug's edge faces) couples
-///    the plug's orientation, which differs from the steady rule's by
-///    O(0.3), into the flowing zones, most at the edge nodes, whose own
-///    rate vanishes at the yield point, least at the walls. So: at the
-///    walls `END_STATE_TOL` = 1e-5 for `A`, 10 × the transient's steady
-///    tolerance as in `scenes.rs`; over the flowing zones 1e-3 for `A` and
-///    1e-4 for `v`/max v (measured at 100 cells, ε = 1e-5 1/s: 3.8e-6 at
-///    the walls, 1.5e-4 at the edge nodes, 2.2e-5 for `v`). The cores of
-///    the bands (node shear at least half the wall's) are reported. In the plug the creep
-///    rate is `|v'| ≤ √2 ε` (the regularised stress `p μ φ v'/(2|D|_ε)`
-///    stays below the yield stress `p μ_s φ/√2`), so its velocity spreads
-///    by at most `√2 ε` times its width.
+///    `|D|_ε`, docs/model.md Sec. 6) runs to a detected steady state, and
+///    there, in the flowing zones, it is the steady solver's solution to
+///    `END_STATE_TOL` = 1e-5, 10 × the transient's steady tolerance as in
+///    `scenes.rs`. It takes the creep's time scale: the plug creeps at
+///    `|D|_ε ≈ ε`, and the diffusion `α |D|_ε` carries the difference
+///    between the plug's orientation and its edges' at that rate, so the
+///    scene's `t_end` is 1e6 s (`1/ε` = 1e5 s). In the plug the creep rate
+///    is `|v'| ≤ √2 ε` (the regularised stress `p μ φ v'/(2|D|_ε)` stays
+///    below the yield stress `p μ_s φ/√2`), so the velocity spreads by at
+///    most `√2 ε` times the plug's width; its orientation is the creep's
+///    limit, which the steady rule of Eq. (12.8) need not equal (the
+///    difference is reported, not asserted).
 #[test]
 fn transient_from_rest_ends_at_the_steady_solution_in_the_flowing_zones() {
     const END_STATE_TOL: f64 = 1e-5;
@@ -327,17 +321,10 @@ fn transient_from_rest_ends_at_the_steady_solution_in_the_flowing_zones() {
         transient::run(&layer, None, &options, &mut observer).expect("run succeeds");
     let zone = &st.static_zone;
     let n = layer.grid().cells();
-    let node_shear = layer.grid().face_to_nodes(&st.shear_rate);
-    let wall_shear = node_shear[0].abs();
     let v_max = max_abs(st.velocity.iter().copied());
     let da = |i: usize| max_abs((fin.orientation[i].0 - st.orientation[i].0).iter().copied());
     let dv = |i: usize| (fin.velocity[i] - st.velocity[i]).abs() / v_max;
     let flowing: Vec<usize> = (0..=n).filter(|&i| !zone.is_static_node(i)).collect();
-    let core: Vec<usize> = flowing
-        .iter()
-        .copied()
-        .filter(|&i| node_shear[i].abs() >= 0.5 * wall_shear)
-        .collect();
     let worst = |nodes: &[usize], f: &dyn Fn(usize) -> f64| max_abs(nodes.iter().map(|&i| f(i)));
     let plug = zone.static_nodes();
     let (lo, hi) = plug
@@ -347,30 +334,21 @@ fn transient_from_rest_ends_at_the_steady_solution_in_the_flowing_zones() {
         });
     let creep_bound = SQRT_2 * options.regularisation * zone.width();
     println!(
-        "  {ending:?} at t = {:.3e} s after {} steps ({:.2?}); band cores ({} nodes): \
-         |Δv|/max v = {:.3e}, |ΔA| = {:.3e}; all flowing nodes: {:.3e}, {:.3e}; plug: velocity \
-         spread {:.3e} m/s (bound {creep_bound:.3e}), |v − v_steady| {:.3e} m/s, |ΔA| = {:.3e}",
+        "  {ending:?} at t = {:.3e} s after {} steps ({:.2?}); flowing zones: |Δv|/max v = \
+         {:.3e}, |ΔA| = {:.3e}; plug: velocity spread {:.3e} m/s (bound {creep_bound:.3e}), \
+         |v − v_steady| {:.3e} m/s, |ΔA| = {:.3e}",
         fin.time,
         stats.steps,
         start.elapsed(),
-        core.len(),
-        worst(&core, &dv),
-        worst(&core, &da),
         worst(&flowing, &dv),
         worst(&flowing, &da),
         hi - lo,
         (fin.velocity[plug[0]] - st.velocity[plug[0]]).abs(),
         worst(&plug, &da),
     );
-    assert!(core.len() >= 20, "{core:?}");
-    assert!(
-        da(0) <= END_STATE_TOL && da(n) <= END_STATE_TOL,
-        "{} {}",
-        da(0),
-        da(n)
-    );
-    assert!(worst(&flowing, &dv) <= 1e-4);
-    assert!(worst(&flowing, &da) <= 1e-3);
+    assert_eq!(ending, transient::Ending::Steady, "{stats:?}");
+    assert!(worst(&flowing, &dv) <= END_STATE_TOL);
+    assert!(worst(&flowing, &da) <= END_STATE_TOL);
     assert!(hi - lo <= creep_bound, "{} > {creep_bound}", hi - lo);
 }
 
@@ -423,8 +401,9 @@ fn the_transient_system_has_the_declared_pattern() {
 
 /// 7. With slip at both walls (`ν_t > 0`, the second wall's law
 ///    `v(W) = −ν_t σ_xy(W)`, Eq. (12.3)) the symmetric chute stays
-///    symmetric, both walls slip at `ν_t ρ g W/2`, and the transient ends
-///    at the same state in the flowing zones.
+///    symmetric, both walls slip at `ν_t ρ g W/2`, and the transient runs
+///    to the same state in the flowing zones (the second wall's traction
+///    `−v_N/ν_t` in the transient, its Jacobian entry `−1/ν_t`).
 #[test]
 fn slip_at_both_walls_is_symmetric_and_the_transient_agrees() {
     let mut layer = chute(100);
@@ -444,7 +423,7 @@ fn slip_at_both_walls_is_symmetric_and_the_transient_agrees() {
     let options = rodflow_acceptance::transient_options(&scenario);
     let mut observer =
         |_: &transient::Snapshot, _: &transient::StepInfo| std::ops::ControlFlow::Continue(());
-    let (fin, _, stats) =
+    let (fin, ending, stats) =
         transient::run(&layer, None, &options, &mut observer).expect("run succeeds");
     let dv = max_abs(
         (0..=n)
@@ -452,9 +431,10 @@ fn slip_at_both_walls_is_symmetric_and_the_transient_agrees() {
             .map(|i| fin.velocity[i] - st.velocity[i]),
     ) / v_max;
     println!(
-        "  transient: {} steps, flowing zones max |Δv|/max v = {dv:.3e}",
+        "  transient: {ending:?} after {} steps, flowing zones max |Δv|/max v = {dv:.3e}",
         stats.steps
     );
-    // The tolerance of test 5 for the flowing zones.
-    assert!(dv <= 1e-4, "{dv}");
+    // As in test 5.
+    assert_eq!(ending, transient::Ending::Steady);
+    assert!(dv <= 1e-5, "{dv}");
 }
