@@ -438,3 +438,40 @@ fn slip_at_both_walls_is_symmetric_and_the_transient_agrees() {
     assert_eq!(ending, transient::Ending::Steady);
     assert!(dv <= 1e-5, "{dv}");
 }
+
+/// 8. Different walls (a rough isotropic second wall with its own `ν`):
+///    the profile is no longer symmetric and `τ` is the secant's unknown,
+///    fixed by the second wall's condition `v(W) = −ν_t τ` (Eq. (12.3)),
+///    which the solution meets to the secant's tolerance (1e-11 of the
+///    fastest velocity), with and without slip.
+#[test]
+fn different_walls_fix_the_wall_stress_by_the_second_wall() {
+    for slip in [0.0, 1e-6] {
+        let text = std::fs::read_to_string(rodflow_acceptance::scenario_path("scenes/chute.json"))
+            .unwrap()
+            .replace(
+                "\"bed\": \"flat\"",
+                "\"bed\": \"flat\", \"top_wall\": {\"nu_bar_s\": 0.02, \"tensor\": \"isotropic\"}",
+            );
+        let mut s = rodflow::Scenario::from_json_str(&text).expect("valid");
+        s.numerics.cells = 200;
+        s.velocity.slip_m_per_pa_s = slip;
+        let layer = rodflow::problem::layer(&s).expect("valid");
+        let st = steady::solve(&layer, &newton_options(&s)).expect("solves");
+        let tau = st.top_shear_stress.unwrap();
+        let symmetric = layer.symmetric_top_shear_stress().unwrap();
+        let n = layer.grid().cells();
+        let v_max = max_abs(st.velocity.iter().copied());
+        let miss = st.velocity[n] + layer.slip * tau;
+        println!(
+            "  slip {slip:e}: tau = {tau:.6e} Pa (symmetric {symmetric:.6e}), v(W) + nu_t tau = \
+             {miss:.3e} m/s, v(0) = {:.6e}, v(W) = {:.6e} m/s",
+            st.velocity[0], st.velocity[n]
+        );
+        assert!(miss.abs() <= 1e-11 * v_max, "{miss}");
+        assert!(
+            (tau - symmetric).abs() > 1e-6 * symmetric.abs(),
+            "asymmetric walls"
+        );
+    }
+}

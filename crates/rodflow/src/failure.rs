@@ -124,7 +124,8 @@ pub fn diagnosis_sentence(located: &LocatedDiagnosis, problem: &Layer) -> String
     let hint = match (located.diagnosis, couette) {
         (ShearDiagnosis::Static { .. }, false) if problem.admits_static_zone() => {
             "The wall stress times the static friction holds the grains' weight across the \
-             whole width (mu_s P >= rho g W/2 in the isotropic case): the chute is jammed."
+             whole width (t_c P >= rho g W/2, t_c the yield stress ratio `rodflow check` prints): \
+             the chute is jammed."
         }
         (ShearDiagnosis::Runaway { .. }, false) if problem.admits_static_zone() => {
             "The walls' friction cannot carry the grains' weight: they accelerate."
