@@ -467,10 +467,13 @@ fn newton(
         last_update = full * t;
         // Converged when the Newton step itself is small (a step cut short
         // by the line search is small without the state being near a root)
-        // and stays small at the new state: where a face turns static the
-        // rows change (docs/model.md Eq. (12.8)), and the new ones must hold
-        // too.
+        // and, in a layer with a static zone, stays small at the new state:
+        // where a face turns static the rows change (docs/model.md
+        // Eq. (12.8)), and the new ones must hold too.
         if full < options.tolerance {
+            if !problem.admits_static_zone() {
+                return Ok((a, iteration, last_update));
+            }
             let again = system.newton_step();
             if again.iter().map(|s| s.amax()).fold(0.0, f64::max) < options.tolerance {
                 return Ok((a, iteration, last_update));
