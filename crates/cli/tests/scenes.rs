@@ -55,7 +55,7 @@ fn read(file: &hdf5::File, name: &str) -> Vec<f64> {
     file.dataset(name).unwrap().read_raw().unwrap()
 }
 
-const SCENES: [&str; 11] = [
+const SCENES: [&str; 12] = [
     "homogeneous-simple-shear",
     "homogeneous-shear-reversal",
     "homogeneous-uniaxial-extension",
@@ -67,6 +67,7 @@ const SCENES: [&str; 11] = [
     "incline-no-diffusion",
     "couette-two-walls",
     "couette-shear-reversal",
+    "chute",
 ];
 
 #[test]

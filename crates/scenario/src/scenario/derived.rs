@@ -48,6 +48,8 @@ pub struct Derived {
     /// The loads' change in time (`rodflow run` only): an incline's slope or
     /// a Couette wall's drive over time.
     pub drive: Option<Drive>,
+    /// A chute's normal stress on its walls `P` (Pa).
+    pub chute_normal_stress_pa: Option<f64>,
     /// The effects, resolved.
     pub effects: Effects,
 }
@@ -96,6 +98,10 @@ impl Scenario {
             ),
             _ => (None, None),
         };
+        let chute_normal_stress_pa = match kind {
+            GeometryKind::Chute => Some(self.geometry.chute_normal_stress()?),
+            _ => None,
+        };
         self.physics.velocity.check(height_m)?;
         let drive = slope_drive.or(wall_drive);
         if drive.is_some() && self.physics.velocity != VelocitySource::Momentum {
@@ -129,6 +135,7 @@ impl Scenario {
             )?,
             couette,
             drive,
+            chute_normal_stress_pa,
             effects,
         })
     }
@@ -183,8 +190,10 @@ impl Scenario {
             &spec.bed,
             height,
         )?;
-        let top = match kind {
-            GeometryKind::Couette => {
+        let top = match (kind, &spec.top_wall) {
+            // A chute's second wall is the first one's mirror image unless given.
+            (GeometryKind::Chute, None) => mirrored(bed),
+            (GeometryKind::Couette | GeometryKind::Chute, _) => {
                 let t = spec.top_wall.as_ref().ok_or_else(|| {
                     invalid(
                         "orientation.top_wall",
@@ -212,6 +221,20 @@ impl Scenario {
             }
         };
         Ok((alpha, bed, top))
+    }
+}
+
+/// The condition of a wall that faces the other way: the same `ν`, the
+/// wall tensor reflected by `y → −y` (a chute's second wall when
+/// `orientation.top_wall` is absent, docs/model.md Sec. 12.2).
+fn mirrored(wall: WallCondition) -> WallCondition {
+    match wall {
+        WallCondition::Fixed(a) => WallCondition::Fixed(a.reflected_y()),
+        WallCondition::Jump { nu, wall } => WallCondition::Jump {
+            nu,
+            wall: wall.reflected_y(),
+        },
+        WallCondition::ZeroFlux => WallCondition::ZeroFlux,
     }
 }
 

@@ -141,7 +141,13 @@ impl Layout {
         };
         for i in 0..=n {
             let top_wall = if i == n {
-                problem.geometry_at(0.0).top_speed()
+                match problem.top_boundary() {
+                    // At t = 0: a drive may scale the speed in time.
+                    model::TopBoundary::Speed(_) => problem.geometry_at(0.0).top_speed(),
+                    // A chute's second wall without slip holds the grains at rest.
+                    model::TopBoundary::WallAtRest { slip: 0.0 } => Some(0.0),
+                    _ => None,
+                }
             } else {
                 None
             };
