@@ -15,7 +15,13 @@
 //! At a wall, the jump condition (2.18), `A − A_s = −ν D' ∂A/∂n`, turns the
 //! wall flux into `α (A_w − A_s)/ν` leaving the layer: `D'` cancels, so the
 //! bed flux needs no shear rate at the wall itself.
+//!
+//! On an annular grid ([`Grid::cylinder`], docs/model.md Sec. 12.7) the
+//! volumes are `∫ r dr`, every flux (the wall fluxes too) is weighted by its
+//! radius, and the curvature sources (12.4) join the node terms at the node
+//! rate. A plane grid takes none of these, and its numbers are unchanged.
 
+use crate::cylinder::curvature_matrix;
 use crate::grid::Grid;
 use crate::production::{simple_shear_production, unit_simple_shear, FlowProduction, GrainShape};
 use crate::tensor::{Jac6, Sym6, SymTensor};
@@ -122,7 +128,8 @@ impl OrientationBalance {
         }
     }
 
-    /// Integrated balance `R_i = vol_i dA_i/dt` (units of `A`·m/s) at every node,
+    /// Integrated balance `R_i = vol_i dA_i/dt` (units of `A`·m/s; on an
+    /// annular grid `V_i dA_i/dt` in `A`·m²/s) at every node,
     /// from node tensors `a`, face shear rates `v'` (1/s, signed) and face rates
     /// `D'` (1/s). Fixed nodes get `R = 0` and a zero Jacobian row. If `jac` is
     /// given, the derivatives are written there too.
@@ -154,7 +161,12 @@ impl OrientationBalance {
             _ => None,
         };
         let jumps = [jump(&self.bed), jump(&self.top)];
-        let volumes = g.volumes();
+        let cylinder = g.cylinder();
+        let volumes = cylinder.map_or(g.volumes(), |c| c.volumes());
+        // The flux weights: the face radii of an annulus (Sec. 12.7), else 1.
+        let face_weight = |f: usize| cylinder.map_or(1.0, |c| c.face_radii()[f]);
+        let wall_weight = |i: usize| cylinder.map_or(1.0, |c| c.node_radii()[i]);
+        let curvature = cylinder.map(|c| (c.curvature_weights(), curvature_matrix()));
         let inverse_widths = g.inverse_widths();
         for i in 0..=n {
             if (i == 0 && fixed[0]) || (i == n && fixed[1]) {
@@ -185,7 +197,7 @@ impl OrientationBalance {
             });
             if self.alpha > 0.0 {
                 if i < n {
-                    let c = self.alpha * inverse_widths[i];
+                    let c = self.alpha * inverse_widths[i] * face_weight(i);
                     let grad = a[i + 1].0 - a[i].0;
                     r += grad * (c * rr);
                     if let Some(nj) = nj.as_mut() {
@@ -195,7 +207,7 @@ impl OrientationBalance {
                     }
                 }
                 if i > 0 {
-                    let c = self.alpha * inverse_widths[i - 1];
+                    let c = self.alpha * inverse_widths[i - 1] * face_weight(i - 1);
                     let grad = a[i].0 - a[i - 1].0;
                     r -= grad * (c * rl);
                     if let Some(nj) = nj.as_mut() {
@@ -207,12 +219,25 @@ impl OrientationBalance {
                 // The bed, then the top (both at a single-cell grid).
                 for (at_wall, jump) in [(i == 0, &jumps[0]), (i == n, &jumps[1])] {
                     if let (true, Some((nu, wall))) = (at_wall, jump) {
-                        // Eq. (2.18): the flux leaving through the wall is α (A_w − A_s)/ν.
-                        let k = self.alpha / nu;
+                        // Eq. (2.18): the flux leaving through the wall is
+                        // α (A_w − A_s)/ν, times the wall's radius on an annulus (12.5).
+                        let k = self.alpha / nu * wall_weight(i);
                         r -= (a[i].0 - wall.0) * k;
                         if let Some(nj) = nj.as_mut() {
                             nj.diag -= Jac6::identity() * k;
                         }
+                    }
+                }
+                if let Some((weights, m)) = &curvature {
+                    // Eq. (12.4): the curvature sources at κ_i = α D'_i, integrated
+                    // over the node's annulus, V_i κ_i / r_i² M A_i.
+                    let k = self.alpha * weights[i];
+                    let s = m * a[i].0;
+                    r += s * (k * node_rate);
+                    if let Some(nj) = nj.as_mut() {
+                        nj.diag += m * (k * node_rate);
+                        nj.d_rate[0] += s * (k * wl);
+                        nj.d_rate[1] += s * (k * wr);
                     }
                 }
             }

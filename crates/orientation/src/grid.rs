@@ -3,7 +3,10 @@
 //! Nodes `y_0 = 0 (bed) < y_1 < … < y_N = h (free surface)`; faces halfway
 //! between nodes; node `i` owns the control volume between its neighbouring
 //! faces (half cells at the two ends). Orientation lives at nodes, velocity
-//! gradients and fluxes at faces.
+//! gradients and fluxes at faces. An annular cell's grid carries its radii
+//! too ([`Cylinder`]).
+
+use crate::cylinder::Cylinder;
 
 /// A non-uniform 1D grid on `[0, h]`.
 #[derive(Clone, Debug, PartialEq)]
@@ -15,6 +18,7 @@ pub struct Grid {
     inverse_widths: Vec<f64>,
     inverse_volumes: Vec<f64>,
     weights: Vec<(f64, f64)>,
+    cylinder: Option<Cylinder>,
 }
 
 /// Why a grid could not be built.
@@ -28,6 +32,8 @@ pub enum GridError {
     BadClustering(f64),
     /// Node heights not strictly increasing from 0.
     NotIncreasing,
+    /// An outer radius (m) not finite or not larger than the gap.
+    BadOuterRadius(f64),
 }
 
 impl std::fmt::Display for GridError {
@@ -37,6 +43,12 @@ impl std::fmt::Display for GridError {
             GridError::BadHeight(h) => write!(f, "grid height must be finite and > 0 m, got {h}"),
             GridError::BadClustering(c) => write!(f, "grid clustering must be in [0, 1], got {c}"),
             GridError::NotIncreasing => write!(f, "grid nodes must increase strictly from 0"),
+            GridError::BadOuterRadius(r) => {
+                write!(
+                    f,
+                    "the outer radius must be finite and larger than the gap, got {r} m"
+                )
+            }
         }
     }
 }
@@ -111,7 +123,25 @@ impl Grid {
             inverse_widths,
             inverse_volumes,
             weights,
+            cylinder: None,
         })
+    }
+
+    /// The same nodes read as the gap of an annular cell whose outer wall
+    /// (`y = 0`) has the radius `outer_radius` (m): `r = R_o − y`
+    /// (docs/model.md Sec. 12.7). The inner radius `R_o − h` must be positive.
+    pub fn with_outer_radius(mut self, outer_radius: f64) -> Result<Self, GridError> {
+        self.cylinder = Some(
+            Cylinder::new(&self.nodes, outer_radius)
+                .ok_or(GridError::BadOuterRadius(outer_radius))?,
+        );
+        Ok(self)
+    }
+
+    /// The annular metric, if the grid is the gap of an annular cell.
+    #[inline]
+    pub fn cylinder(&self) -> Option<&Cylinder> {
+        self.cylinder.as_ref()
     }
 
     /// Number of cells (faces) `N`; there are `N + 1` nodes.
@@ -138,7 +168,9 @@ impl Grid {
         &self.widths
     }
 
-    /// Control-volume sizes of the nodes (m); half cells at the ends.
+    /// Control-volume sizes of the nodes (m); half cells at the ends. These
+    /// are lengths on any grid; an annular grid's `∫ r dr` volumes are
+    /// [`Cylinder::volumes`].
     #[inline]
     pub fn volumes(&self) -> &[f64] {
         &self.volumes

@@ -9,6 +9,7 @@
 //! computed only for output ([`invariants`]), NaN where it is undefined.
 
 pub mod balance;
+pub mod cylinder;
 pub mod flows;
 pub mod grid;
 pub mod invariants;
@@ -16,6 +17,7 @@ pub mod production;
 pub mod tensor;
 
 pub use balance::{NodeJacobian, OrientationBalance, WallCondition};
+pub use cylinder::{curvature_matrix, curvature_source, Cylinder};
 pub use flows::{HomogeneousFlow, NamedFlow};
 pub use grid::{Grid, GridError};
 pub use invariants::{general_invariants, in_plane_invariants, invariants, ordering, Invariants};

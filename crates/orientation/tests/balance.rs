@@ -92,7 +92,30 @@ fn balance_jacobian_matches_central_differences() {
     };
     let bed = WallCondition::jump_condition(0.02, SymTensor::flat_bed());
     let n = 12;
-    let b = balance(n, 3e-4, bed, shape);
+    jacobian_matches_central_differences(balance(n, 3e-4, bed, shape));
+}
+
+#[test]
+fn annular_balance_jacobian_matches_central_differences() {
+    // The annulus's r weights and curvature sources (docs/model.md Sec. 12.7),
+    // with a strong curvature (gap 0.2 m, R_i = 0.05 m) and jumps at both walls.
+    let shape = GrainShape {
+        lambda: 0.8,
+        psi: 0.25,
+    };
+    let mut b = balance(
+        12,
+        3e-3,
+        WallCondition::jump_condition(0.02, SymTensor::flat_bed()),
+        shape,
+    );
+    b.grid = b.grid.with_outer_radius(0.25).unwrap();
+    b.top = WallCondition::jump_condition(0.05, SymTensor::isotropic());
+    jacobian_matches_central_differences(b);
+}
+
+fn jacobian_matches_central_differences(b: OrientationBalance) {
+    let n = b.grid.cells();
     let mut rng = Rng(13);
     let (a, shear, rate) = random_fields(&mut rng, n);
     let mut r = vec![Sym6::zeros(); n + 1];
