@@ -24,6 +24,7 @@
 
 pub mod accuracy;
 pub mod admissibility;
+pub mod annular;
 pub mod measures;
 pub mod schedule;
 
@@ -50,9 +51,25 @@ pub enum Geometry {
         /// How the top wall moves.
         drive: CouetteDrive,
     },
+    /// The annular shear cell (docs/model.md Sec. 12): the gap between a
+    /// fixed outer cylinder (the grid's `y = 0`) and an inner one of radius
+    /// `R_i` turning in `+θ` (the grid's `y = h`), gravity off. The layer's
+    /// grid carries the radii ([`orientation::Grid::with_outer_radius`];
+    /// [`Layer::new`] attaches them).
+    Annular {
+        /// Inner radius `R_i` (m), `> 0`.
+        inner_radius: f64,
+        /// Confining normal stress `P` at the outer wall (Pa), `> 0`; the
+        /// radial load at every radius (the centripetal term neglected, Eq. 12.8).
+        normal_stress: f64,
+        /// How the inner cylinder turns: its surface speed `U` (m/s) or the
+        /// shear stress `τ_i` (Pa) it exerts on the grains.
+        drive: CouetteDrive,
+    },
 }
 
-/// How the top wall of a Couette cell is driven.
+/// How the moving wall is driven: the top wall of a Couette cell, the inner
+/// cylinder of an annular cell.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum CouetteDrive {
     /// The wall moves at this speed (m/s); the shear stress follows.
@@ -156,14 +173,32 @@ pub struct Material {
 
 impl Layer {
     /// The layer of `material` under the loads of `geometry`, fully coupled
-    /// ([`Physics::default`]).
+    /// ([`Physics::default`]). An annular cell's grid gets its radii, outer
+    /// radius `R_i + h`, if it does not have them.
+    ///
+    /// # Panics
+    /// For an annular cell whose inner radius is not finite and positive (a
+    /// scenario refuses it first).
     pub fn new(geometry: Geometry, material: Material) -> Self {
         let Material {
             bulk_density,
             slip,
             rheology,
-            orientation,
+            mut orientation,
         } = material;
+        if let Geometry::Annular { inner_radius, .. } = geometry {
+            if orientation.grid.cylinder().is_none() {
+                let outer = inner_radius + orientation.grid.height();
+                assert!(
+                    inner_radius.is_finite() && inner_radius > 0.0,
+                    "inner radius {inner_radius} m"
+                );
+                orientation.grid = orientation
+                    .grid
+                    .with_outer_radius(outer)
+                    .expect("a positive inner radius");
+            }
+        }
         Self {
             geometry,
             bulk_density,
@@ -241,7 +276,7 @@ impl Layer {
     pub fn body_force(&self) -> (f64, f64) {
         match self.geometry {
             Geometry::Incline { slope, gravity } => (gravity * slope.sin(), gravity * slope.cos()),
-            Geometry::Couette { .. } => (0.0, 0.0),
+            Geometry::Couette { .. } | Geometry::Annular { .. } => (0.0, 0.0),
         }
     }
 
@@ -249,7 +284,9 @@ impl Layer {
     pub fn top_normal_stress(&self) -> f64 {
         match self.geometry {
             Geometry::Incline { .. } => 0.0,
-            Geometry::Couette { normal_stress, .. } => normal_stress,
+            Geometry::Couette { normal_stress, .. } | Geometry::Annular { normal_stress, .. } => {
+                normal_stress
+            }
         }
     }
 
@@ -258,7 +295,7 @@ impl Layer {
     pub fn top_shear_stress(&self) -> Option<f64> {
         match self.geometry {
             Geometry::Incline { .. } => Some(0.0),
-            Geometry::Couette { drive, .. } => match drive {
+            Geometry::Couette { drive, .. } | Geometry::Annular { drive, .. } => match drive {
                 CouetteDrive::ShearStress(t) => Some(t),
                 CouetteDrive::Speed(_) => None,
             },
@@ -269,6 +306,10 @@ impl Layer {
     pub fn top_speed(&self) -> Option<f64> {
         match self.geometry {
             Geometry::Couette {
+                drive: CouetteDrive::Speed(u),
+                ..
+            }
+            | Geometry::Annular {
                 drive: CouetteDrive::Speed(u),
                 ..
             } => Some(u),
@@ -283,8 +324,12 @@ impl Layer {
     }
 
     /// Steady shear stress `σ_xy(y) = τ + ρ g sin γ (h − y)` (Pa) for the top
-    /// shear stress `τ`.
+    /// shear stress `τ`; in an annular cell `τ_i R_i²/r²`, Eq. (12.7).
     pub fn shear_stress(&self, y: f64, top_shear_stress: f64) -> f64 {
+        if let Geometry::Annular { inner_radius, .. } = self.geometry {
+            let r = inner_radius + (self.height() - y);
+            return annular::shear_stress(inner_radius, r, top_shear_stress);
+        }
         let depth = (self.height() - y).max(0.0);
         top_shear_stress + self.bulk_density * self.body_force().0 * depth
     }
@@ -298,7 +343,7 @@ impl Layer {
         } else {
             match self.geometry {
                 Geometry::Incline { slope, .. } => slope.tan(),
-                Geometry::Couette { .. } => 0.0,
+                Geometry::Couette { .. } | Geometry::Annular { .. } => 0.0,
             }
         }
     }
@@ -309,7 +354,7 @@ impl Layer {
     pub fn acceleration_scale(&self) -> f64 {
         match self.geometry {
             Geometry::Incline { .. } => self.body_force().0,
-            Geometry::Couette { normal_stress, .. } => {
+            Geometry::Couette { normal_stress, .. } | Geometry::Annular { normal_stress, .. } => {
                 normal_stress / (self.bulk_density * self.height())
             }
         }
@@ -376,8 +421,12 @@ impl Layer {
     }
 
     /// Node velocities (m/s) from face shear rates `v'` (1/s), integrated from
-    /// the bed velocity: `v_{i+1} = v_i + v'_{i+1/2} Δ_{i+1/2}`.
+    /// the bed velocity: `v_{i+1} = v_i + v'_{i+1/2} Δ_{i+1/2}`; on an annular
+    /// grid `v = r ω` ([`annular::velocity_from_shear`]).
     pub fn velocity_from_shear(&self, bed_velocity: f64, shear: &[f64]) -> Vec<f64> {
+        if let Some(c) = self.grid().cylinder() {
+            return annular::velocity_from_shear(c, self.grid().widths(), bed_velocity, shear);
+        }
         let mut v = Vec::with_capacity(shear.len() + 1);
         v.push(bed_velocity);
         for (s, w) in shear.iter().zip(self.grid().widths()) {
@@ -387,8 +436,12 @@ impl Layer {
         v
     }
 
-    /// Face shear rates `v'` (1/s) of node velocities: `(v_{i+1} − v_i)/Δ_{i+1/2}`.
+    /// Face shear rates `v'` (1/s) of node velocities: `(v_{i+1} − v_i)/Δ_{i+1/2}`;
+    /// on an annular grid `r (ω_{i+1} − ω_i)/Δ` ([`annular::shear_from_velocity`]).
     pub fn shear_from_velocity(&self, v: &[f64]) -> Vec<f64> {
+        if let Some(c) = self.grid().cylinder() {
+            return annular::shear_from_velocity(c, self.grid().widths(), v);
+        }
         v.windows(2)
             .zip(self.grid().widths())
             .map(|(p, w)| (p[1] - p[0]) / w)

@@ -172,7 +172,7 @@ impl Layer {
         let nodes = self.grid().nodes();
         let end = match self.geometry {
             Geometry::Incline { .. } => nodes.len(),
-            Geometry::Couette { .. } => nodes.len() / 2 + 1,
+            Geometry::Couette { .. } | Geometry::Annular { .. } => nodes.len() / 2 + 1,
         }
         .min(orientation.len());
         let inv: Vec<Invariants> = orientation[..end].iter().map(invariants).collect();

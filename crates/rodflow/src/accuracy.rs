@@ -34,16 +34,22 @@ pub fn headlines(layer: &Layer, p: &SteadyProfiles) -> Vec<Headline> {
         Geometry::Couette {
             drive: CouetteDrive::Speed(_),
             ..
+        }
+        | Geometry::Annular {
+            drive: CouetteDrive::Speed(_),
+            ..
         } => p.top_shear_stress_pa.map(|tau| Headline {
             name: TOP_SHEAR_STRESS,
             units: "Pa",
             value: tau,
         }),
-        Geometry::Couette { .. } => p.velocity_m_s.last().map(|&v| Headline {
-            name: TOP_WALL_VELOCITY,
-            units: "m/s",
-            value: v,
-        }),
+        Geometry::Couette { .. } | Geometry::Annular { .. } => {
+            p.velocity_m_s.last().map(|&v| Headline {
+                name: TOP_WALL_VELOCITY,
+                units: "m/s",
+                value: v,
+            })
+        }
         Geometry::Incline { .. } => p.velocity_m_s.last().map(|&v| Headline {
             name: SURFACE_VELOCITY,
             units: "m/s",

@@ -120,6 +120,9 @@ impl std::error::Error for Failure {}
 /// "no steady flow: at y = … m (y/h = …) <reason>. <hint>"
 pub fn diagnosis_sentence(located: &LocatedDiagnosis, problem: &Layer) -> String {
     let h = problem.height();
+    if let Some(c) = problem.grid().cylinder() {
+        return annular_diagnosis_sentence(located, c.outer_radius(), h);
+    }
     let couette = matches!(problem.geometry, Geometry::Couette { .. });
     let hint = match (located.diagnosis, couette) {
         (ShearDiagnosis::Static { .. }, false) => {
@@ -141,6 +144,28 @@ pub fn diagnosis_sentence(located: &LocatedDiagnosis, problem: &Layer) -> String
         "no steady flow: at y = {} m (y/h = {}) {}. {hint}",
         significant(located.height),
         significant(located.height / h),
+        located.diagnosis
+    )
+}
+
+/// "no steady flow: at r = … m ((R_o − r)/h = …) <reason>. <hint>" in an
+/// annular cell (docs/model.md Sec. 12.6), located by its radius.
+fn annular_diagnosis_sentence(located: &LocatedDiagnosis, outer_radius: f64, gap: f64) -> String {
+    let hint = match located.diagnosis {
+        ShearDiagnosis::Static { .. } => {
+            "The inner cylinder's shear stress is too small to shear the whole gap: the \
+             grains outside the yield radius are static, and the static zone is not solved \
+             yet; `rodflow check` prints the yield radius."
+        }
+        ShearDiagnosis::Runaway { .. } => {
+            "The inner cylinder's shear stress is too large for the normal stress: no \
+             steady shear carries it."
+        }
+    };
+    format!(
+        "no steady flow: at r = {} m ((R_o − r)/h = {}) {}. {hint}",
+        significant(outer_radius - located.height),
+        significant(located.height / gap),
         located.diagnosis
     )
 }

@@ -290,6 +290,7 @@ fn profiles(problem: &Layer, s: &SteadySolution) -> SteadyProfiles {
         geometry: match problem.geometry {
             Geometry::Incline { .. } => "incline",
             Geometry::Couette { .. } => "couette",
+            Geometry::Annular { .. } => "annular",
         }
         .to_owned(),
         top_shear_stress_pa: s.top_shear_stress,

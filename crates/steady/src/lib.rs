@@ -296,6 +296,11 @@ fn solve_at_speed(
     let inertia = rate * rheo.diameter / (p_top / rheo.solid_density).sqrt();
     let phi = rheo.anisotropy.phi;
     let mut tau = p_top * rheo.friction.friction(inertia) * phi * FRAC_1_SQRT_2;
+    if let Some(c) = problem.grid().cylinder() {
+        // An annular cell: that stress at mid-gap, where σ_xy = τ_i R_i²/r² (12.7).
+        let mid = 0.5 * (c.inner_radius() + c.outer_radius());
+        tau *= (mid / c.inner_radius()).powi(2);
+    }
     let mut iterations = 0;
     let mut previous: Option<(f64, f64)> = None;
     let mut last_speed = f64::NAN;
@@ -553,7 +558,8 @@ impl Assembly {
     /// Residual norm in units of a rate of change of `A` (1/s) per node, so
     /// that fine and coarse cells weigh alike.
     fn residual_norm(&self, problem: &Layer) -> f64 {
-        let vols = problem.grid().volumes();
+        let g = problem.grid();
+        let vols = g.cylinder().map_or(g.volumes(), |c| c.volumes());
         self.residual
             .iter()
             .enumerate()

@@ -212,10 +212,12 @@ impl<'p> System<'p> {
         let widths = self.problem.grid().widths();
         let n = self.problem.grid().cells();
         let moving_wall_neighbour = match self.problem.geometry {
-            model::Geometry::Couette { drive, .. } => match drive {
-                model::CouetteDrive::ShearStress(_) => Some(n),
-                model::CouetteDrive::Speed(_) => Some(n - 1),
-            },
+            model::Geometry::Couette { drive, .. } | model::Geometry::Annular { drive, .. } => {
+                match drive {
+                    model::CouetteDrive::ShearStress(_) => Some(n),
+                    model::CouetteDrive::Speed(_) => Some(n - 1),
+                }
+            }
             model::Geometry::Incline { .. } => None,
         };
         for (i, k) in self.layout.velocity.iter().enumerate() {

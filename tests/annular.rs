@@ -1,0 +1,284 @@
+//! Physics tests of the annular shear cell (docs/model.md Sec. 12), built
+//! from the plane Couette scene's material (`scenes/couette-two-walls.json`:
+//! gap h = 100 d = 0.19 m, P = 100 Pa, the power law μ_s = 0.1, μ_1 = 100,
+//! β = 1, φ = 1, η = −0.9, a flat outer wall and a rough inner one):
+//!
+//! - with `η = 0` the velocity is an independent quadrature of the μ(I) law
+//!   along `τ(r) = τ_i R_i²/r²`, at the grid's order 2;
+//! - as `R_i → ∞` at a fixed gap the cell tends to the plane Couette cell at
+//!   the rate `O(h/R_i)`;
+//! - a rigid rotation `v = Ω r` produces nothing;
+//! - with `α = 0` every radius is at the homogeneous equilibrium of simple
+//!   shear, whatever its rate;
+//! - a cell driven at a speed turns its inner wall at that speed.
+//!
+//! Run with `--nocapture` to see the measured numbers.
+
+use model::{CouetteDrive, Geometry, Layer, Material, Physics, VelocityField};
+use orientation::{homogeneous_equilibrium, unit_simple_shear, Sym6, SymTensor};
+use rodflow_acceptance::{load, newton_options};
+use std::f64::consts::SQRT_2;
+
+/// The Couette scene's normal stress (Pa).
+const P: f64 = 100.0;
+/// The Couette scene's gap (m): 100 d with d = 1.9 mm.
+const GAP: f64 = 0.19;
+
+/// The Couette scene's layer on `cells` cells, driven at the wall stress τ (Pa).
+fn couette(cells: usize, tau: f64) -> Layer {
+    let mut s = load("scenes/couette-two-walls.json");
+    s.numerics.cells = cells;
+    let l = rodflow::problem::layer(&s).expect("valid scenario");
+    assert_eq!(l.top_normal_stress(), P);
+    assert!((l.height() - GAP).abs() < 1e-15);
+    Layer::new(
+        Geometry::Couette {
+            normal_stress: P,
+            drive: CouetteDrive::ShearStress(tau),
+        },
+        material(&l),
+    )
+}
+
+fn material(l: &Layer) -> Material {
+    Material {
+        bulk_density: l.bulk_density,
+        slip: l.slip,
+        rheology: l.rheology.clone(),
+        orientation: l.orientation.clone(),
+    }
+}
+
+/// The same material between cylinders, the inner one of radius `inner` (m).
+fn annular(cells: usize, inner: f64, drive: CouetteDrive) -> Layer {
+    let c = couette(cells, 1.0);
+    Layer::new(
+        Geometry::Annular {
+            inner_radius: inner,
+            normal_stress: P,
+            drive,
+        },
+        material(&c),
+    )
+}
+
+/// τ_i/P = tan 30°: with R_i = h the stress at the outer wall is a quarter
+/// of it, μ = √2 T/φ ≥ √2 · 0.144 = 0.20 > μ_s = 0.1 (isotropic), so the
+/// whole gap flows (checked by solving).
+fn tau_i() -> f64 {
+    P * 30f64.to_radians().tan()
+}
+
+fn max_abs(x: impl IntoIterator<Item = f64>) -> f64 {
+    x.into_iter().fold(0.0, |m, v| m.max(v.abs()))
+}
+
+/// The isotropic steady velocity (m/s) at radius `r`, by quadrature of
+/// `ω(r) = ∫_r^{R_o} γ̇(s)/s ds`, `γ̇ = √2 |D|`, `|D| = I sqrt(P/ρ_s)/d`,
+/// `I = (μ − μ_s)/μ_1` (the power law with β = 1), `μ = √2 τ_i R_i²/(s² φ P)`:
+/// written out here, independent of the rheology crate's inversion.
+/// Composite Simpson on 4000 intervals (error ~1e-14 relative).
+fn quadrature_velocity(r: f64, inner: f64, tau_i: f64) -> f64 {
+    let (d, rho_s, mu_s, mu_1, phi) = (0.0019, 2500.0, 0.1, 100.0, 1.0);
+    let outer = inner + GAP;
+    let integrand = |s: f64| {
+        let mu = SQRT_2 * tau_i * inner * inner / (s * s * phi * P);
+        let rate = (mu - mu_s) / mu_1 * (P / rho_s).sqrt() / d;
+        SQRT_2 * rate / s
+    };
+    let n = 4000;
+    let h = (outer - r) / n as f64;
+    if h == 0.0 {
+        return 0.0;
+    }
+    let mut sum = integrand(r) + integrand(outer);
+    for k in 1..n {
+        let w = if k % 2 == 1 { 4.0 } else { 2.0 };
+        sum += w * integrand(r + k as f64 * h);
+    }
+    r * sum * h / 3.0
+}
+
+#[test]
+fn isotropic_velocity_is_the_quadrature_of_the_friction_law_at_second_order() {
+    let inner = GAP;
+    let mut errors = Vec::new();
+    for cells in [40, 80, 160] {
+        let layer = annular(cells, inner, CouetteDrive::ShearStress(tau_i()))
+            .with_physics(Physics {
+                orientation: false,
+                velocity: VelocityField::Momentum,
+            })
+            .unwrap();
+        let s = steady::solve(
+            &layer,
+            &newton_options(&load("scenes/couette-two-walls.json")),
+        )
+        .expect("the whole gap flows");
+        let radii = layer.grid().cylinder().unwrap().node_radii().to_vec();
+        let exact: Vec<f64> = radii
+            .iter()
+            .map(|&r| quadrature_velocity(r, inner, tau_i()))
+            .collect();
+        let scale = max_abs(exact.iter().copied());
+        let e = max_abs(s.velocity.iter().zip(&exact).map(|(a, b)| a - b)) / scale;
+        println!(
+            "N = {cells}: max |v − v_quadrature| / max v = {e:.3e} (v(R_i) = {:.5} m/s)",
+            exact[cells]
+        );
+        errors.push(e);
+    }
+    for w in errors.windows(2) {
+        let order = (w[0] / w[1]).log2();
+        println!("order {order:.3}");
+        assert!((order - 2.0).abs() < 0.1, "order {order}");
+    }
+}
+
+#[test]
+fn a_large_inner_radius_tends_to_the_plane_couette_cell_at_first_order() {
+    // At a fixed gap, τ(r) = τ_i (R_i/r)² = τ_i (1 + O(h/R_i)) and the
+    // curvature terms are O(h/R_i) too: the distance to the plane cell at
+    // the same wall stress halves when R_i doubles.
+    let cells = 100;
+    let options = newton_options(&load("scenes/couette-two-walls.json"));
+    let plane = steady::solve(&couette(cells, tau_i()), &options).expect("plane flows");
+    let mut distances = Vec::new();
+    for k in 4..10 {
+        let inner = GAP * f64::from(1u32 << k);
+        let ring = steady::solve(
+            &annular(cells, inner, CouetteDrive::ShearStress(tau_i())),
+            &options,
+        )
+        .expect("annulus flows");
+        let da = max_abs(
+            ring.orientation
+                .iter()
+                .zip(&plane.orientation)
+                .map(|(a, b)| (a.0 - b.0).amax()),
+        );
+        let dv = max_abs(
+            ring.velocity
+                .iter()
+                .zip(&plane.velocity)
+                .map(|(a, b)| a - b),
+        ) / max_abs(plane.velocity.iter().copied());
+        println!(
+            "R_i/h = {:3}: |A − A_plane| = {da:.3e}, |v − v_plane|/v = {dv:.3e}",
+            1u32 << k
+        );
+        distances.push((da, dv));
+    }
+    for w in distances.windows(2) {
+        let (oa, ov) = ((w[0].0 / w[1].0).log2(), (w[0].1 / w[1].1).log2());
+        println!("rates: A {oa:.3}, v {ov:.3}");
+        assert!(
+            (oa - 1.0).abs() < 0.1 && (ov - 1.0).abs() < 0.1,
+            "{oa}, {ov}"
+        );
+    }
+}
+
+#[test]
+fn a_rigid_rotation_leaves_the_orientation_unchanged() {
+    // v = Ω r: γ̇ = r d(v/r)/dr = 0, so neither production nor diffusion
+    // (D' = 0) acts, whatever A is inside. At a wall the jump condition
+    // (2.18) with D' = 0 is A = A_s, which the field takes there (the wall
+    // flux α (A_w − A_s)/ν does not vanish with the rate). The plane
+    // kinematics (dv/dr) would see a shear −Ω and turn A.
+    let cells = 50;
+    let layer = annular(cells, GAP, CouetteDrive::ShearStress(tau_i()));
+    let omega = 3.0; // rad/s
+    let radii = layer.grid().cylinder().unwrap().node_radii().to_vec();
+    let v: Vec<f64> = radii.iter().map(|r| omega * r).collect();
+    let shear = layer.shear_from_velocity(&v);
+    let rate: Vec<f64> = shear.iter().map(|s| s.abs() / SQRT_2).collect();
+    // A non-uniform, anisotropic field: every node different.
+    let a: Vec<SymTensor> = (0..=cells)
+        .map(|i| {
+            let t = i as f64 / cells as f64;
+            SymTensor::from_components([
+                0.5 - 0.2 * t,
+                0.2 + 0.1 * t,
+                0.3 + 0.1 * t,
+                0.1 * t,
+                0.02,
+                -0.03,
+            ])
+        })
+        .collect();
+    let mut a = a;
+    for (i, wall) in [(0, layer.orientation.bed), (cells, layer.orientation.top)] {
+        let orientation::WallCondition::Jump { wall, .. } = wall else {
+            panic!("the scene has jump walls");
+        };
+        a[i] = wall;
+    }
+    let mut residual = vec![Sym6::zeros(); cells + 1];
+    layer
+        .orientation
+        .evaluate(&a, &shear, &rate, &mut residual, None);
+    let change = max_abs(residual.iter().map(|r| r.amax()));
+    // Round-off of ω_{i+1} − ω_i with ω ~ 3 1/s: a few ulps of Ω times r/Δ.
+    println!(
+        "rigid rotation: max |v'_s| = {:.1e} 1/s, max |R| = {change:.1e}",
+        max_abs(shear.iter().copied())
+    );
+    assert!(max_abs(shear.iter().copied()) < 1e-12 * omega);
+    assert!(change < 1e-12);
+    let plane_shear: Vec<f64> = v
+        .windows(2)
+        .zip(layer.grid().widths())
+        .map(|(p, w)| (p[1] - p[0]) / w)
+        .collect();
+    assert!((plane_shear[0] + omega).abs() < 1e-9, "dv/dy = −Ω");
+}
+
+#[test]
+fn without_diffusion_every_radius_is_at_the_homogeneous_equilibrium() {
+    // α = 0: no flux, and every term of the production scales with the local
+    // rate, so each node sits at the equilibrium of simple shear, though the
+    // rate falls across the gap.
+    let cells = 60;
+    let mut layer = annular(cells, GAP, CouetteDrive::ShearStress(tau_i()));
+    layer.orientation.alpha = 0.0;
+    let s = steady::solve(
+        &layer,
+        &newton_options(&load("scenes/couette-two-walls.json")),
+    )
+    .expect("the whole gap flows");
+    let eq = homogeneous_equilibrium(&unit_simple_shear(), &layer.orientation.shape).unwrap();
+    let distance = max_abs(s.orientation.iter().map(|a| (a.0 - eq.0).amax()));
+    let rates = s.shear_rate.iter().copied();
+    let (lo, hi) = rates.fold((f64::INFINITY, 0.0f64), |(l, h), x| (l.min(x), h.max(x)));
+    println!("α = 0: |A − A_eq| = {distance:.1e}, face rates {lo:.3}..{hi:.3} 1/s");
+    assert!(hi > 3.0 * lo, "the rate varies across the gap");
+    assert!(distance < 1e-10, "{distance}");
+}
+
+#[test]
+fn a_cell_driven_at_a_speed_turns_its_inner_wall_at_that_speed() {
+    let cells = 80;
+    // Well inside the range where the whole gap flows (τ_i/P = tan 30°
+    // gives 0.13 m/s on this grid, 0.3 tan 30° still 0.072 m/s).
+    let speed = 0.1; // m/s
+    let layer = annular(cells, GAP, CouetteDrive::Speed(speed));
+    let s = steady::solve(
+        &layer,
+        &newton_options(&load("scenes/couette-two-walls.json")),
+    )
+    .expect("the whole gap flows");
+    let top = *s.velocity.last().unwrap();
+    let tau = s.top_shear_stress.unwrap();
+    println!("U = {speed} m/s: v(R_i) = {top:.12} m/s, τ_i = {tau:.6} Pa");
+    assert!((top / speed - 1.0).abs() < 1e-10);
+    // The same cell driven at that stress has that speed: one steady state.
+    let at_stress = steady::solve(
+        &annular(cells, GAP, CouetteDrive::ShearStress(tau)),
+        &newton_options(&load("scenes/couette-two-walls.json")),
+    )
+    .unwrap();
+    assert!((at_stress.velocity[cells] / speed - 1.0).abs() < 1e-9);
+    // σ_xy r² is uniform: the torque per unit height M = 2π R_i² τ_i.
+    assert!(tau > 0.0);
+}
