@@ -44,7 +44,7 @@ fn material(l: &Layer) -> Material {
     Material {
         bulk_density: l.bulk_density,
         slip: l.slip,
-        rheology: l.rheology.clone(),
+        rheology: l.rheology,
         orientation: l.orientation.clone(),
     }
 }

@@ -1,7 +1,7 @@
 //! `rodflow check`: validate a scenario and print the numbers derived from it,
 //! the bulk orientation and the window of slopes where a steady flow exists.
 
-use rodflow::check::{report, Regime};
+use rodflow::check::{report, AnnularReport, Regime};
 use rodflow::load;
 use rodflow::orientation::WallCondition;
 use rodflow::orientation::{invariants, SymTensor};
@@ -27,6 +27,9 @@ pub fn run(path: &Path) -> Result<(), Failure> {
     };
     let d = &report.derived;
     print_derived(d, report.slope_deg);
+    if let Some(a) = &report.annular {
+        print_annular(a);
+    }
     println!(
         "  physics: {}; transient unknowns: {}, Jacobian non-zeros: {}",
         describe_effects(&d.effects),
@@ -101,7 +104,7 @@ fn print_homogeneous(h: &HomogeneousScene) {
 fn print_derived(d: &Derived, slope_deg: Option<f64>) {
     let geometry = match slope_deg {
         Some(slope) => format!("incline, slope = {slope} deg"),
-        None => "couette".to_owned(),
+        None => d.kind.name().to_owned(),
     };
     println!(
         "  {geometry}: h = {:.6e} m ({:.6} grain diameters), g = {} m/s^2",
@@ -120,6 +123,39 @@ fn print_derived(d: &Derived, slope_deg: Option<f64>) {
     );
     for (name, wall) in [("bed", &d.bed), ("top", &d.top)] {
         println!("  {name}: {}", describe_wall(wall, d.height_m));
+    }
+}
+
+fn print_annular(a: &AnnularReport) {
+    println!(
+        "  annular cell: R_i = {:.6e} m, R_o = {:.6e} m (h/R_i = {:.6}); bed = outer wall, top = inner wall",
+        a.inner_radius_m,
+        a.outer_radius_m,
+        (a.outer_radius_m - a.inner_radius_m) / a.inner_radius_m
+    );
+    let flows = |r: f64| {
+        if r > a.outer_radius_m {
+            "the whole gap flows"
+        } else {
+            "static outside it (not solved yet: exit 3)"
+        }
+    };
+    if let Some(r) = a.yield_radius_isotropic_m {
+        println!(
+            "  yield radius r_c (isotropic stress): {r:.6e} m, {}",
+            flows(r)
+        );
+    }
+    if let Some(r) = a.yield_radius_bulk_m {
+        println!(
+            "  yield radius r_c (bulk orientation): {r:.6e} m, {}",
+            flows(r)
+        );
+    }
+    if let Some(ce) = a.centripetal_number {
+        println!(
+            "  centripetal number Ce = {ce:.3e} (the neglected centripetal load, relative to P, is below it)"
+        );
     }
 }
 

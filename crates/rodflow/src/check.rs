@@ -1,9 +1,11 @@
 //! What `rodflow check` reports beyond the scenario's numbers: the regime
-//! of the bulk at a slope, the window of slopes that flow, and the size of
-//! the transient system.
+//! of the bulk at a slope, the window of slopes that flow, an annular
+//! cell's yield radius and centripetal number, and the size of the
+//! transient system.
 
 use model::Layer;
 use orientation::SymTensor;
+use rheology::FrictionLaw;
 use rheology::{ShearDiagnosis, ShearRheology};
 use rodflow_scenario::Scenario;
 
@@ -104,6 +106,83 @@ pub struct Report {
     /// The open range of slopes (rad) where the bulk flows steadily, and
     /// the regime at the scenario's slope, for an incline with orientation.
     pub window: Option<(Option<(f64, f64)>, Regime)>,
+    /// An annular cell's derived numbers.
+    pub annular: Option<AnnularReport>,
+}
+
+/// The derived numbers of an annular cell (docs/model.md Sec. 12).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct AnnularReport {
+    /// Inner radius `R_i` (m).
+    pub inner_radius_m: f64,
+    /// Outer radius `R_o = R_i + h` (m).
+    pub outer_radius_m: f64,
+    /// For a cell driven at a stress: the radius (m) where the isotropic
+    /// friction `√2 τ_i R_i²/(r² φ P)` falls to `μ_s`, Sec. 12.6 (`∞` for
+    /// `μ_s = 0`). The whole gap flows if it lies beyond `R_o`.
+    pub yield_radius_isotropic_m: Option<f64>,
+    /// The same for the bulk orientation: where the stress ratio falls to
+    /// `T_c = μ_s S/(1 − μ_s c)` of the bulk's factors (Sec. 4.3), if the
+    /// orientation evolves and `1 − μ_s c > 0`.
+    pub yield_radius_bulk_m: Option<f64>,
+    /// For a cell driven at a speed: the centripetal number (12.8), the
+    /// bound on the relative error of the neglected centripetal load.
+    pub centripetal_number: Option<f64>,
+}
+
+/// The annular numbers of a layer, if it is an annular cell.
+pub fn annular_report(layer: &Layer, bulk: Option<&SymTensor>) -> Option<AnnularReport> {
+    let model::Geometry::Annular {
+        inner_radius,
+        normal_stress,
+        drive,
+    } = layer.geometry
+    else {
+        return None;
+    };
+    let outer = inner_radius + layer.height();
+    let rheo = &layer.rheology;
+    let mu_s = rheo.friction.static_friction();
+    let (mut iso, mut at_bulk, mut ce) = (None, None, None);
+    match drive {
+        model::CouetteDrive::ShearStress(tau) => {
+            iso = Some(model::annular::yield_radius(
+                inner_radius,
+                tau,
+                normal_stress,
+                rheo.anisotropy.phi,
+                mu_s,
+            ));
+            at_bulk = bulk.and_then(|a| {
+                let (s, _) = rheo.shear_factor(std::f64::consts::FRAC_1_SQRT_2, a);
+                let (c, _) = rheo.normal_factor(std::f64::consts::FRAC_1_SQRT_2, a);
+                let t_c = mu_s * s / (1.0 - mu_s * c);
+                (1.0 - mu_s * c > 0.0 && s > 0.0).then(|| {
+                    if t_c == 0.0 {
+                        f64::INFINITY
+                    } else {
+                        inner_radius * (tau / (normal_stress * t_c)).sqrt()
+                    }
+                })
+            });
+        }
+        model::CouetteDrive::Speed(u) => {
+            ce = Some(model::annular::centripetal_number(
+                layer.bulk_density,
+                u,
+                inner_radius,
+                outer,
+                normal_stress,
+            ));
+        }
+    }
+    Some(AnnularReport {
+        inner_radius_m: inner_radius,
+        outer_radius_m: outer,
+        yield_radius_isotropic_m: iso,
+        yield_radius_bulk_m: at_bulk,
+        centripetal_number: ce,
+    })
 }
 
 /// The [`Report`] of a layer scenario; `None` for a homogeneous scene.
@@ -131,7 +210,9 @@ pub fn report(scenario: &Scenario) -> Result<Option<Report>, crate::Failure> {
         )),
         _ => None,
     };
+    let annular = annular_report(&layer, bulk.as_ref());
     Ok(Some(Report {
+        annular,
         derived,
         slope_deg: scenario.geometry.slope_deg,
         unknowns,

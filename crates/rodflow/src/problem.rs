@@ -1,4 +1,5 @@
-//! Scenario → problem: the layer (an incline or a Couette cell on its grid)
+//! Scenario → problem: the layer (an incline, a Couette or an annular cell
+//! on its grid)
 //! or the homogeneous scene a scenario describes, in SI units.
 
 use model::{Geometry, Layer, Material, Physics, VelocityField};
@@ -110,12 +111,17 @@ fn on_grid(d: &Derived, grid: Grid) -> Layer {
             top: d.top,
         },
     };
-    let geometry = match d.couette {
-        Some((normal_stress, drive)) => Geometry::Couette {
+    let geometry = match (d.couette, d.inner_radius_m) {
+        (Some((normal_stress, drive)), Some(inner_radius)) => Geometry::Annular {
+            inner_radius,
             normal_stress,
             drive,
         },
-        None => Geometry::Incline {
+        (Some((normal_stress, drive)), None) => Geometry::Couette {
+            normal_stress,
+            drive,
+        },
+        (None, _) => Geometry::Incline {
             slope: d.slope_rad.expect("an incline has a slope"),
             gravity: d.gravity_m_s2,
         },

@@ -304,6 +304,11 @@ fn solve_at_speed(
     let mut iterations = 0;
     let mut previous: Option<(f64, f64)> = None;
     let mut last_speed = f64::NAN;
+    // The last static iterate, and the slowest flowing speed: an annular
+    // cell flows across the whole gap only above a speed (Sec. 12.6), and
+    // a slower wall leaves the secant bouncing off the static diagnosis.
+    let mut last_static = None;
+    let mut slowest = f64::INFINITY;
     for _ in 0..MAX_SECANT {
         let trial = solve_at_stress(problem, a.clone(), tau, options);
         let log_tau = tau.ln();
@@ -312,6 +317,7 @@ fn solve_at_speed(
                 iterations += sol.iterations;
                 let top = *sol.velocity.last().expect("nodes");
                 last_speed = top;
+                slowest = slowest.min(top);
                 let miss = (top / speed).ln();
                 if miss.abs() < 1e-11 {
                     return Ok(SteadySolution { iterations, ..sol });
@@ -329,14 +335,24 @@ fn solve_at_speed(
                 next
             }
             // Below yield somewhere: more stress; runaway: less.
-            Err(SteadyError::Diagnosis(LocatedDiagnosis {
-                diagnosis: ShearDiagnosis::Static { .. },
-                ..
-            })) => log_tau + 0.1,
+            Err(SteadyError::Diagnosis(
+                located @ LocatedDiagnosis {
+                    diagnosis: ShearDiagnosis::Static { .. },
+                    ..
+                },
+            )) => {
+                last_static = Some(located);
+                log_tau + 0.1
+            }
             Err(SteadyError::Diagnosis(_)) => log_tau - 0.1,
             Err(e) => return Err(e),
         };
         tau = next.exp();
+    }
+    if let (Some(located), true) = (last_static, slowest > speed) {
+        // Every flowing iterate was faster than the wall: the speed is
+        // below the slowest flow across the whole gap, static somewhere.
+        return Err(SteadyError::Diagnosis(located));
     }
     Err(SteadyError::WallStressNotFound {
         iterations: MAX_SECANT,

@@ -40,8 +40,11 @@ pub struct Derived {
     pub bulk_density_kg_m3: f64,
     /// Slip coefficient `ν_t` (m/(Pa·s)).
     pub slip_m_per_pa_s: f64,
-    /// A Couette cell's top wall: its normal stress `P` (Pa) and its drive.
+    /// A Couette cell's top wall, or an annular cell's inner cylinder: the
+    /// normal stress `P` (Pa) and the moving wall's drive.
     pub couette: Option<(f64, CouetteDrive)>,
+    /// An annular cell's inner radius `R_i` (m).
+    pub inner_radius_m: Option<f64>,
     /// The effects, resolved.
     pub effects: Effects,
 }
@@ -80,9 +83,13 @@ impl Scenario {
         let (alpha_m2, bed, top) = self.walls(kind, height_m, &effects)?;
         self.numerics.check()?;
         self.transient.check()?;
-        let couette = match kind {
-            GeometryKind::Couette => Some(self.geometry.couette_loads()?),
-            _ => None,
+        let (couette, inner_radius_m) = match kind {
+            GeometryKind::Couette => (Some(self.geometry.couette_loads()?), None),
+            GeometryKind::Annular => {
+                let (radius, p, drive) = self.geometry.annular_loads(height_m)?;
+                (Some((p, drive)), Some(radius))
+            }
+            _ => (None, None),
         };
         self.physics.velocity.check(height_m)?;
         Ok(Derived {
@@ -103,6 +110,7 @@ impl Scenario {
                 self.velocity.slip_m_per_pa_s,
             )?,
             couette,
+            inner_radius_m,
             effects,
         })
     }
@@ -157,34 +165,44 @@ impl Scenario {
             &spec.bed,
             height,
         )?;
-        let top = match kind {
-            GeometryKind::Couette => {
-                let t = spec.top_wall.as_ref().ok_or_else(|| {
-                    invalid(
+        let top =
+            match kind {
+                GeometryKind::Couette | GeometryKind::Annular => {
+                    let t =
+                        spec.top_wall.as_ref().ok_or_else(|| {
+                            invalid(
+                                "orientation.top_wall",
+                                "missing",
+                                format!(
+                            "{} needs the {} wall's condition ({{\"nu_bar_s\", \"tensor\"}})",
+                            if kind == GeometryKind::Annular {
+                                "an annular cell"
+                            } else {
+                                "a Couette cell"
+                            },
+                            if kind == GeometryKind::Annular { "inner" } else { "top" }
+                        ),
+                            )
+                        })?;
+                    wall_condition(
+                        wall,
                         "orientation.top_wall",
-                        "missing",
-                        "a Couette cell needs the top wall's condition ({\"nu_bar_s\", \"tensor\"})",
-                    )
-                })?;
-                wall_condition(
-                    wall,
-                    "orientation.top_wall",
-                    "tensor",
-                    t.nu_bar_s,
-                    t.nu_m_s,
-                    &t.tensor,
-                    height,
-                )?
-            }
-            _ => {
-                absent(
-                    "orientation.top_wall",
-                    &spec.top_wall,
-                    "an incline's top is a free surface (zero flux, Eq. 4.6)",
-                )?;
-                WallCondition::ZeroFlux
-            }
-        };
+                        "tensor",
+                        t.nu_bar_s,
+                        t.nu_m_s,
+                        &t.tensor,
+                        height,
+                    )?
+                }
+                _ => {
+                    absent(
+                        "orientation.top_wall",
+                        &spec.top_wall,
+                        "an incline's top is a free surface (zero flux, Eq. 4.6)",
+                    )?;
+                    WallCondition::ZeroFlux
+                }
+            };
         Ok((alpha, bed, top))
     }
 }

@@ -1,8 +1,8 @@
 //! The `geometry` section: what shears the grains (an incline, a plane
-//! Couette cell or a homogeneous flow), and the checks of its fields: the
-//! fields of the other kinds refused, the layer's height, an incline's
-//! slope, a Couette cell's top wall, a homogeneous flow's velocity gradient
-//! and start.
+//! Couette cell, an annular cell or a homogeneous flow), and the checks of
+//! its fields: the fields of the other kinds refused, the layer's height, an
+//! incline's slope, a Couette cell's top wall, an annular cell's inner
+//! cylinder, a homogeneous flow's velocity gradient and start.
 
 use super::orientation_spec::Bed;
 use super::validate::{absent, exactly_one, finite, in_open, invalid, positive, Check, Either};
@@ -34,9 +34,22 @@ pub struct Geometry {
     /// Incline: slope angle `γ` (degrees), `0 < γ < 90`.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub slope_deg: Option<f64>,
-    /// Couette: normal stress `P` on the top wall (Pa), `> 0`.
+    /// Couette: normal stress `P` on the top wall (Pa), `> 0`; annular: the
+    /// confining normal stress on the outer wall.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub normal_stress_pa: Option<f64>,
+    /// Annular: the inner cylinder's radius `R_i` (m), `> 0`; the outer one
+    /// is `R_i` plus the gap.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub inner_radius_m: Option<f64>,
+    /// Annular: the inner cylinder's surface speed `U` (m/s), `> 0`; exactly
+    /// one of this and `inner_wall_shear_stress_pa`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub inner_wall_speed_m_s: Option<f64>,
+    /// Annular: the shear stress `τ_i` the inner cylinder exerts on the
+    /// grains (Pa), `> 0`: a torque per unit height `2π R_i² τ_i`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub inner_wall_shear_stress_pa: Option<f64>,
     /// Couette: speed of the top wall `U` (m/s), `> 0`; exactly one of this
     /// and `top_wall_shear_stress_pa`.
     #[serde(default, skip_serializing_if = "Option::is_none")]
@@ -98,6 +111,9 @@ pub enum GeometryKind {
     Incline,
     /// Plane shear between a fixed bottom wall and a moving top wall, gravity off.
     Couette,
+    /// Shear between a turning inner cylinder and a fixed outer one, gravity
+    /// off (docs/model.md Sec. 12).
+    Annular,
     /// No space: the orientation law alone in a constant velocity gradient.
     Homogeneous,
 }
@@ -108,6 +124,7 @@ impl GeometryKind {
         match self {
             GeometryKind::Incline => "incline",
             GeometryKind::Couette => "couette",
+            GeometryKind::Annular => "annular",
             GeometryKind::Homogeneous => "homogeneous",
         }
     }
@@ -166,6 +183,51 @@ impl Geometry {
         Ok((p, drive))
     }
 
+    /// An annular cell's loads: the inner radius `R_i` (m), the confining
+    /// normal stress `P` (Pa) and the inner cylinder's drive.
+    pub(super) fn annular_loads(&self, gap: f64) -> Check<(f64, f64, CouetteDrive)> {
+        let radius = self.inner_radius_m.ok_or_else(|| {
+            invalid(
+                "geometry.inner_radius_m",
+                "missing",
+                "an annular cell needs the inner cylinder's radius, > 0",
+            )
+        })?;
+        let radius = positive("geometry.inner_radius_m", radius)?;
+        // The cell's curvature h/R_i: beyond 1e6 the outer radius R_i + h
+        // rounds away the gap's resolution.
+        if gap / radius > 1e6 {
+            return Err(invalid(
+                "geometry.inner_radius_m",
+                radius.to_string(),
+                format!("must be at least 1e-6 of the gap ({gap} m)"),
+            ));
+        }
+        let p = positive(
+            "geometry.normal_stress_pa",
+            self.normal_stress_pa.ok_or_else(|| {
+                invalid(
+                    "geometry.normal_stress_pa",
+                    "missing",
+                    "an annular cell needs the confining normal stress on its outer wall, > 0",
+                )
+            })?,
+        )?;
+        let drive = match exactly_one(
+            ("geometry.inner_wall_speed_m_s", self.inner_wall_speed_m_s),
+            (
+                "geometry.inner_wall_shear_stress_pa",
+                self.inner_wall_shear_stress_pa,
+            ),
+        )? {
+            Either::First(u) => CouetteDrive::Speed(positive("geometry.inner_wall_speed_m_s", u)?),
+            Either::Second(t) => {
+                CouetteDrive::ShearStress(positive("geometry.inner_wall_shear_stress_pa", t)?)
+            }
+        };
+        Ok((radius, p, drive))
+    }
+
     /// The layer height `h` (m), given in metres or in grain diameters
     /// `diameter` (m).
     pub(super) fn height(&self, diameter: f64) -> Check<f64> {
@@ -185,8 +247,23 @@ impl Geometry {
         if kind != GeometryKind::Incline {
             absent("geometry.slope_deg", &self.slope_deg, &why)?;
         }
-        if kind != GeometryKind::Couette {
+        if kind != GeometryKind::Couette && kind != GeometryKind::Annular {
             absent("geometry.normal_stress_pa", &self.normal_stress_pa, &why)?;
+        }
+        if kind != GeometryKind::Annular {
+            absent("geometry.inner_radius_m", &self.inner_radius_m, &why)?;
+            absent(
+                "geometry.inner_wall_speed_m_s",
+                &self.inner_wall_speed_m_s,
+                &why,
+            )?;
+            absent(
+                "geometry.inner_wall_shear_stress_pa",
+                &self.inner_wall_shear_stress_pa,
+                &why,
+            )?;
+        }
+        if kind != GeometryKind::Couette {
             absent(
                 "geometry.top_wall_speed_m_s",
                 &self.top_wall_speed_m_s,
