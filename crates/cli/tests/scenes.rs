@@ -55,7 +55,7 @@ fn read(file: &hdf5::File, name: &str) -> Vec<f64> {
     file.dataset(name).unwrap().read_raw().unwrap()
 }
 
-const SCENES: [&str; 10] = [
+const SCENES: [&str; 11] = [
     "homogeneous-simple-shear",
     "homogeneous-shear-reversal",
     "homogeneous-uniaxial-extension",
@@ -66,6 +66,7 @@ const SCENES: [&str; 10] = [
     "incline-prescribed-bagnold",
     "incline-no-diffusion",
     "couette-two-walls",
+    "annular",
 ];
 
 #[test]
@@ -263,4 +264,212 @@ fn a_shear_reversal_runs_to_the_mirrored_state_and_has_no_steady_solve() {
         *times.last().unwrap() > 50.0,
         "steady only after the reversal"
     );
+}
+
+/// One edit of a scene: a JSON pointer and its new value (`None` removes it).
+type Edit<'a> = (&'a str, Option<serde_json::Value>);
+
+/// The annular scene with `edits` applied, written to `dir/name`.
+fn annular_edited(dir: &Path, name: &str, edits: &[Edit]) -> PathBuf {
+    let text = std::fs::read_to_string(scene("annular")).unwrap();
+    let mut v: serde_json::Value = serde_json::from_str(&text).unwrap();
+    for (pointer, value) in edits {
+        let (parent, key) = pointer.rsplit_once('/').unwrap();
+        let object = v.pointer_mut(parent).unwrap().as_object_mut().unwrap();
+        match value {
+            Some(x) => {
+                object.insert(key.to_owned(), x.clone());
+            }
+            None => {
+                object.remove(key);
+            }
+        }
+    }
+    let path = dir.join(name);
+    std::fs::write(&path, v.to_string()).unwrap();
+    path
+}
+
+#[test]
+fn annular_scene_turns_its_inner_wall_with_an_admissible_orientation() {
+    let dir = temp_dir("scenes-annular");
+    let o = rodflow(&["check", scene("annular").to_str().unwrap()], &dir);
+    let text = String::from_utf8_lossy(&o.stdout);
+    assert_eq!(o.status.code(), Some(0), "{text}");
+    // R_o = R_i + 30 d = 0.1 + 0.057 m; Ce = ρ U² (R_o² − R_i²)/(2 R_i² P)
+    // = 1500 · 0.02² · (0.157² − 0.1²)/(2 · 0.01 · 100) = 4.395e-3.
+    assert!(
+        text.contains("R_i = 1.000000e-1 m, R_o = 1.570000e-1 m"),
+        "{text}"
+    );
+    assert!(text.contains("Ce = 4.395e-3"), "{text}");
+    let out = dir.join("annular.h5");
+    command("steady", "annular", &out, 0);
+    let f = hdf5::File::open(&out).unwrap();
+    let g = f.group("steady").unwrap();
+    let attr = |name: &str| g.attr(name).unwrap().read_scalar::<f64>().unwrap();
+    assert_eq!(attr("outer_radius_m"), 0.157);
+    assert!((attr("inner_radius_m") - 0.1).abs() < 1e-15);
+    let r = read(&f, "steady/r");
+    let units: hdf5::types::VarLenUnicode = f
+        .dataset("steady/r")
+        .unwrap()
+        .attr("units")
+        .unwrap()
+        .read_scalar()
+        .unwrap();
+    assert_eq!(units.as_str(), "m");
+    assert_eq!(r[0], 0.157);
+    assert!((r[r.len() - 1] - 0.1).abs() < 1e-15);
+    // The inner wall at its speed (the secant's tolerance 1e-11 in ln v),
+    // the outer wall fixed.
+    let v = read(&f, "steady/v");
+    assert_eq!(v[0], 0.0);
+    assert!(
+        (v[v.len() - 1] / 0.02 - 1.0).abs() < 1e-10,
+        "{}",
+        v[v.len() - 1]
+    );
+    assert!(attr("top_shear_stress_pa") > 0.0);
+    // Invariants: unit trace and a positive semi-definite A at every node.
+    let a = read(&f, "steady/A");
+    for m in a.chunks(9) {
+        let t = m[0] + m[4] + m[8];
+        assert!((t - 1.0).abs() < 1e-12, "trace {t}");
+        let tensor =
+            rodflow::orientation::SymTensor::from_components([m[0], m[4], m[8], m[1], m[2], m[5]]);
+        assert!(
+            (m[1] - m[3]).abs() < 1e-15 && (m[2] - m[6]).abs() < 1e-15,
+            "symmetric"
+        );
+        let smallest = tensor.to_matrix().symmetric_eigenvalues().min();
+        assert!(smallest >= -1e-12, "smallest eigenvalue {smallest}");
+    }
+    // A wall slower than the slowest whole-gap flow: static at the outer
+    // wall, a diagnosis with its radius (exit 3), no file.
+    let slow = annular_edited(
+        &dir,
+        "slow.json",
+        &[("/geometry/inner_wall_speed_m_s", Some(0.01.into()))],
+    );
+    let never = dir.join("never.h5");
+    let o = rodflow(
+        &[
+            "steady",
+            slow.to_str().unwrap(),
+            "-o",
+            never.to_str().unwrap(),
+        ],
+        &dir,
+    );
+    let msg = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(3), "{msg}");
+    assert!(
+        msg.contains("at r = 0.1570 m") && msg.contains("static"),
+        "{msg}"
+    );
+    assert!(!never.exists());
+    // The transient does not run the annular cell yet: refused, exit 2.
+    let o = rodflow(
+        &[
+            "run",
+            scene("annular").to_str().unwrap(),
+            "-o",
+            never.to_str().unwrap(),
+        ],
+        &dir,
+    );
+    let msg = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(2), "{msg}");
+    assert!(msg.contains("annular"), "{msg}");
+}
+
+#[test]
+fn annular_bad_input_exits_2_naming_the_field() {
+    use serde_json::json;
+    let dir = temp_dir("scenes-annular-invalid");
+    let cases: Vec<(&str, Vec<Edit>)> = vec![
+        (
+            "geometry.inner_radius_m",
+            vec![("/geometry/inner_radius_m", Some(json!(-0.1)))],
+        ),
+        (
+            "geometry.inner_radius_m",
+            vec![("/geometry/inner_radius_m", Some(json!(0)))],
+        ),
+        (
+            "geometry.inner_radius_m",
+            vec![("/geometry/inner_radius_m", None)],
+        ),
+        (
+            "geometry.inner_radius_m",
+            vec![("/geometry/inner_radius_m", Some(json!(1e-9)))],
+        ),
+        (
+            "geometry.inner_wall_speed_m_s",
+            vec![("/geometry/inner_wall_speed_m_s", Some(json!(-0.02)))],
+        ),
+        (
+            "geometry.inner_wall_shear_stress_pa",
+            vec![
+                ("/geometry/inner_wall_speed_m_s", None),
+                ("/geometry/inner_wall_shear_stress_pa", Some(json!(0))),
+            ],
+        ),
+        (
+            "geometry.inner_wall_speed_m_s",
+            vec![("/geometry/inner_wall_shear_stress_pa", Some(json!(14)))],
+        ),
+        (
+            "geometry.inner_wall_speed_m_s",
+            vec![("/geometry/inner_wall_speed_m_s", None)],
+        ),
+        (
+            "geometry.normal_stress_pa",
+            vec![("/geometry/normal_stress_pa", Some(json!(-100)))],
+        ),
+        (
+            "geometry.normal_stress_pa",
+            vec![("/geometry/normal_stress_pa", None)],
+        ),
+        (
+            "orientation.top_wall",
+            vec![("/orientation/top_wall", None)],
+        ),
+        (
+            "geometry.top_wall_speed_m_s",
+            vec![("/geometry/top_wall_speed_m_s", Some(json!(0.02)))],
+        ),
+        (
+            "geometry.slope_deg",
+            vec![("/geometry/slope_deg", Some(json!(30)))],
+        ),
+    ];
+    for (k, (field, edits)) in cases.iter().enumerate() {
+        let path = annular_edited(&dir, &format!("bad-{k}.json"), edits);
+        let never = dir.join("never.h5");
+        let o = rodflow(
+            &[
+                "steady",
+                path.to_str().unwrap(),
+                "-o",
+                never.to_str().unwrap(),
+            ],
+            &dir,
+        );
+        let msg = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(o.status.code(), Some(2), "{field}: {msg}");
+        assert!(msg.contains(field), "{field}: {msg}");
+        assert!(!never.exists());
+    }
+    // The annular fields in a Couette cell are refused too.
+    let couette = std::fs::read_to_string(scene("couette-two-walls")).unwrap();
+    let mut v: serde_json::Value = serde_json::from_str(&couette).unwrap();
+    v["geometry"]["inner_radius_m"] = json!(0.1);
+    let path = dir.join("couette-radius.json");
+    std::fs::write(&path, v.to_string()).unwrap();
+    let o = rodflow(&["check", path.to_str().unwrap()], &dir);
+    let msg = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(2), "{msg}");
+    assert!(msg.contains("geometry.inner_radius_m"), "{msg}");
 }

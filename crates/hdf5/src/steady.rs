@@ -27,6 +27,9 @@ pub struct SteadyProfiles {
     pub geometry: String,
     /// Node heights `y` above the bed (m), from 0 to `h`; `[0]` for a homogeneous scene.
     pub heights_m: Vec<f64>,
+    /// An annular cell's outer radius `R_o` (m): the nodes' radii are
+    /// `r = R_o − y` (the variable `r`, docs/model.md Sec. 12.1).
+    pub outer_radius_m: Option<f64>,
     /// Velocity `v` at the nodes (m/s).
     pub velocity_m_s: Vec<f64>,
     /// Pressure `p` at the nodes (Pa).
@@ -280,6 +283,11 @@ impl SteadyProfiles {
         let attributes = &mut group.attributes;
         attributes.push(text("geometry", &self.geometry));
         attributes.push(height);
+        if let Some(outer) = self.outer_radius_m {
+            let gap = self.heights_m[n - 1];
+            attributes.push(("outer_radius_m".to_owned(), Value::Real(outer)));
+            attributes.push(("inner_radius_m".to_owned(), Value::Real(outer - gap)));
+        }
         if let Some(tau) = self.top_shear_stress_pa {
             attributes.push(("top_shear_stress_pa".to_owned(), Value::Real(tau)));
         }
@@ -307,6 +315,13 @@ impl SteadyProfiles {
         };
         let variables = &mut group.variables;
         variables.extend(coordinates);
+        if let Some(outer) = self.outer_radius_m {
+            let radii: Vec<f64> = self.heights_m.iter().map(|y| outer - y).collect();
+            variables.push(node_variable(
+                &node("r", "m", "radius, r = R_o - y (annular cell)"),
+                &radii,
+            ));
+        }
         if !self.velocity_m_s.is_empty() {
             variables.push(node_variable(
                 &node("v", "m/s", VELOCITY_LONG_NAME),

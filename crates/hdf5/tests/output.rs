@@ -29,6 +29,7 @@ fn profiles(n: usize) -> SteadyProfiles {
         velocity_m_s: heights_m.iter().map(|y| 2.0 * y).collect(),
         pressure_pa: heights_m.iter().map(|y| 10.0 * (h - y)).collect(),
         heights_m,
+        outer_radius_m: None,
         orientation,
         face_heights_m,
         shear_rate_per_s: vec![2.0; n - 1],

@@ -165,6 +165,7 @@ pub fn solve_homogeneous(scene: &HomogeneousScene, scenario: &Scenario) -> Resul
     let profiles = SteadyProfiles {
         geometry: "homogeneous".to_owned(),
         heights_m: vec![0.0],
+        outer_radius_m: None,
         velocity_m_s: Vec::new(),
         pressure_pa: Vec::new(),
         orientation: vec![a],
@@ -295,6 +296,7 @@ fn profiles(problem: &Layer, s: &SteadySolution) -> SteadyProfiles {
         .to_owned(),
         top_shear_stress_pa: s.top_shear_stress,
         heights_m: problem.grid().nodes().to_vec(),
+        outer_radius_m: problem.grid().cylinder().map(|c| c.outer_radius()),
         velocity_m_s: s.velocity.clone(),
         pressure_pa: s.pressure.clone(),
         orientation: s.orientation.clone(),
