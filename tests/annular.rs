@@ -282,3 +282,45 @@ fn a_cell_driven_at_a_speed_turns_its_inner_wall_at_that_speed() {
     // σ_xy r² is uniform: the torque per unit height M = 2π R_i² τ_i.
     assert!(tau > 0.0);
 }
+
+/// The transient's end-state tolerance against the steady solution, as in
+/// `tests/scenes.rs`: 10 × the run's steady tolerance (1e-6); the BDF
+/// tolerances (rtol 1e-6) and the regularisation (O(ε²/D'²) with ε = 1e-5
+/// 1/s and D' ≥ 0.7 1/s here) are smaller.
+const END_STATE_TOL: f64 = 1e-5;
+
+#[test]
+fn the_start_from_rest_ends_at_the_steady_solution() {
+    use std::ops::ControlFlow;
+    use transient::{Ending, Snapshot, StepInfo, TransientOptions};
+    let cells = 100;
+    let scenario = load("scenes/couette-two-walls.json");
+    let options = TransientOptions {
+        t_end: 1e5,
+        ..rodflow_acceptance::transient_options(&scenario)
+    };
+    for drive in [CouetteDrive::ShearStress(tau_i()), CouetteDrive::Speed(0.1)] {
+        let layer = annular(cells, GAP, drive);
+        let st = steady::solve(&layer, &newton_options(&scenario)).expect("the whole gap flows");
+        let (fin, ending, stats) =
+            transient::run(&layer, None, &options, &mut |_: &Snapshot, _: &StepInfo| {
+                ControlFlow::Continue(())
+            })
+            .expect("run succeeds");
+        assert_eq!(ending, Ending::Steady, "{stats:?}");
+        let vmax = max_abs(st.velocity.iter().copied());
+        let dv = max_abs(fin.velocity.iter().zip(&st.velocity).map(|(a, b)| a - b)) / vmax;
+        let da = max_abs(
+            fin.orientation
+                .iter()
+                .zip(&st.orientation)
+                .map(|(a, b)| (a.0 - b.0).amax()),
+        );
+        println!(
+            "{drive:?}: {} steps, t = {:.3e} s; |v − v_steady|/vmax = {dv:.2e}, |A − A_steady| = {da:.2e}",
+            stats.steps, fin.time
+        );
+        assert!(dv <= END_STATE_TOL, "{dv:e}");
+        assert!(da <= END_STATE_TOL, "{da:e}");
+    }
+}

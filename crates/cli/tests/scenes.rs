@@ -369,19 +369,15 @@ fn annular_scene_turns_its_inner_wall_with_an_admissible_orientation() {
         "{msg}"
     );
     assert!(!never.exists());
-    // The transient does not run the annular cell yet: refused, exit 2.
-    let o = rodflow(
-        &[
-            "run",
-            scene("annular").to_str().unwrap(),
-            "-o",
-            never.to_str().unwrap(),
-        ],
-        &dir,
-    );
-    let msg = String::from_utf8_lossy(&o.stderr);
-    assert_eq!(o.status.code(), Some(2), "{msg}");
-    assert!(msg.contains("annular"), "{msg}");
+    // The start from rest ends at the steady solution, within 10 × the run's
+    // steady tolerance (1e-6), as the plane scenes (tests/scenes.rs).
+    let run = dir.join("run.h5");
+    command("run", "annular", &run, 0);
+    let t = read(&hdf5::File::open(&run).unwrap(), "transient/v");
+    let last = &t[t.len() - v.len()..];
+    for (x, y) in last.iter().zip(&v) {
+        assert!((x - y).abs() <= 1e-5 * 0.02, "{x} vs {y}");
+    }
 }
 
 #[test]

@@ -101,14 +101,6 @@ pub fn run(
 ) -> Result<(Snapshot, Ending, RunStats), TransientError> {
     let wall = Instant::now();
     options.validate()?;
-    if problem.grid().cylinder().is_some() {
-        // The annular momentum (12.6) and its r-weighted volumes are not yet
-        // in the driver: refused rather than integrated as a plane cell.
-        return Err(TransientError::BadOption(
-            "geometry.kind = annular: the transient driver does not run the annular cell yet"
-                .to_owned(),
-        ));
-    }
     let n = problem.grid().cells();
     let initial = initial.unwrap_or_else(|| rest_state(problem));
     if initial.velocity.len() != n + 1 || initial.orientation.len() != n + 1 {

@@ -53,12 +53,14 @@
 //! [`orientation::OrientationBalance`]: `dA_i/dt = R_i / vol_i`, with the face
 //! shear `v'_f` and the face rate `D'_f = |D|_ε,f`.
 
+mod annulus;
 mod faces;
 mod jacobian;
 mod layout;
 
 pub use layout::{Components, Layout};
 
+use annulus::Annulus;
 use faces::{regularised_rate, Face};
 use jacobian::JacCache;
 use model::{Layer, LocatedDiagnosis};
@@ -115,6 +117,9 @@ pub struct System<'p> {
     /// Whether the stress depends on `A` (the Jacobian's velocity rows have
     /// orientation columns).
     feedback: bool,
+    /// The weights of an annular cell (docs/model.md Sec. 12.7); `None`
+    /// on a plane grid, whose arithmetic is the one without weights.
+    annulus: Option<Annulus>,
     work: RefCell<Work>,
     cache: RefCell<JacCache>,
     failure: RefCell<Option<LocatedDiagnosis>>,
@@ -169,6 +174,7 @@ impl<'p> System<'p> {
             momentum: problem.solves_momentum(),
             evolve: problem.physics.orientation,
             feedback: problem.feedback(),
+            annulus: Annulus::of(g, problem.bulk_density),
             work: RefCell::new(work),
             failure: RefCell::new(None),
         };
@@ -299,6 +305,10 @@ impl<'p> System<'p> {
         let g = p.grid();
         let n = g.cells();
         let inv_vols = g.inverse_volumes();
+        let orientation_inv_vols = self
+            .annulus
+            .as_ref()
+            .map_or(inv_vols, |an| &an.inverse_volumes[..]);
         let mut monitor = Monitor {
             surface_velocity: w.v[n],
             ..Default::default()
@@ -324,7 +334,25 @@ impl<'p> System<'p> {
                         // Slip law v_0 = ν_t σ_bed: the bed traction (only reached for ν_t > 0).
                         w.v[0] / p.slip
                     };
-                    let dv = (right - left) * inv_vols[i] * self.inverse_density + self.g_sin;
+                    let dv = match &self.annulus {
+                        // Eq. (12.6): the torque balance of the node's annulus.
+                        Some(an) => {
+                            let right = right
+                                * if i < n {
+                                    an.face_weight[i]
+                                } else {
+                                    an.top_weight
+                                };
+                            let left = left
+                                * if i > 0 {
+                                    an.face_weight[i - 1]
+                                } else {
+                                    an.bed_weight
+                                };
+                            (right - left) * an.inverse_mass[i]
+                        }
+                        None => (right - left) * inv_vols[i] * self.inverse_density + self.g_sin,
+                    };
                     out[k] = dv;
                     if MONITOR {
                         monitor.residual = monitor.residual.max(dv.abs() / self.accel);
@@ -338,7 +366,7 @@ impl<'p> System<'p> {
             // i indexes nodes, faces i−1 and i, and the layout
             for i in 0..=n {
                 if let Some(k) = self.layout.orientation[i] {
-                    let da = w.residual[i] * inv_vols[i];
+                    let da = w.residual[i] * orientation_inv_vols[i];
                     components.restrict(&da, &mut out[k..]);
                     if MONITOR {
                         // Relaxation rate of the node: D' (volume-weighted face rates, ≥ ε).
@@ -373,7 +401,10 @@ impl<'p> System<'p> {
         for i in 0..=n {
             let rate_right = if i < n {
                 let v_next = lay.velocity_of(i + 1, y);
-                let s = (v_next - v_prev) * inverse_widths[i];
+                let s = match &self.annulus {
+                    Some(an) => an.shear(i, v_prev, v_next),
+                    None => (v_next - v_prev) * inverse_widths[i],
+                };
                 v_prev = v_next;
                 regularised_rate(s, eps2)
             } else {
@@ -438,7 +469,10 @@ impl<'p> System<'p> {
         let tau = match self.problem.top_shear_stress() {
             Some(t) => t,
             None => match self.face_stresses(y) {
-                Ok(s) => s.iter().sum::<f64>() / s.len() as f64,
+                Ok(s) => match &self.annulus {
+                    Some(an) => an.wall_stress(&s),
+                    None => s.iter().sum::<f64>() / s.len() as f64,
+                },
                 Err(d) => return Some(d),
             },
         };

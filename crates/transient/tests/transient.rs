@@ -4,7 +4,7 @@
 //!
 //! Run with `cargo test --release -p transient`.
 
-use model::{Geometry, Layer, Material};
+use model::{CouetteDrive, Geometry, Layer, Material};
 use orientation::{GrainShape, Grid, OrientationBalance, SymTensor, WallCondition};
 use rheology::{Anisotropy, Friction, PowerLaw, ShearRheology};
 use std::ops::ControlFlow;
@@ -44,6 +44,30 @@ fn incline(abar: f64, nubar: f64, cells: usize, rho: f64, eta: f64, slip: f64) -
                 alpha: abar * h * h,
                 bed: WallCondition::jump_condition(nubar * h, SymTensor::flat_bed()),
                 top: WallCondition::ZeroFlux,
+            },
+        },
+    )
+}
+
+/// The incline's material in an annular cell (docs/model.md Sec. 12) with
+/// a strong curvature (inner radius 0.05 m, the gap 0.19 m) under 100 Pa,
+/// the inner wall driven by `drive`; jump conditions on both cylinders.
+fn annular(cells: usize, slip: f64, drive: CouetteDrive) -> Layer {
+    let inc = incline(0.01, 0.05, cells, 1500.0, -0.9, slip);
+    let top = inc.orientation.bed;
+    Layer::new(
+        Geometry::Annular {
+            inner_radius: 0.05,
+            normal_stress: 100.0,
+            drive,
+        },
+        Material {
+            bulk_density: inc.bulk_density,
+            slip,
+            rheology: inc.rheology,
+            orientation: OrientationBalance {
+                top,
+                ..inc.orientation
             },
         },
     )
@@ -228,6 +252,14 @@ fn detected_sparsity_equals_the_analytic_pattern() {
         ("dirichlet", paper(0.01, 0.0, 20)),
         ("no diffusion", paper(0.0, 0.05, 20)),
         ("slip", incline(0.01, 0.05, 20, 0.1, -0.9, 1e-3)),
+        (
+            "annular, stress",
+            annular(20, 0.0, CouetteDrive::ShearStress(50.0)),
+        ),
+        (
+            "annular, speed, slip",
+            annular(20, 1e-3, CouetteDrive::Speed(0.1)),
+        ),
     ];
     for (name, p) in cases {
         let sys = System::new(&p, 1e-6);
@@ -306,6 +338,14 @@ fn analytic_jacobian_matches_finite_differences() {
         ("dirichlet", paper(0.01, 0.0, 12)),
         ("dense", incline(0.01, 0.05, 12, 1500.0, -0.9, 0.0)),
         ("slip", incline(0.01, 0.05, 12, 0.1, -0.9, 1e-2)),
+        (
+            "annular, stress",
+            annular(12, 0.0, CouetteDrive::ShearStress(50.0)),
+        ),
+        (
+            "annular, speed, slip",
+            annular(12, 1e-2, CouetteDrive::Speed(0.1)),
+        ),
     ];
     let mut rng = Lcg(12345);
     for (name, p) in cases {

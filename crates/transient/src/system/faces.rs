@@ -43,7 +43,10 @@ pub(super) struct Face {
 impl System<'_> {
     /// The face's shear `v'`, regularised rate `|D|_ε` and direction `D̄_xy`.
     pub(super) fn kinematics(&self, f: usize, v: &[f64]) -> Face {
-        let s = (v[f + 1] - v[f]) * self.problem.grid().inverse_widths()[f];
+        let s = match &self.annulus {
+            Some(an) => an.shear(f, v[f], v[f + 1]),
+            None => (v[f + 1] - v[f]) * self.problem.grid().inverse_widths()[f],
+        };
         let (rate, dbar) = rate_and_direction(s, self.epsilon * self.epsilon);
         Face {
             shear: s,
@@ -132,6 +135,14 @@ impl System<'_> {
             let s = (pair[1] - pair[0]) * inv_w;
             *shear = s;
             (*rate, *dbar) = rate_and_direction(s, eps2);
+        }
+        if let Some(an) = &self.annulus {
+            // An annulus: v'_s = r_f (ω_{f+1} − ω_f)/Δ_f (Eq. 12.2) instead.
+            for (f, pair) in w.v.windows(2).enumerate() {
+                let s = an.shear(f, pair[0], pair[1]);
+                w.shear[f] = s;
+                (w.rate[f], w.dbar[f]) = rate_and_direction(s, eps2);
+            }
         }
         for f in 0..n {
             let kinematics = (w.shear[f], w.rate[f], w.dbar[f]);

@@ -68,6 +68,8 @@ impl System<'_> {
         let n = g.cells();
         let vols = g.volumes();
         let widths = g.widths();
+        let an = self.annulus.as_ref();
+        let orientation_vols = g.cylinder().map_or(vols, |c| c.volumes());
         let lay = &self.layout;
         let dv = |i: usize| lay.velocity[i].map_or(0.0, |k| delta[k]);
         let da = |i: usize| {
@@ -82,7 +84,10 @@ impl System<'_> {
             let dv_next = dv(f + 1);
             let da_next = da(f + 1);
             let face = &cache.faces[f];
-            let ds = (dv_next - dv_prev) / widths[f];
+            let ds = match an {
+                Some(an) => an.shear(f, dv_prev, dv_next),
+                None => (dv_next - dv_prev) / widths[f],
+            };
             d_shear[f] = ds;
             d_stress[f] = face.dstress_dshear * ds;
             if self.feedback {
@@ -102,7 +107,23 @@ impl System<'_> {
                 } else {
                     dv(0) / p.slip
                 };
-                out[k] = (right - left) / (p.bulk_density * vols[i]);
+                out[k] = match an {
+                    Some(an) => {
+                        let right = if i < n {
+                            right * an.face_weight[i]
+                        } else {
+                            0.0
+                        };
+                        let left = left
+                            * if i > 0 {
+                                an.face_weight[i - 1]
+                            } else {
+                                an.bed_weight
+                            };
+                        (right - left) * an.inverse_mass[i]
+                    }
+                    None => (right - left) / (p.bulk_density * vols[i]),
+                };
             }
             if let Some(k) = lay.orientation[i] {
                 let nj = &cache.node_jac[i];
@@ -121,7 +142,8 @@ impl System<'_> {
                         r += da(i + 1) * nj.upper;
                     }
                 }
-                lay.components.restrict(&(r / vols[i]), &mut out[k..]);
+                lay.components
+                    .restrict(&(r / orientation_vols[i]), &mut out[k..]);
             }
         }
     }
@@ -176,26 +198,44 @@ impl System<'_> {
         let n = g.cells();
         let vols = g.volumes();
         let widths = g.widths();
+        let an = self.annulus.as_ref();
+        let orientation_vols = g.cylinder().map_or(vols, |c| c.volumes());
         let lay = &self.layout;
         let rows = lay.components.positions();
         let diffusion = p.orientation.alpha > 0.0;
         let rho = p.bulk_density;
         // ∂v'_f/∂v_j.
-        let dshear = |f: usize, j: usize| {
-            if j == f + 1 {
-                1.0 / widths[f]
-            } else if j == f {
-                -1.0 / widths[f]
-            } else {
-                0.0
-            }
+        let dshear = |f: usize, j: usize| match an {
+            Some(an) if j == f + 1 => an.upper[f],
+            Some(an) if j == f => -an.lower[f],
+            Some(_) => 0.0,
+            None if j == f + 1 => 1.0 / widths[f],
+            None if j == f => -1.0 / widths[f],
+            None => 0.0,
         };
         // The velocity residual of node i from the face-stress derivatives
         // `dsig(f)` (faces i−1 and i) and the bed traction's `bed`.
         let vel_row = |i: usize, dsig: &dyn Fn(usize) -> f64, bed: f64| {
             let right = if i < n { dsig(i) } else { 0.0 };
             let left = if i > 0 { dsig(i - 1) } else { bed };
-            (right - left) / (rho * vols[i])
+            match an {
+                // Eq. (12.6): the face stresses weighted by r_f², the walls by R².
+                Some(an) => {
+                    let right = if i < n {
+                        right * an.face_weight[i]
+                    } else {
+                        0.0
+                    };
+                    let left = left
+                        * if i > 0 {
+                            an.face_weight[i - 1]
+                        } else {
+                            an.bed_weight
+                        };
+                    (right - left) * an.inverse_mass[i]
+                }
+                None => (right - left) / (rho * vols[i]),
+            }
         };
         for j in 0..=n {
             let near = j.saturating_sub(1)..=(j + 1).min(n);
@@ -220,7 +260,7 @@ impl System<'_> {
                                 r +=
                                     (nj.d_shear[1] + nj.d_rate[1] * c.faces[i].dbar) * dshear(i, j);
                             }
-                            r / vols[i]
+                            r / orientation_vols[i]
                         });
                         for (m, &c) in rows.iter().enumerate() {
                             emit(row + m, col, r[c]);
@@ -248,15 +288,16 @@ impl System<'_> {
                         }
                         if let Some(row) = lay.orientation[i] {
                             if i == j {
-                                let d = cache
-                                    .map_or(Sym6::zeros(), |c| c.node_jac[i].diag * dir / vols[i]);
+                                let d = cache.map_or(Sym6::zeros(), |c| {
+                                    c.node_jac[i].diag * dir / orientation_vols[i]
+                                });
                                 for (l, &r) in rows.iter().enumerate() {
                                     emit(row + l, col, d[r]);
                                 }
                             } else if diffusion {
                                 let value = cache.map_or(0.0, |c| {
                                     let nj = &c.node_jac[i];
-                                    (if j < i { nj.lower } else { nj.upper }) / vols[i]
+                                    (if j < i { nj.lower } else { nj.upper }) / orientation_vols[i]
                                 });
                                 emit(row + m, col, value);
                             }
