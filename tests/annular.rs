@@ -279,8 +279,23 @@ fn a_cell_driven_at_a_speed_turns_its_inner_wall_at_that_speed() {
     )
     .unwrap();
     assert!((at_stress.velocity[cells] / speed - 1.0).abs() < 1e-9);
-    // σ_xy r² is uniform: the torque per unit height M = 2π R_i² τ_i.
     assert!(tau > 0.0);
+    // The neglected centripetal load (Sec. 12.5): ∫_r^{R_o} ρ v²/s ds, by
+    // the trapezoid rule over the nodes, at most Ce P (Eq. 12.8).
+    let radii = layer.grid().cylinder().unwrap().node_radii().to_vec();
+    let integrand: Vec<f64> = s
+        .velocity
+        .iter()
+        .zip(&radii)
+        .map(|(v, r)| layer.bulk_density * v * v / r)
+        .collect();
+    let load: f64 = (0..cells)
+        .map(|f| 0.5 * (integrand[f] + integrand[f + 1]) * (radii[f] - radii[f + 1]))
+        .sum();
+    let ce = model::annular::centripetal_number(layer.bulk_density, speed, GAP, 2.0 * GAP, P);
+    println!("centripetal load / P = {:.3e}, Ce = {ce:.3e}", load / P);
+    assert!(load / P <= ce, "the bound (12.8)");
+    assert!(load / P > 0.1 * ce, "a bound of the right size");
 }
 
 /// The transient's end-state tolerance against the steady solution, as in

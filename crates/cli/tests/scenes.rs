@@ -369,6 +369,28 @@ fn annular_scene_turns_its_inner_wall_with_an_admissible_orientation() {
         "{msg}"
     );
     assert!(!never.exists());
+    // Driven at a stress, check prints the yield radii. The isotropic one is
+    // R_i (√2 τ_i/(φ μ_s P))^½ = 0.1 (√2 · 14/(1 · 0.1 · 100))^½ = 0.1407089 m,
+    // inside R_o: the isotropic law would be static outside it.
+    let stress = annular_edited(
+        &dir,
+        "stress.json",
+        &[
+            ("/geometry/inner_wall_speed_m_s", None),
+            ("/geometry/inner_wall_shear_stress_pa", Some(14.into())),
+        ],
+    );
+    let o = rodflow(&["check", stress.to_str().unwrap()], &dir);
+    let text = String::from_utf8_lossy(&o.stdout);
+    assert_eq!(o.status.code(), Some(0), "{text}");
+    assert!(
+        text.contains("yield radius r_c (isotropic stress): 1.407089e-1 m, static outside it"),
+        "{text}"
+    );
+    assert!(
+        text.contains("yield radius r_c (bulk orientation): "),
+        "{text}"
+    );
     // The start from rest ends at the steady solution, within 10 × the run's
     // steady tolerance (1e-6), as the plane scenes (tests/scenes.rs).
     let run = dir.join("run.h5");
