@@ -27,7 +27,7 @@ use steady::SteadyError;
 pub const RELATIVE_STEP: f64 = 1e-5;
 
 /// The parameters a sensitivity may be taken to, with their units.
-pub const PARAMETERS: [(&str, &str); 14] = [
+pub const PARAMETERS: [(&str, &str); 17] = [
     ("orientation.alpha_bar", "1"),
     ("orientation.nu_bar_s", "s"),
     ("grains.lambda", "1"),
@@ -42,6 +42,9 @@ pub const PARAMETERS: [(&str, &str); 14] = [
     ("geometry.normal_stress_pa", "Pa"),
     ("geometry.top_wall_speed_m_s", "m/s"),
     ("geometry.top_wall_shear_stress_pa", "Pa"),
+    ("geometry.inner_radius_m", "m"),
+    ("geometry.inner_wall_speed_m_s", "m/s"),
+    ("geometry.inner_wall_shear_stress_pa", "Pa"),
 ];
 
 /// The sensitivities of `scenario`'s steady solution (orientation `a`,

@@ -144,6 +144,24 @@ fn couette_sensitivities_include_the_wall_stress() {
 }
 
 #[test]
+fn annular_sensitivities_include_the_radius_and_the_wall_stress() {
+    // Driven at a speed, like the Couette cell; the inner radius moves the
+    // grid's radii, the wall stress's r⁻² and the curvature terms.
+    let scenario = shipped("scenes/annular.json", 100);
+    for parameter in [
+        "geometry.inner_wall_speed_m_s",
+        "geometry.inner_radius_m",
+        "geometry.normal_stress_pa",
+        "orientation.alpha_bar",
+        "orientation.nu_bar_s",
+        "rheology.eta",
+        "rheology.friction.mu_1",
+    ] {
+        check("annular", &scenario, parameter);
+    }
+}
+
+#[test]
 fn parameters_without_a_derivative_are_refused_by_name() {
     let scenario = shipped("paper/alpha-0.01_nu-0.json", 50);
     let solved = solve(&layer(&scenario).unwrap(), &scenario).unwrap();
