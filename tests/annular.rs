@@ -10,7 +10,9 @@
 //! - a rigid rotation `v = Ω r` produces nothing;
 //! - with `α = 0` every radius is at the homogeneous equilibrium of simple
 //!   shear, whatever its rate;
-//! - a cell driven at a speed turns its inner wall at that speed.
+//! - a cell driven at a speed turns its inner wall at that speed, and the
+//!   centripetal load it neglects is within the bound `Ce` (Eq. 12.8);
+//! - the start from rest ends at the steady solution, for both drives.
 //!
 //! Run with `--nocapture` to see the measured numbers.
 
@@ -337,5 +339,28 @@ fn the_start_from_rest_ends_at_the_steady_solution() {
         );
         assert!(dv <= END_STATE_TOL, "{dv:e}");
         assert!(da <= END_STATE_TOL, "{da:e}");
+    }
+}
+
+#[test]
+fn the_annular_system_has_the_plane_cells_unknowns_and_pattern() {
+    // docs/scenes.md's cost row: the annulus changes the weights, not the
+    // pattern. At a wall speed with jump walls, in-plane unknowns (c = 3):
+    // (N − 1) velocities (v_0 = 0 without slip, v_N = U) and 3(N + 1)
+    // tensors; 36N − 14 non-zeros, as the plane Couette cell at a speed.
+    for cells in [20, 200] {
+        let layer = annular(cells, GAP, CouetteDrive::Speed(0.1));
+        let sys = transient::system::System::new(&layer, 1e-5);
+        let plane = Layer::new(
+            Geometry::Couette {
+                normal_stress: P,
+                drive: CouetteDrive::Speed(0.1),
+            },
+            material(&couette(cells, 1.0)),
+        );
+        let plane_sys = transient::system::System::new(&plane, 1e-5);
+        assert_eq!(sys.len(), (cells - 1) + 3 * (cells + 1));
+        assert_eq!(sys.jacobian_nonzeros(), 36 * cells - 14);
+        assert_eq!(sys.pattern(), plane_sys.pattern());
     }
 }

@@ -1,6 +1,8 @@
 //! The layer problem: a granular layer sheared along `x`, varying in `y`,
-//! either down an incline (Sec. 4 of the paper, docs/model.md Secs. 1–6) or
-//! between two walls (plane Couette), with the effects the scene asks for.
+//! either down an incline (Sec. 4 of the paper, docs/model.md Secs. 1–6),
+//! between two walls (plane Couette) or between two cylinders (the annular
+//! cell of docs/model.md Sec. 12, in its local basis: [`annular`]), with the
+//! effects the scene asks for.
 //! Physical parameters in SI units, the grid, and the discrete relations
 //! that the steady solver and the transient driver share, so their end
 //! states can differ only by the solver.

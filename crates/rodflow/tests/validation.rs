@@ -664,5 +664,5 @@ fn every_shipped_scenario_is_inside_the_models_range() {
             }
         }
     }
-    assert_eq!(count, 29);
+    assert_eq!(count, 30);
 }
