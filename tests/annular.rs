@@ -364,3 +364,45 @@ fn the_annular_system_has_the_plane_cells_unknowns_and_pattern() {
         assert_eq!(sys.pattern(), plane_sys.pattern());
     }
 }
+
+#[test]
+fn the_coupled_annular_solution_converges_at_second_order() {
+    // The anisotropic, diffusive cell at a wall stress (R_i = h): the grids
+    // of N, 2N, 4N cells are nested (the clustering map of ξ = i/N), so the
+    // differences of successive solutions at the coarse nodes fall as
+    // O(Δ²): their ratio is 4.
+    let options = newton_options(&load("scenes/couette-two-walls.json"));
+    let solve = |cells: usize| {
+        steady::solve(
+            &annular(cells, GAP, CouetteDrive::ShearStress(tau_i())),
+            &options,
+        )
+        .expect("the whole gap flows")
+    };
+    let grids = [50, 100, 200, 400];
+    let solutions: Vec<_> = grids.iter().map(|&n| solve(n)).collect();
+    let coarse = grids[0];
+    let at = |k: usize, i: usize| i * grids[k] / coarse;
+    let differences: Vec<(f64, f64)> = (0..grids.len() - 1)
+        .map(|k| {
+            let (a, b) = (&solutions[k], &solutions[k + 1]);
+            let da = max_abs(
+                (0..=coarse)
+                    .map(|i| (a.orientation[at(k, i)].0 - b.orientation[at(k + 1, i)].0).amax()),
+            );
+            let dv = max_abs((0..=coarse).map(|i| a.velocity[at(k, i)] - b.velocity[at(k + 1, i)]));
+            (da, dv)
+        })
+        .collect();
+    for w in differences.windows(2) {
+        let (oa, ov) = ((w[0].0 / w[1].0).log2(), (w[0].1 / w[1].1).log2());
+        println!(
+            "observed orders: A {oa:.3}, v {ov:.3} (differences {:.2e}, {:.2e})",
+            w[1].0, w[1].1
+        );
+        assert!(
+            (oa - 2.0).abs() < 0.1 && (ov - 2.0).abs() < 0.1,
+            "{oa}, {ov}"
+        );
+    }
+}
