@@ -406,3 +406,40 @@ fn the_coupled_annular_solution_converges_at_second_order() {
         );
     }
 }
+
+#[test]
+fn the_stress_has_no_normal_stress_difference_in_the_shear_plane() {
+    // docs/model.md Sec. 12.5: with D = (γ̇/2)(e_θ⊗e_r + e_r⊗e_θ), the stress
+    // (3.2) has σ_rr = σ_θθ for every A, so the radial balance feels only
+    // the centripetal term and the load does not depend on the orientation.
+    // Evaluated with the general stress of the rheology crate (not the
+    // layer's factors), for tensors with every component non-zero.
+    let anisotropy = rheology::Anisotropy {
+        phi: 1.0,
+        eta: -0.9,
+    };
+    let mut d = orientation::unit_simple_shear();
+    d = (d + d.transpose()) * 0.5 * 3.7; // γ̇ = 3.7 1/s in the slots x = e_θ, y = −e_r
+    for k in 0..20 {
+        let t = k as f64 / 20.0;
+        let a = SymTensor::from_components([
+            0.5 - 0.3 * t,
+            0.2 + 0.2 * t,
+            0.3 + 0.1 * t,
+            0.15 - 0.2 * t,
+            0.05 * t,
+            -0.04 + 0.03 * t,
+        ]);
+        let sigma = rheology::stress(100.0, 0.4, &anisotropy, &d, &a);
+        let difference = sigma[(0, 0)] - sigma[(1, 1)];
+        assert!(
+            difference.abs() < 1e-13 * 100.0,
+            "σ_θθ − σ_rr = {difference}"
+        );
+        // σ_zz does differ: (3.2) gives σ_zz − σ_rr = −2 p μ φ η A_xy D̄_xy,
+        // D̄_xy = 1/√2 (the normal-stress difference out of the plane).
+        let expected = -2.0 * 100.0 * 0.4 * anisotropy.phi * anisotropy.eta * a.0[3] / SQRT_2;
+        let zz = sigma[(2, 2)] - sigma[(1, 1)];
+        assert!((zz - expected).abs() < 1e-12, "{zz} vs {expected}");
+    }
+}
