@@ -1,4 +1,4 @@
-//! Physics tests of the annular shear cell (docs/model.md Sec. 12), built
+//! Physics tests of the annular shear cell (docs/model.md Sec. 13), built
 //! from the plane Couette scene's material (`scenes/couette-two-walls.json`:
 //! gap h = 100 d = 0.19 m, P = 100 Pa, the power law μ_s = 0.1, μ_1 = 100,
 //! β = 1, φ = 1, η = −0.9, a flat outer wall and a rough inner one):
@@ -11,7 +11,7 @@
 //! - with `α = 0` every radius is at the homogeneous equilibrium of simple
 //!   shear, whatever its rate;
 //! - a cell driven at a speed turns its inner wall at that speed, and the
-//!   centripetal load it neglects is within the bound `Ce` (Eq. 12.8);
+//!   centripetal load it neglects is within the bound `Ce` (Eq. 13.8);
 //! - the start from rest ends at the steady solution, for both drives.
 //!
 //! Run with `--nocapture` to see the measured numbers.
@@ -282,8 +282,8 @@ fn a_cell_driven_at_a_speed_turns_its_inner_wall_at_that_speed() {
     .unwrap();
     assert!((at_stress.velocity[cells] / speed - 1.0).abs() < 1e-9);
     assert!(tau > 0.0);
-    // The neglected centripetal load (Sec. 12.5): ∫_r^{R_o} ρ v²/s ds, by
-    // the trapezoid rule over the nodes, at most Ce P (Eq. 12.8).
+    // The neglected centripetal load (Sec. 13.5): ∫_r^{R_o} ρ v²/s ds, by
+    // the trapezoid rule over the nodes, at most Ce P (Eq. 13.8).
     let radii = layer.grid().cylinder().unwrap().node_radii().to_vec();
     let integrand: Vec<f64> = s
         .velocity
@@ -296,7 +296,7 @@ fn a_cell_driven_at_a_speed_turns_its_inner_wall_at_that_speed() {
         .sum();
     let ce = model::annular::centripetal_number(layer.bulk_density, speed, GAP, 2.0 * GAP, P);
     println!("centripetal load / P = {:.3e}, Ce = {ce:.3e}", load / P);
-    assert!(load / P <= ce, "the bound (12.8)");
+    assert!(load / P <= ce, "the bound (13.8)");
     assert!(load / P > 0.1 * ce, "a bound of the right size");
 }
 
@@ -409,7 +409,7 @@ fn the_coupled_annular_solution_converges_at_second_order() {
 
 #[test]
 fn the_stress_has_no_normal_stress_difference_in_the_shear_plane() {
-    // docs/model.md Sec. 12.5: with D = (γ̇/2)(e_θ⊗e_r + e_r⊗e_θ), the stress
+    // docs/model.md Sec. 13.5: with D = (γ̇/2)(e_θ⊗e_r + e_r⊗e_θ), the stress
     // (3.2) has σ_rr = σ_θθ for every A, so the radial balance feels only
     // the centripetal term and the load does not depend on the orientation.
     // Evaluated with the general stress of the rheology crate (not the

@@ -28,7 +28,7 @@ pub struct SteadyProfiles {
     /// Node heights `y` above the bed (m), from 0 to `h`; `[0]` for a homogeneous scene.
     pub heights_m: Vec<f64>,
     /// An annular cell's outer radius `R_o` (m): the nodes' radii are
-    /// `r = R_o − y` (the variable `r`, docs/model.md Sec. 12.1).
+    /// `r = R_o − y` (the variable `r`, docs/model.md Sec. 13.1).
     pub outer_radius_m: Option<f64>,
     /// Velocity `v` at the nodes (m/s).
     pub velocity_m_s: Vec<f64>,

@@ -1,17 +1,17 @@
-//! The annular shear cell's loads and kinematics (docs/model.md Sec. 12): the
+//! The annular shear cell's loads and kinematics (docs/model.md Sec. 13): the
 //! gap between a turning inner cylinder of radius `R_i` and a fixed outer
 //! one `R_o = R_i + h`, on a grid that runs inward from the outer wall,
 //! `y = R_o − r` ([`orientation::Cylinder`]).
 //!
 //! The orientation and the rheology see the simple shear of rate
 //! `v'_s = −r d(v/r)/dr = r dω/dy` in the layer's slots `x = e_θ`, `y = −e_r`
-//! (Eq. 12.2), so a [`crate::Layer`] reuses every discrete relation of the
+//! (Eq. 13.2), so a [`crate::Layer`] reuses every discrete relation of the
 //! plane cell; what differs is here: the wall stress falls as `r⁻²`
-//! (Eq. 12.7), and the velocity is `r ω` with `ω` integrated over the faces.
+//! (Eq. 13.7), and the velocity is `r ω` with `ω` integrated over the faces.
 
 use orientation::Cylinder;
 
-/// `σ_xy(r) = τ_i R_i²/r²` (Pa), Eq. (12.7): the steady shear stress at
+/// `σ_xy(r) = τ_i R_i²/r²` (Pa), Eq. (13.7): the steady shear stress at
 /// radius `r` (m) for the inner wall's stress `τ_i` (Pa).
 pub fn shear_stress(inner_radius: f64, r: f64, inner_shear_stress: f64) -> f64 {
     let ratio = inner_radius / r;
@@ -20,7 +20,7 @@ pub fn shear_stress(inner_radius: f64, r: f64, inner_shear_stress: f64) -> f64 {
 
 /// Node velocities `v_i = r_i ω_i` (m/s) of face rates `v'_s` (1/s), from the
 /// outer wall's velocity `v_0` (m/s): `ω_{i+1} = ω_i + v'_{s,i+1/2}
-/// Δ_{i+1/2}/r_{i+1/2}` (the midpoint rule for `dω/dy = v'_s/r`, Sec. 12.7).
+/// Δ_{i+1/2}/r_{i+1/2}` (the midpoint rule for `dω/dy = v'_s/r`, Sec. 13.7).
 pub fn velocity_from_shear(
     cylinder: &Cylinder,
     widths: &[f64],
@@ -51,7 +51,7 @@ pub fn shear_from_velocity(cylinder: &Cylinder, widths: &[f64], v: &[f64]) -> Ve
 }
 
 /// The yield radius of the isotropic law (m), `r_c = R_i (√2 τ_i/(φ μ_s P))^½`,
-/// where the friction `μ = √2 σ_xy/(φ P)` falls to `μ_s` (Sec. 12.6); `∞`
+/// where the friction `μ = √2 σ_xy/(φ P)` falls to `μ_s` (Sec. 13.6); `∞`
 /// for `μ_s = 0`. The gap flows throughout when `r_c > R_o`.
 pub fn yield_radius(
     inner_radius: f64,
@@ -67,7 +67,7 @@ pub fn yield_radius(
         * (std::f64::consts::SQRT_2 * inner_shear_stress / (phi * mu_s * normal_stress)).sqrt()
 }
 
-/// The centripetal number `Ce = ρ U² (R_o² − R_i²)/(2 R_i² P)` (1), Eq. (12.8):
+/// The centripetal number `Ce = ρ U² (R_o² − R_i²)/(2 R_i² P)` (1), Eq. (13.8):
 /// a bound on the relative change of the radial load that the neglected
 /// centripetal term would make.
 pub fn centripetal_number(

@@ -1,7 +1,7 @@
 //! The layer problem: a granular layer sheared along `x`, varying in `y`,
 //! either down an incline (Sec. 4 of the paper, docs/model.md Secs. 1–6),
 //! between two walls (plane Couette) or between two cylinders (the annular
-//! cell of docs/model.md Sec. 12, in its local basis: [`annular`]), with the
+//! cell of docs/model.md Sec. 13, in its local basis: [`annular`]), with the
 //! effects the scene asks for.
 //! Physical parameters in SI units, the grid, and the discrete relations
 //! that the steady solver and the transient driver share, so their end
@@ -53,7 +53,7 @@ pub enum Geometry {
         /// How the top wall moves.
         drive: CouetteDrive,
     },
-    /// The annular shear cell (docs/model.md Sec. 12): the gap between a
+    /// The annular shear cell (docs/model.md Sec. 13): the gap between a
     /// fixed outer cylinder (the grid's `y = 0`) and an inner one of radius
     /// `R_i` turning in `+θ` (the grid's `y = h`), gravity off. The layer's
     /// grid carries the radii ([`orientation::Grid::with_outer_radius`];
@@ -62,7 +62,7 @@ pub enum Geometry {
         /// Inner radius `R_i` (m), `> 0`.
         inner_radius: f64,
         /// Confining normal stress `P` at the outer wall (Pa), `> 0`; the
-        /// radial load at every radius (the centripetal term neglected, Eq. 12.8).
+        /// radial load at every radius (the centripetal term neglected, Eq. 13.8).
         normal_stress: f64,
         /// How the inner cylinder turns: its surface speed `U` (m/s) or the
         /// shear stress `τ_i` (Pa) it exerts on the grains.
@@ -326,7 +326,7 @@ impl Layer {
     }
 
     /// Steady shear stress `σ_xy(y) = τ + ρ g sin γ (h − y)` (Pa) for the top
-    /// shear stress `τ`; in an annular cell `τ_i R_i²/r²`, Eq. (12.7).
+    /// shear stress `τ`; in an annular cell `τ_i R_i²/r²`, Eq. (13.7).
     pub fn shear_stress(&self, y: f64, top_shear_stress: f64) -> f64 {
         if let Geometry::Annular { inner_radius, .. } = self.geometry {
             let r = inner_radius + (self.height() - y);

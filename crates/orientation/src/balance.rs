@@ -16,9 +16,9 @@
 //! wall flux into `α (A_w − A_s)/ν` leaving the layer: `D'` cancels, so the
 //! bed flux needs no shear rate at the wall itself.
 //!
-//! On an annular grid ([`Grid::cylinder`], docs/model.md Sec. 12.7) the
+//! On an annular grid ([`Grid::cylinder`], docs/model.md Sec. 13.7) the
 //! volumes are `∫ r dr`, every flux (the wall fluxes too) is weighted by its
-//! radius, and the curvature sources (12.4) join the node terms at the node
+//! radius, and the curvature sources (13.4) join the node terms at the node
 //! rate. A plane grid takes none of these, and its numbers are unchanged.
 
 use crate::cylinder::curvature_matrix;
@@ -163,7 +163,7 @@ impl OrientationBalance {
         let jumps = [jump(&self.bed), jump(&self.top)];
         let cylinder = g.cylinder();
         let volumes = cylinder.map_or(g.volumes(), |c| c.volumes());
-        // The flux weights: the face radii of an annulus (Sec. 12.7), else 1.
+        // The flux weights: the face radii of an annulus (Sec. 13.7), else 1.
         let face_weight = |f: usize| cylinder.map_or(1.0, |c| c.face_radii()[f]);
         let wall_weight = |i: usize| cylinder.map_or(1.0, |c| c.node_radii()[i]);
         let curvature = cylinder.map(|c| (c.curvature_weights(), curvature_matrix()));
@@ -220,7 +220,7 @@ impl OrientationBalance {
                 for (at_wall, jump) in [(i == 0, &jumps[0]), (i == n, &jumps[1])] {
                     if let (true, Some((nu, wall))) = (at_wall, jump) {
                         // Eq. (2.18): the flux leaving through the wall is
-                        // α (A_w − A_s)/ν, times the wall's radius on an annulus (12.5).
+                        // α (A_w − A_s)/ν, times the wall's radius on an annulus (13.5).
                         let k = self.alpha / nu * wall_weight(i);
                         r -= (a[i].0 - wall.0) * k;
                         if let Some(nj) = nj.as_mut() {
@@ -229,7 +229,7 @@ impl OrientationBalance {
                     }
                 }
                 if let Some((weights, m)) = &curvature {
-                    // Eq. (12.4): the curvature sources at κ_i = α D'_i, integrated
+                    // Eq. (13.4): the curvature sources at κ_i = α D'_i, integrated
                     // over the node's annulus, V_i κ_i / r_i² M A_i.
                     let k = self.alpha * weights[i];
                     let s = m * a[i].0;

@@ -1,12 +1,12 @@
 //! The annular metric of a grid: the layer's 1D grid read as the gap between
-//! two coaxial cylinders (docs/model.md Sec. 12).
+//! two coaxial cylinders (docs/model.md Sec. 13).
 //!
 //! The grid coordinate runs inward from the outer wall, `y = R_o − r`, and the
 //! orientation's local components `(e_r, e_θ, e_z)` sit in the layer's slots
-//! with `x = e_θ`, `y = −e_r`, `z = e_z` (Sec. 12.1). The orientation balance
+//! with `x = e_θ`, `y = −e_r`, `z = e_z` (Sec. 13.1). The orientation balance
 //! integrated over an annular control volume weights every flux by its face
 //! radius and every node term by `∫ r dr`, and the diffusion of a tensor in
-//! cylindrical coordinates acquires the curvature sources (12.4).
+//! cylindrical coordinates acquires the curvature sources (13.4).
 //!
 //! A plane grid has no [`Cylinder`]: face weights 1, no sources.
 
@@ -106,7 +106,7 @@ impl Cylinder {
     }
 }
 
-/// The curvature sources (12.4) of `div(κ grad A)` at unit `κ/r²`, in the
+/// The curvature sources (13.4) of `div(κ grad A)` at unit `κ/r²`, in the
 /// layer's slots: `S_xx = −2(A_xx − A_yy)`, `S_yy = −S_xx`, `S_zz = 0`,
 /// `S_xy = −4 A_xy`, `S_xz = −A_xz`, `S_yz = −A_yz`. Traceless for every `A`.
 pub fn curvature_source(a: &SymTensor) -> Sym6 {

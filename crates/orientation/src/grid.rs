@@ -129,7 +129,7 @@ impl Grid {
 
     /// The same nodes read as the gap of an annular cell whose outer wall
     /// (`y = 0`) has the radius `outer_radius` (m): `r = R_o − y`
-    /// (docs/model.md Sec. 12.7). The inner radius `R_o − h` must be positive.
+    /// (docs/model.md Sec. 13.7). The inner radius `R_o − h` must be positive.
     pub fn with_outer_radius(mut self, outer_radius: f64) -> Result<Self, GridError> {
         self.cylinder = Some(
             Cylinder::new(&self.nodes, outer_radius)

@@ -97,7 +97,7 @@ fn balance_jacobian_matches_central_differences() {
 
 #[test]
 fn annular_balance_jacobian_matches_central_differences() {
-    // The annulus's r weights and curvature sources (docs/model.md Sec. 12.7),
+    // The annulus's r weights and curvature sources (docs/model.md Sec. 13.7),
     // with a strong curvature (gap 0.2 m, R_i = 0.05 m) and jumps at both walls.
     let shape = GrainShape {
         lambda: 0.8,

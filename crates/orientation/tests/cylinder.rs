@@ -1,8 +1,8 @@
-//! The annular orientation balance (docs/model.md Sec. 12.7) against a
+//! The annular orientation balance (docs/model.md Sec. 13.7) against a
 //! manufactured solution built in Cartesian components: `div(κ grad A)` of
 //! the Cartesian field `Q(θ) A(r) Qᵀ` is computed by finite differences in
 //! `(x, y)` and rotated back into the local basis, so the curvature terms
-//! (12.3) are not assumed anywhere but in the scheme under test.
+//! (13.3) are not assumed anywhere but in the scheme under test.
 
 use nalgebra::{DMatrix, DVector, Matrix3};
 use orientation::*;
@@ -69,7 +69,7 @@ where
 
 /// `div(κ grad A) = κ ΔA + grad κ · grad A` of the Cartesian field at radius
 /// `r` and angle `θ`, rotated into the local basis and written in the
-/// layer's slots `[θθ, rr, zz, −rθ, θz, −rz]` (Sec. 12.1).
+/// layer's slots `[θθ, rr, zz, −rθ, θz, −rz]` (Sec. 13.1).
 fn exact_operator(r: f64, theta: f64) -> Sym6 {
     let (x, y) = (r * theta.cos(), r * theta.sin());
     let step = 1e-3;
@@ -101,7 +101,7 @@ fn radial_derivative(r: f64) -> Sym6 {
     slots(d)
 }
 
-/// The jump condition (12.5) solved for the wall tensor that the
+/// The jump condition (13.5) solved for the wall tensor that the
 /// manufactured field satisfies: `A_s = A + ν D' ∂A/∂n`, `n = +e_r` at
 /// `R_o`, `−e_r` at `R_i`.
 fn wall_tensor(r: f64, nu: f64, outward: f64) -> SymTensor {

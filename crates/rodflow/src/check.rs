@@ -110,7 +110,7 @@ pub struct Report {
     pub annular: Option<AnnularReport>,
 }
 
-/// The derived numbers of an annular cell (docs/model.md Sec. 12).
+/// The derived numbers of an annular cell (docs/model.md Sec. 13).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct AnnularReport {
     /// Inner radius `R_i` (m).
@@ -118,14 +118,14 @@ pub struct AnnularReport {
     /// Outer radius `R_o = R_i + h` (m).
     pub outer_radius_m: f64,
     /// For a cell driven at a stress: the radius (m) where the isotropic
-    /// friction `√2 τ_i R_i²/(r² φ P)` falls to `μ_s`, Sec. 12.6 (`∞` for
+    /// friction `√2 τ_i R_i²/(r² φ P)` falls to `μ_s`, Sec. 13.6 (`∞` for
     /// `μ_s = 0`). The whole gap flows if it lies beyond `R_o`.
     pub yield_radius_isotropic_m: Option<f64>,
     /// The same for the bulk orientation: where the stress ratio falls to
     /// `T_c = μ_s S/(1 − μ_s c)` of the bulk's factors (Sec. 4.3), if the
     /// orientation evolves and `1 − μ_s c > 0`.
     pub yield_radius_bulk_m: Option<f64>,
-    /// For a cell driven at a speed: the centripetal number (12.8), the
+    /// For a cell driven at a speed: the centripetal number (13.8), the
     /// bound on the relative error of the neglected centripetal load.
     pub centripetal_number: Option<f64>,
 }

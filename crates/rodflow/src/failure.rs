@@ -149,7 +149,7 @@ pub fn diagnosis_sentence(located: &LocatedDiagnosis, problem: &Layer) -> String
 }
 
 /// "no steady flow: at r = … m ((R_o − r)/h = …) <reason>. <hint>" in an
-/// annular cell (docs/model.md Sec. 12.6), located by its radius.
+/// annular cell (docs/model.md Sec. 13.6), located by its radius.
 fn annular_diagnosis_sentence(located: &LocatedDiagnosis, outer_radius: f64, gap: f64) -> String {
     let hint = match located.diagnosis {
         ShearDiagnosis::Static { .. } => {

@@ -297,7 +297,7 @@ fn solve_at_speed(
     let phi = rheo.anisotropy.phi;
     let mut tau = p_top * rheo.friction.friction(inertia) * phi * FRAC_1_SQRT_2;
     if let Some(c) = problem.grid().cylinder() {
-        // An annular cell: that stress at mid-gap, where σ_xy = τ_i R_i²/r² (12.7).
+        // An annular cell: that stress at mid-gap, where σ_xy = τ_i R_i²/r² (13.7).
         let mid = 0.5 * (c.inner_radius() + c.outer_radius());
         tau *= (mid / c.inner_radius()).powi(2);
     }
@@ -305,7 +305,7 @@ fn solve_at_speed(
     let mut previous: Option<(f64, f64)> = None;
     let mut last_speed = f64::NAN;
     // The last static iterate, and the slowest flowing speed: an annular
-    // cell flows across the whole gap only above a speed (Sec. 12.6), and
+    // cell flows across the whole gap only above a speed (Sec. 13.6), and
     // a slower wall leaves the secant bouncing off the static diagnosis.
     let mut last_static = None;
     let mut slowest = f64::INFINITY;

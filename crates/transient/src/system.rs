@@ -117,7 +117,7 @@ pub struct System<'p> {
     /// Whether the stress depends on `A` (the Jacobian's velocity rows have
     /// orientation columns).
     feedback: bool,
-    /// The weights of an annular cell (docs/model.md Sec. 12.7); `None`
+    /// The weights of an annular cell (docs/model.md Sec. 13.7); `None`
     /// on a plane grid, whose arithmetic is the one without weights.
     annulus: Option<Annulus>,
     work: RefCell<Work>,
@@ -335,7 +335,7 @@ impl<'p> System<'p> {
                         w.v[0] / p.slip
                     };
                     let dv = match &self.annulus {
-                        // Eq. (12.6): the torque balance of the node's annulus.
+                        // Eq. (13.6): the torque balance of the node's annulus.
                         Some(an) => {
                             let right = right
                                 * if i < n {

@@ -49,7 +49,7 @@ fn incline(abar: f64, nubar: f64, cells: usize, rho: f64, eta: f64, slip: f64) -
     )
 }
 
-/// The incline's material in an annular cell (docs/model.md Sec. 12) with
+/// The incline's material in an annular cell (docs/model.md Sec. 13) with
 /// a strong curvature (inner radius 0.05 m, the gap 0.19 m) under 100 Pa,
 /// the inner wall driven by `drive`; jump conditions on both cylinders.
 fn annular(cells: usize, slip: f64, drive: CouetteDrive) -> Layer {

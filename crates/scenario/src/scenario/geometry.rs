@@ -112,7 +112,7 @@ pub enum GeometryKind {
     /// Plane shear between a fixed bottom wall and a moving top wall, gravity off.
     Couette,
     /// Shear between a turning inner cylinder and a fixed outer one, gravity
-    /// off (docs/model.md Sec. 12).
+    /// off (docs/model.md Sec. 13).
     Annular,
     /// No space: the orientation law alone in a constant velocity gradient.
     Homogeneous,

@@ -1,11 +1,11 @@
 //! The annular cell's metric in the transient system (docs/model.md Secs.
-//! 12.5 and 12.7): the face kinematics `v'_s = r_f (ω_{f+1} − ω_f)/Δ_f`
-//! with `ω = v/r`, and the momentum balance (12.6) integrated with the
+//! 13.5 and 13.7): the face kinematics `v'_s = r_f (ω_{f+1} − ω_f)/Δ_f`
+//! with `ω = v/r`, and the momentum balance (13.6) integrated with the
 //! weight `r²`, `ρ M_i dv_i/dt = r²_{i+1/2} σ_{i+1/2} − r²_{i−1/2} σ_{i−1/2}`,
 //! `M_i = ∫ r² dr` over the control volume. A plane grid has none of this.
 //!
 //! Summed over the nodes inside a face, the balances give at steady state
-//! `r_f² σ_f = R_i² τ_i`: the steady solver's face stress (12.7).
+//! `r_f² σ_f = R_i² τ_i`: the steady solver's face stress (13.7).
 
 use orientation::Grid;
 

@@ -137,7 +137,7 @@ impl System<'_> {
             (*rate, *dbar) = rate_and_direction(s, eps2);
         }
         if let Some(an) = &self.annulus {
-            // An annulus: v'_s = r_f (ω_{f+1} − ω_f)/Δ_f (Eq. 12.2) instead.
+            // An annulus: v'_s = r_f (ω_{f+1} − ω_f)/Δ_f (Eq. 13.2) instead.
             for (f, pair) in w.v.windows(2).enumerate() {
                 let s = an.shear(f, pair[0], pair[1]);
                 w.shear[f] = s;

@@ -219,7 +219,7 @@ impl System<'_> {
             let right = if i < n { dsig(i) } else { 0.0 };
             let left = if i > 0 { dsig(i - 1) } else { bed };
             match an {
-                // Eq. (12.6): the face stresses weighted by r_f², the walls by R².
+                // Eq. (13.6): the face stresses weighted by r_f², the walls by R².
                 Some(an) => {
                     let right = if i < n {
                         right * an.face_weight[i]
