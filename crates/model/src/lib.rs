@@ -1,6 +1,8 @@
 //! The layer problem: a granular layer sheared along `x`, varying in `y`,
-//! either down an incline (Sec. 4 of the paper, docs/model.md Secs. 1–6) or
-//! between two walls (plane Couette), with the effects the scene asks for.
+//! either down an incline (Sec. 4 of the paper, docs/model.md Secs. 1–6),
+//! between two walls (plane Couette) or between two cylinders (the annular
+//! cell of docs/model.md Sec. 13, in its local basis: [`annular`]), with the
+//! effects the scene asks for.
 //! Physical parameters in SI units, the grid, and the discrete relations
 //! that the steady solver and the transient driver share, so their end
 //! states can differ only by the solver.
@@ -31,6 +33,7 @@
 
 pub mod accuracy;
 pub mod admissibility;
+pub mod annular;
 pub mod measures;
 pub mod schedule;
 pub mod static_zone;
@@ -71,6 +74,21 @@ pub enum Geometry {
         /// Gravitational acceleration `g` (m/s²).
         gravity: f64,
     },
+    /// The annular shear cell (docs/model.md Sec. 13): the gap between a
+    /// fixed outer cylinder (the grid's `y = 0`) and an inner one of radius
+    /// `R_i` turning in `+θ` (the grid's `y = h`), gravity off. The layer's
+    /// grid carries the radii ([`orientation::Grid::with_outer_radius`];
+    /// [`Layer::new`] attaches them).
+    Annular {
+        /// Inner radius `R_i` (m), `> 0`.
+        inner_radius: f64,
+        /// Confining normal stress `P` at the outer wall (Pa), `> 0`; the
+        /// radial load at every radius (the centripetal term neglected, Eq. 13.8).
+        normal_stress: f64,
+        /// How the inner cylinder turns: its surface speed `U` (m/s) or the
+        /// shear stress `τ_i` (Pa) it exerts on the grains.
+        drive: CouetteDrive,
+    },
 }
 
 /// How the top of the layer (`y = h`) holds the grains: what fixes the top
@@ -97,7 +115,7 @@ impl Geometry {
     pub fn body_force(&self) -> (f64, f64) {
         match *self {
             Geometry::Incline { slope, gravity } => (gravity * slope.sin(), gravity * slope.cos()),
-            Geometry::Couette { .. } => (0.0, 0.0),
+            Geometry::Couette { .. } | Geometry::Annular { .. } => (0.0, 0.0),
             Geometry::Chute { gravity, .. } => (gravity, 0.0),
         }
     }
@@ -106,9 +124,9 @@ impl Geometry {
     pub fn top_normal_stress(&self) -> f64 {
         match *self {
             Geometry::Incline { .. } => 0.0,
-            Geometry::Couette { normal_stress, .. } | Geometry::Chute { normal_stress, .. } => {
-                normal_stress
-            }
+            Geometry::Couette { normal_stress, .. }
+            | Geometry::Chute { normal_stress, .. }
+            | Geometry::Annular { normal_stress, .. } => normal_stress,
         }
     }
 
@@ -118,7 +136,7 @@ impl Geometry {
     pub fn top_shear_stress(&self) -> Option<f64> {
         match *self {
             Geometry::Incline { .. } => Some(0.0),
-            Geometry::Couette { drive, .. } => match drive {
+            Geometry::Couette { drive, .. } | Geometry::Annular { drive, .. } => match drive {
                 CouetteDrive::ShearStress(t) => Some(t),
                 CouetteDrive::Speed(_) => None,
             },
@@ -126,10 +144,15 @@ impl Geometry {
         }
     }
 
-    /// Speed of the top wall (m/s), for a Couette cell driven at a speed.
+    /// Speed of the top wall (m/s), for a Couette cell (or an annular
+    /// cell's inner cylinder) driven at a speed.
     pub fn top_speed(&self) -> Option<f64> {
         match *self {
             Geometry::Couette {
+                drive: CouetteDrive::Speed(u),
+                ..
+            }
+            | Geometry::Annular {
                 drive: CouetteDrive::Speed(u),
                 ..
             } => Some(u),
@@ -138,7 +161,8 @@ impl Geometry {
     }
 }
 
-/// How the top wall of a Couette cell is driven.
+/// How the moving wall is driven: the top wall of a Couette cell, the inner
+/// cylinder of an annular cell.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum CouetteDrive {
     /// The wall moves at this speed (m/s); the shear stress follows.
@@ -255,14 +279,32 @@ pub struct Material {
 
 impl Layer {
     /// The layer of `material` under the loads of `geometry`, fully coupled
-    /// ([`Physics::default`]).
+    /// ([`Physics::default`]). An annular cell's grid gets its radii, outer
+    /// radius `R_i + h`, if it does not have them.
+    ///
+    /// # Panics
+    /// For an annular cell whose inner radius is not finite and positive (a
+    /// scenario refuses it first).
     pub fn new(geometry: Geometry, material: Material) -> Self {
         let Material {
             bulk_density,
             slip,
             rheology,
-            orientation,
+            mut orientation,
         } = material;
+        if let Geometry::Annular { inner_radius, .. } = geometry {
+            if orientation.grid.cylinder().is_none() {
+                let outer = inner_radius + orientation.grid.height();
+                assert!(
+                    inner_radius.is_finite() && inner_radius > 0.0,
+                    "inner radius {inner_radius} m"
+                );
+                orientation.grid = orientation
+                    .grid
+                    .with_outer_radius(outer)
+                    .expect("a positive inner radius");
+            }
+        }
         Self {
             geometry,
             bulk_density,
@@ -333,7 +375,7 @@ impl Layer {
     pub fn top_boundary(&self) -> TopBoundary {
         match self.geometry {
             Geometry::Incline { .. } => TopBoundary::FreeSurface,
-            Geometry::Couette { drive, .. } => match drive {
+            Geometry::Couette { drive, .. } | Geometry::Annular { drive, .. } => match drive {
                 CouetteDrive::ShearStress(t) => TopBoundary::Stress(t),
                 CouetteDrive::Speed(u) => TopBoundary::Speed(u),
             },
@@ -403,8 +445,12 @@ impl Layer {
     }
 
     /// Steady shear stress `σ_xy(y) = τ + ρ g sin γ (h − y)` (Pa) for the top
-    /// shear stress `τ`.
+    /// shear stress `τ`; in an annular cell `τ_i R_i²/r²`, Eq. (13.7).
     pub fn shear_stress(&self, y: f64, top_shear_stress: f64) -> f64 {
+        if let Geometry::Annular { inner_radius, .. } = self.geometry {
+            let r = inner_radius + (self.height() - y);
+            return annular::shear_stress(inner_radius, r, top_shear_stress);
+        }
         let depth = (self.height() - y).max(0.0);
         top_shear_stress + self.bulk_density * self.body_force().0 * depth
     }
@@ -418,7 +464,7 @@ impl Layer {
         } else {
             match self.geometry {
                 Geometry::Incline { slope, .. } => slope.tan(),
-                Geometry::Couette { .. } | Geometry::Chute { .. } => 0.0,
+                Geometry::Couette { .. } | Geometry::Chute { .. } | Geometry::Annular { .. } => 0.0,
             }
         }
     }
@@ -435,7 +481,7 @@ impl Layer {
     pub fn acceleration_scale_under(&self, geometry: &Geometry) -> f64 {
         match *geometry {
             Geometry::Incline { .. } | Geometry::Chute { .. } => geometry.body_force().0,
-            Geometry::Couette { normal_stress, .. } => {
+            Geometry::Couette { normal_stress, .. } | Geometry::Annular { normal_stress, .. } => {
                 normal_stress / (self.bulk_density * self.height())
             }
         }
@@ -596,8 +642,12 @@ impl Layer {
     }
 
     /// Node velocities (m/s) from face shear rates `v'` (1/s), integrated from
-    /// the bed velocity: `v_{i+1} = v_i + v'_{i+1/2} Δ_{i+1/2}`.
+    /// the bed velocity: `v_{i+1} = v_i + v'_{i+1/2} Δ_{i+1/2}`; on an annular
+    /// grid `v = r ω` ([`annular::velocity_from_shear`]).
     pub fn velocity_from_shear(&self, bed_velocity: f64, shear: &[f64]) -> Vec<f64> {
+        if let Some(c) = self.grid().cylinder() {
+            return annular::velocity_from_shear(c, self.grid().widths(), bed_velocity, shear);
+        }
         let mut v = Vec::with_capacity(shear.len() + 1);
         v.push(bed_velocity);
         for (s, w) in shear.iter().zip(self.grid().widths()) {
@@ -607,8 +657,12 @@ impl Layer {
         v
     }
 
-    /// Face shear rates `v'` (1/s) of node velocities: `(v_{i+1} − v_i)/Δ_{i+1/2}`.
+    /// Face shear rates `v'` (1/s) of node velocities: `(v_{i+1} − v_i)/Δ_{i+1/2}`;
+    /// on an annular grid `r (ω_{i+1} − ω_i)/Δ` ([`annular::shear_from_velocity`]).
     pub fn shear_from_velocity(&self, v: &[f64]) -> Vec<f64> {
+        if let Some(c) = self.grid().cylinder() {
+            return annular::shear_from_velocity(c, self.grid().widths(), v);
+        }
         v.windows(2)
             .zip(self.grid().widths())
             .map(|(p, w)| (p[1] - p[0]) / w)

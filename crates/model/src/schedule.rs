@@ -135,9 +135,9 @@ impl Piece {
 /// What a layer's [`Drive`] changes in time (docs/model.md Sec. 6.1).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum DriveTarget {
-    /// A Couette cell's top wall: its speed or its shear stress, whichever
-    /// drives it, times the table's dimensionless value `s(t)` (`s = −1` a
-    /// reversal, `s = 0` a stop).
+    /// A Couette cell's top wall (an annular cell's inner cylinder): its
+    /// speed or its shear stress, whichever drives it, times the table's
+    /// dimensionless value `s(t)` (`s = −1` a reversal, `s = 0` a stop).
     WallScale,
     /// An incline's slope `γ(t)`: the table's values are the slope (rad).
     Slope,
@@ -175,6 +175,21 @@ impl Drive {
                     drive,
                 },
             ) => Geometry::Couette {
+                normal_stress,
+                drive: match drive {
+                    CouetteDrive::Speed(u) => CouetteDrive::Speed(value * u),
+                    CouetteDrive::ShearStress(tau) => CouetteDrive::ShearStress(value * tau),
+                },
+            },
+            (
+                DriveTarget::WallScale,
+                Geometry::Annular {
+                    inner_radius,
+                    normal_stress,
+                    drive,
+                },
+            ) => Geometry::Annular {
+                inner_radius,
                 normal_stress,
                 drive: match drive {
                     CouetteDrive::Speed(u) => CouetteDrive::Speed(value * u),

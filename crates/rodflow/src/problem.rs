@@ -1,4 +1,5 @@
-//! Scenario → problem: the layer (an incline or a Couette cell on its grid)
+//! Scenario → problem: the layer (an incline, a Couette or an annular cell
+//! on its grid)
 //! or the homogeneous scene a scenario describes, in SI units.
 
 use model::{Geometry, Layer, Material, Physics, VelocityField};
@@ -110,16 +111,21 @@ fn on_grid(d: &Derived, grid: Grid) -> Layer {
             top: d.top,
         },
     };
-    let geometry = match (d.couette, d.chute_normal_stress_pa) {
-        (Some((normal_stress, drive)), _) => Geometry::Couette {
+    let geometry = match (d.couette, d.chute_normal_stress_pa, d.inner_radius_m) {
+        (Some((normal_stress, drive)), _, Some(inner_radius)) => Geometry::Annular {
+            inner_radius,
             normal_stress,
             drive,
         },
-        (None, Some(normal_stress)) => Geometry::Chute {
+        (Some((normal_stress, drive)), _, None) => Geometry::Couette {
+            normal_stress,
+            drive,
+        },
+        (None, Some(normal_stress), _) => Geometry::Chute {
             normal_stress,
             gravity: d.gravity_m_s2,
         },
-        (None, None) => Geometry::Incline {
+        (None, None, _) => Geometry::Incline {
             slope: d.slope_rad.expect("an incline has a slope"),
             gravity: d.gravity_m_s2,
         },

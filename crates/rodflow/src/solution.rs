@@ -188,6 +188,7 @@ pub fn solve_homogeneous(scene: &HomogeneousScene, scenario: &Scenario) -> Resul
     let profiles = SteadyProfiles {
         geometry: "homogeneous".to_owned(),
         heights_m: vec![0.0],
+        outer_radius_m: None,
         velocity_m_s: Vec::new(),
         pressure_pa: Vec::new(),
         orientation: vec![a],
@@ -317,10 +318,12 @@ fn profiles(problem: &Layer, s: &SteadySolution) -> SteadyProfiles {
             Geometry::Incline { .. } => "incline",
             Geometry::Couette { .. } => "couette",
             Geometry::Chute { .. } => "chute",
+            Geometry::Annular { .. } => "annular",
         }
         .to_owned(),
         top_shear_stress_pa: s.top_shear_stress,
         heights_m: problem.grid().nodes().to_vec(),
+        outer_radius_m: problem.grid().cylinder().map(|c| c.outer_radius()),
         velocity_m_s: s.velocity.clone(),
         pressure_pa: s.pressure.clone(),
         orientation: s.orientation.clone(),

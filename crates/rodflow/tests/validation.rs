@@ -664,7 +664,7 @@ fn every_shipped_scenario_is_inside_the_models_range() {
             }
         }
     }
-    assert_eq!(count, 31);
+    assert_eq!(count, 32);
 }
 
 /// A layer's drive over time: an incline's slope table in degrees (in

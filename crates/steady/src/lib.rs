@@ -325,9 +325,19 @@ fn solve_at_speed(
     let inertia = rate * rheo.diameter / (p_top / rheo.solid_density).sqrt();
     let phi = rheo.anisotropy.phi;
     let mut tau = p_top * rheo.friction.friction(inertia) * phi * FRAC_1_SQRT_2;
+    if let Some(c) = problem.grid().cylinder() {
+        // An annular cell: that stress at mid-gap, where σ_xy = τ_i R_i²/r² (13.7).
+        let mid = 0.5 * (c.inner_radius() + c.outer_radius());
+        tau *= (mid / c.inner_radius()).powi(2);
+    }
     let mut iterations = 0;
     let mut previous: Option<(f64, f64)> = None;
     let mut last_speed = f64::NAN;
+    // The last static iterate, and the slowest flowing speed: an annular
+    // cell flows across the whole gap only above a speed (Sec. 13.6), and
+    // a slower wall leaves the secant bouncing off the static diagnosis.
+    let mut last_static = None;
+    let mut slowest = f64::INFINITY;
     for _ in 0..MAX_SECANT {
         let trial = solve_at_stress(problem, a.clone(), tau, options);
         let log_tau = tau.ln();
@@ -336,6 +346,7 @@ fn solve_at_speed(
                 iterations += sol.iterations;
                 let top = *sol.velocity.last().expect("nodes");
                 last_speed = top;
+                slowest = slowest.min(top);
                 let miss = (top / speed).ln();
                 if miss.abs() < 1e-11 {
                     return Ok(SteadySolution { iterations, ..sol });
@@ -353,14 +364,24 @@ fn solve_at_speed(
                 next
             }
             // Below yield somewhere: more stress; runaway: less.
-            Err(SteadyError::Diagnosis(LocatedDiagnosis {
-                diagnosis: ShearDiagnosis::Static { .. },
-                ..
-            })) => log_tau + 0.1,
+            Err(SteadyError::Diagnosis(
+                located @ LocatedDiagnosis {
+                    diagnosis: ShearDiagnosis::Static { .. },
+                    ..
+                },
+            )) => {
+                last_static = Some(located);
+                log_tau + 0.1
+            }
             Err(SteadyError::Diagnosis(_)) => log_tau - 0.1,
             Err(e) => return Err(e),
         };
         tau = next.exp();
+    }
+    if let (Some(located), true) = (last_static, slowest > speed) {
+        // Every flowing iterate was faster than the wall: the speed is
+        // below the slowest flow across the whole gap, static somewhere.
+        return Err(SteadyError::Diagnosis(located));
     }
     Err(SteadyError::WallStressNotFound {
         iterations: MAX_SECANT,
@@ -685,7 +706,8 @@ impl Assembly {
     /// Residual norm in units of a rate of change of `A` (1/s) per node, so
     /// that fine and coarse cells weigh alike.
     fn residual_norm(&self, problem: &Layer) -> f64 {
-        let vols = problem.grid().volumes();
+        let g = problem.grid();
+        let vols = g.cylinder().map_or(g.volumes(), |c| c.volumes());
         self.residual
             .iter()
             .enumerate()

@@ -57,12 +57,14 @@
 //! [`orientation::OrientationBalance`]: `dA_i/dt = R_i / vol_i`, with the face
 //! shear `v'_f` and the face rate `D'_f = |D|_ε,f`.
 
+mod annulus;
 mod faces;
 mod jacobian;
 mod layout;
 
 pub use layout::{Components, Layout};
 
+use annulus::Annulus;
 use faces::{regularised_rate, Face};
 use jacobian::JacCache;
 use model::schedule::Piece;
@@ -153,6 +155,9 @@ pub struct System<'p> {
     /// Whether the stress depends on `A` (the Jacobian's velocity rows have
     /// orientation columns).
     feedback: bool,
+    /// The weights of an annular cell (docs/model.md Sec. 13.7); `None`
+    /// on a plane grid, whose arithmetic is the one without weights.
+    annulus: Option<Annulus>,
     work: RefCell<Work>,
     cache: RefCell<JacCache>,
     failure: RefCell<Option<LocatedDiagnosis>>,
@@ -208,6 +213,7 @@ impl<'p> System<'p> {
             momentum: problem.solves_momentum(),
             evolve: problem.physics.orientation,
             feedback: problem.feedback(),
+            annulus: Annulus::of(g, problem.bulk_density),
             work: RefCell::new(work),
             failure: RefCell::new(None),
         };
@@ -299,10 +305,12 @@ impl<'p> System<'p> {
         let widths = self.problem.grid().widths();
         let n = self.problem.grid().cells();
         let moving_wall_neighbour = match self.problem.geometry {
-            model::Geometry::Couette { drive, .. } => match drive {
-                model::CouetteDrive::ShearStress(_) => Some(n),
-                model::CouetteDrive::Speed(_) => Some(n - 1),
-            },
+            model::Geometry::Couette { drive, .. } | model::Geometry::Annular { drive, .. } => {
+                match drive {
+                    model::CouetteDrive::ShearStress(_) => Some(n),
+                    model::CouetteDrive::Speed(_) => Some(n - 1),
+                }
+            }
             model::Geometry::Incline { .. } | model::Geometry::Chute { .. } => None,
         };
         for (i, k) in self.layout.velocity.iter().enumerate() {
@@ -385,6 +393,10 @@ impl<'p> System<'p> {
         let n = g.cells();
         let inv_vols = g.inverse_volumes();
         let loads = self.loads.borrow();
+        let orientation_inv_vols = self
+            .annulus
+            .as_ref()
+            .map_or(inv_vols, |an| &an.inverse_volumes[..]);
         let mut monitor = Monitor {
             surface_velocity: w.v[n],
             ..Default::default()
@@ -413,7 +425,25 @@ impl<'p> System<'p> {
                         // Slip law v_0 = ν_t σ_bed: the bed traction (only reached for ν_t > 0).
                         w.v[0] / p.slip
                     };
-                    let dv = (right - left) * inv_vols[i] * self.inverse_density + loads.g_sin;
+                    let dv = match &self.annulus {
+                        // Eq. (13.6): the torque balance of the node's annulus.
+                        Some(an) => {
+                            let right = right
+                                * if i < n {
+                                    an.face_weight[i]
+                                } else {
+                                    an.top_weight
+                                };
+                            let left = left
+                                * if i > 0 {
+                                    an.face_weight[i - 1]
+                                } else {
+                                    an.bed_weight
+                                };
+                            (right - left) * an.inverse_mass[i]
+                        }
+                        None => (right - left) * inv_vols[i] * self.inverse_density + loads.g_sin,
+                    };
                     out[k] = dv;
                     if MONITOR {
                         monitor.residual = monitor.residual.max(dv.abs() / loads.accel);
@@ -427,7 +457,7 @@ impl<'p> System<'p> {
             // i indexes nodes, faces i−1 and i, and the layout
             for i in 0..=n {
                 if let Some(k) = self.layout.orientation[i] {
-                    let da = w.residual[i] * inv_vols[i];
+                    let da = w.residual[i] * orientation_inv_vols[i];
                     components.restrict(&da, &mut out[k..]);
                     if MONITOR {
                         // Relaxation rate of the node: D' (volume-weighted face rates, ≥ ε).
@@ -462,7 +492,10 @@ impl<'p> System<'p> {
         for i in 0..=n {
             let rate_right = if i < n {
                 let v_next = lay.velocity_of(i + 1, y);
-                let s = (v_next - v_prev) * inverse_widths[i];
+                let s = match &self.annulus {
+                    Some(an) => an.shear(i, v_prev, v_next),
+                    None => (v_next - v_prev) * inverse_widths[i],
+                };
                 v_prev = v_next;
                 regularised_rate(s, eps2)
             } else {
@@ -533,16 +566,19 @@ impl<'p> System<'p> {
         let tau = match problem.top_shear_stress() {
             Some(t) => t,
             None => match self.face_stresses(y) {
-                Ok(s) => {
-                    let faces = problem.grid().faces();
-                    let weight = problem.bulk_density * problem.body_force().0;
-                    let h = problem.height();
-                    s.iter()
-                        .zip(faces)
-                        .map(|(s, y)| s - weight * (h - y))
-                        .sum::<f64>()
-                        / s.len() as f64
-                }
+                Ok(s) => match &self.annulus {
+                    Some(an) => an.wall_stress(&s),
+                    None => {
+                        let faces = problem.grid().faces();
+                        let weight = problem.bulk_density * problem.body_force().0;
+                        let h = problem.height();
+                        s.iter()
+                            .zip(faces)
+                            .map(|(s, y)| s - weight * (h - y))
+                            .sum::<f64>()
+                            / s.len() as f64
+                    }
+                },
                 Err(d) => return Some(d),
             },
         };

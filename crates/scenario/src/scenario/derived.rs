@@ -43,13 +43,16 @@ pub struct Derived {
     pub bulk_density_kg_m3: f64,
     /// Slip coefficient `ν_t` (m/(Pa·s)).
     pub slip_m_per_pa_s: f64,
-    /// A Couette cell's top wall: its normal stress `P` (Pa) and its drive.
+    /// A Couette cell's top wall, or an annular cell's inner cylinder: the
+    /// normal stress `P` (Pa) and the moving wall's drive.
     pub couette: Option<(f64, CouetteDrive)>,
     /// The loads' change in time (`rodflow run` only): an incline's slope or
     /// a Couette wall's drive over time.
     pub drive: Option<Drive>,
     /// A chute's normal stress on its walls `P` (Pa).
     pub chute_normal_stress_pa: Option<f64>,
+    /// An annular cell's inner radius `R_i` (m).
+    pub inner_radius_m: Option<f64>,
     /// The effects, resolved.
     pub effects: Effects,
 }
@@ -91,12 +94,17 @@ impl Scenario {
         let (alpha_m2, bed, top) = self.walls(kind, height_m, &effects)?;
         self.numerics.check()?;
         self.transient.check()?;
-        let (couette, wall_drive) = match kind {
+        let (couette, wall_drive, inner_radius_m) = match kind {
             GeometryKind::Couette => (
                 Some(self.geometry.couette_loads()?),
                 self.geometry.wall_drive()?,
+                None,
             ),
-            _ => (None, None),
+            GeometryKind::Annular => {
+                let (radius, p, drive) = self.geometry.annular_loads(height_m)?;
+                (Some((p, drive)), self.geometry.wall_drive()?, Some(radius))
+            }
+            _ => (None, None, None),
         };
         let chute_normal_stress_pa = match kind {
             GeometryKind::Chute => Some(self.geometry.chute_normal_stress()?),
@@ -136,6 +144,7 @@ impl Scenario {
             couette,
             drive,
             chute_normal_stress_pa,
+            inner_radius_m,
             effects,
         })
     }
@@ -193,12 +202,24 @@ impl Scenario {
         let top = match (kind, &spec.top_wall) {
             // A chute's second wall is the first one's mirror image unless given.
             (GeometryKind::Chute, None) => mirrored(bed),
-            (GeometryKind::Couette | GeometryKind::Chute, _) => {
+            (GeometryKind::Couette | GeometryKind::Chute | GeometryKind::Annular, _) => {
                 let t = spec.top_wall.as_ref().ok_or_else(|| {
                     invalid(
                         "orientation.top_wall",
                         "missing",
-                        "a Couette cell needs the top wall's condition ({\"nu_bar_s\", \"tensor\"})",
+                        format!(
+                            "{} needs the {} wall's condition ({{\"nu_bar_s\", \"tensor\"}})",
+                            if kind == GeometryKind::Annular {
+                                "an annular cell"
+                            } else {
+                                "a Couette cell"
+                            },
+                            if kind == GeometryKind::Annular {
+                                "inner"
+                            } else {
+                                "top"
+                            }
+                        ),
                     )
                 })?;
                 wall_condition(

@@ -1,8 +1,8 @@
 //! The `geometry` section: what shears the grains (an incline, a plane
-//! Couette cell or a homogeneous flow), and the checks of its fields: the
-//! fields of the other kinds refused, the layer's height, an incline's
-//! slope, a Couette cell's top wall, a homogeneous flow's velocity gradient
-//! and start.
+//! Couette cell, an annular cell or a homogeneous flow), and the checks of
+//! its fields: the fields of the other kinds refused, the layer's height, an
+//! incline's slope, a Couette cell's top wall, an annular cell's inner
+//! cylinder, a homogeneous flow's velocity gradient and start.
 
 use super::orientation_spec::Bed;
 use super::validate::{absent, exactly_one, finite, in_open, invalid, positive, Check, Either};
@@ -48,9 +48,22 @@ pub struct Geometry {
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub slope_deg_schedule: Option<ScheduleSpec>,
     /// Couette: normal stress `P` on the top wall (Pa), `> 0`; chute: the
-    /// normal stress on both walls.
+    /// normal stress on both walls; annular: the confining normal stress on
+    /// the outer wall.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub normal_stress_pa: Option<f64>,
+    /// Annular: the inner cylinder's radius `R_i` (m), `> 0`; the outer one
+    /// is `R_i` plus the gap.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub inner_radius_m: Option<f64>,
+    /// Annular: the inner cylinder's surface speed `U` (m/s), `> 0`; exactly
+    /// one of this and `inner_wall_shear_stress_pa`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub inner_wall_speed_m_s: Option<f64>,
+    /// Annular: the shear stress `τ_i` the inner cylinder exerts on the
+    /// grains (Pa), `> 0`: a torque per unit height `2π R_i² τ_i`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub inner_wall_shear_stress_pa: Option<f64>,
     /// Couette: speed of the top wall `U` (m/s), `> 0`; exactly one of this
     /// and `top_wall_shear_stress_pa`.
     #[serde(default, skip_serializing_if = "Option::is_none")]
@@ -58,8 +71,8 @@ pub struct Geometry {
     /// Couette: shear stress on the top wall `τ` (Pa), `> 0`.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub top_wall_shear_stress_pa: Option<f64>,
-    /// Couette, `rodflow run` only: the top wall's drive (its speed or its
-    /// shear stress) over time, as a dimensionless factor `s(t)` of the
+    /// Couette (annular: the inner cylinder), `rodflow run` only: the top
+    /// wall's drive (its speed or its shear stress) over time, as a dimensionless factor `s(t)` of the
     /// given value (`−1` reverses it, `0` stops it; docs/model.md Sec. 6.1).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub drive_scale_schedule: Option<ScheduleSpec>,
@@ -120,6 +133,9 @@ pub enum GeometryKind {
     /// Grains falling under gravity between two vertical walls at rest
     /// (docs/model.md Sec. 12).
     Chute,
+    /// Shear between a turning inner cylinder and a fixed outer one, gravity
+    /// off (docs/model.md Sec. 13).
+    Annular,
     /// No space: the orientation law alone in a constant velocity gradient.
     Homogeneous,
 }
@@ -131,6 +147,7 @@ impl GeometryKind {
             GeometryKind::Incline => "incline",
             GeometryKind::Couette => "couette",
             GeometryKind::Chute => "chute",
+            GeometryKind::Annular => "annular",
             GeometryKind::Homogeneous => "homogeneous",
         }
     }
@@ -203,6 +220,51 @@ impl Geometry {
         )
     }
 
+    /// An annular cell's loads: the inner radius `R_i` (m), the confining
+    /// normal stress `P` (Pa) and the inner cylinder's drive.
+    pub(super) fn annular_loads(&self, gap: f64) -> Check<(f64, f64, CouetteDrive)> {
+        let radius = self.inner_radius_m.ok_or_else(|| {
+            invalid(
+                "geometry.inner_radius_m",
+                "missing",
+                "an annular cell needs the inner cylinder's radius, > 0",
+            )
+        })?;
+        let radius = positive("geometry.inner_radius_m", radius)?;
+        // The cell's curvature h/R_i: beyond 1e6 the outer radius R_i + h
+        // rounds away the gap's resolution.
+        if gap / radius > 1e6 {
+            return Err(invalid(
+                "geometry.inner_radius_m",
+                radius.to_string(),
+                format!("must be at least 1e-6 of the gap ({gap} m)"),
+            ));
+        }
+        let p = positive(
+            "geometry.normal_stress_pa",
+            self.normal_stress_pa.ok_or_else(|| {
+                invalid(
+                    "geometry.normal_stress_pa",
+                    "missing",
+                    "an annular cell needs the confining normal stress on its outer wall, > 0",
+                )
+            })?,
+        )?;
+        let drive = match exactly_one(
+            ("geometry.inner_wall_speed_m_s", self.inner_wall_speed_m_s),
+            (
+                "geometry.inner_wall_shear_stress_pa",
+                self.inner_wall_shear_stress_pa,
+            ),
+        )? {
+            Either::First(u) => CouetteDrive::Speed(positive("geometry.inner_wall_speed_m_s", u)?),
+            Either::Second(t) => {
+                CouetteDrive::ShearStress(positive("geometry.inner_wall_shear_stress_pa", t)?)
+            }
+        };
+        Ok((radius, p, drive))
+    }
+
     /// The layer height `h` (m), given in metres or in grain diameters
     /// `diameter` (m).
     pub(super) fn height(&self, diameter: f64) -> Check<f64> {
@@ -227,8 +289,24 @@ impl Geometry {
                 &why,
             )?;
         }
-        if kind != GeometryKind::Couette && kind != GeometryKind::Chute {
+        if !matches!(
+            kind,
+            GeometryKind::Couette | GeometryKind::Chute | GeometryKind::Annular
+        ) {
             absent("geometry.normal_stress_pa", &self.normal_stress_pa, &why)?;
+        }
+        if kind != GeometryKind::Annular {
+            absent("geometry.inner_radius_m", &self.inner_radius_m, &why)?;
+            absent(
+                "geometry.inner_wall_speed_m_s",
+                &self.inner_wall_speed_m_s,
+                &why,
+            )?;
+            absent(
+                "geometry.inner_wall_shear_stress_pa",
+                &self.inner_wall_shear_stress_pa,
+                &why,
+            )?;
         }
         if kind != GeometryKind::Couette {
             absent(
@@ -241,6 +319,8 @@ impl Geometry {
                 &self.top_wall_shear_stress_pa,
                 &why,
             )?;
+        }
+        if kind != GeometryKind::Couette && kind != GeometryKind::Annular {
             absent(
                 "geometry.drive_scale_schedule",
                 &self.drive_scale_schedule,
