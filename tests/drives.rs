@@ -163,6 +163,30 @@ fn a_ramped_start_up_reaches_the_steady_state_of_the_constant_drive() {
     assert!(dv < END_STATE_TOL && da < END_STATE_TOL);
 }
 
+/// The annular cell's inner cylinder started up over 1 s reaches the steady
+/// state of its constant speed: the drive scales an annular wall as it
+/// scales a Couette one.
+#[test]
+fn an_annular_start_up_reaches_the_steady_state_of_the_constant_drive() {
+    let constant = load("scenes/annular.json");
+    let ramped = constant
+        .with_value(
+            "geometry.drive_scale_schedule",
+            json!({"times_s": [0, 1], "values": [0, 1]}),
+        )
+        .unwrap();
+    let (fin, end, stats) = run(&ramped);
+    assert_eq!(end, Ending::Steady);
+    let (reference, _, _) = run(&constant);
+    let speed = *reference.velocity.last().unwrap();
+    let (dv, da) = distance(&fin, &reference, speed, false);
+    println!(
+        "annular start-up: {} steps, steady at {:.1} s; |dv|/U = {dv:.2e}, |dA| = {da:.2e}",
+        stats.steps, fin.time
+    );
+    assert!(dv < END_STATE_TOL && da < END_STATE_TOL);
+}
+
 /// A constant table is the constant drive: twice the wall stress as a
 /// scale ends where the run under twice the stress ends, and a one-value
 /// slope table where the slope does. (Not step for step: a layer with a

@@ -286,8 +286,9 @@ fn a_couette_reversal_runs_end_to_end_with_its_history_and_has_no_steady_solve()
         &["check", scene("couette-shear-reversal").to_str().unwrap()],
         &dir,
     );
-    assert!(String::from_utf8_lossy(&o.stdout)
-        .contains("drive: the top wall's drive times s(t) = [1.0, -1.0] at t = [20.0, 20.0] s"));
+    assert!(String::from_utf8_lossy(&o.stdout).contains(
+        "drive: the driven wall's speed or stress times s(t) = [1.0, -1.0] at t = [20.0, 20.0] s"
+    ));
     let out = dir.join("reversal.h5");
     command("run", "couette-shear-reversal", &out, 0);
     let f = hdf5::File::open(&out).unwrap();

@@ -202,14 +202,14 @@ impl Drive {
 }
 
 impl std::fmt::Display for Drive {
-    /// What changes, its values and its times, e.g. "the top wall's drive
+    /// What changes, its values and its times, e.g. "the driven wall's speed
     /// times s(t) = [1, -1] at t = [20, 20] s".
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         let times = &self.table.times;
         match self.target {
             DriveTarget::WallScale => write!(
                 f,
-                "the top wall's drive times s(t) = {:?} at t = {times:?} s",
+                "the driven wall's speed or stress times s(t) = {:?} at t = {times:?} s",
                 self.table.values
             ),
             DriveTarget::Slope => {
