@@ -5,7 +5,7 @@ use rodflow::check::{report, AnnularReport, Regime};
 use rodflow::load;
 use rodflow::orientation::WallCondition;
 use rodflow::orientation::{invariants, SymTensor};
-use rodflow::scenario::scenario::{Derived, Effects, HomogeneousScene};
+use rodflow::scenario::scenario::{Derived, Effects, GeometryKind, HomogeneousScene};
 use rodflow::{Failure, Problem};
 use std::path::Path;
 
@@ -127,15 +127,21 @@ fn print_homogeneous(h: &HomogeneousScene) {
 }
 
 fn print_derived(d: &Derived, slope_deg: Option<f64>) {
-    let geometry = match slope_deg {
-        Some(slope) => format!("incline, slope = {slope} deg"),
-        None => d.kind.name().to_owned(),
+    let geometry = match (slope_deg, d.slope_rad) {
+        (Some(slope), _) => format!("incline, slope = {slope} deg"),
+        // A slope that changes in time: the one the layer starts at.
+        (None, Some(slope)) => format!("incline, slope at t = 0 = {:.6} deg", slope.to_degrees()),
+        (None, None) => d.kind.name().to_owned(),
+    };
+    // Gravity acts only on an incline and in a chute.
+    let gravity = match d.kind {
+        GeometryKind::Incline | GeometryKind::Chute => format!(", g = {} m/s^2", d.gravity_m_s2),
+        _ => String::new(),
     };
     println!(
-        "  {geometry}: h = {:.6e} m ({:.6} grain diameters), g = {} m/s^2",
+        "  {geometry}: h = {:.6e} m ({:.6} grain diameters){gravity}",
         d.height_m,
         d.height_m / d.diameter_m,
-        d.gravity_m_s2
     );
     if let Some(r_g) = d.shape_factor {
         println!("  r_g = {r_g:.6} (shape factor (l - d)/(l + d))");
