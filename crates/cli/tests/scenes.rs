@@ -321,6 +321,19 @@ fn a_couette_reversal_runs_end_to_end_with_its_history_and_has_no_steady_solve()
         (theta_r + theta_f).abs() < 1e-3,
         "mid-gap θ {theta_r}° reversed vs {theta_f}° forward"
     );
+    // Invariants at every snapshot of the history: unit trace (the in-plane
+    // unknowns make it exact to round-off) and a positive semi-definite A,
+    // through the counter-rotation too (its smallest eigenvalue, 4.7e-3 on
+    // this run, stays clear of 0).
+    let a = read(&f, "transient/A");
+    for m in a.chunks(9) {
+        let t = m[0] + m[4] + m[8];
+        assert!((t - 1.0).abs() < 1e-12, "trace {t}");
+        let tensor =
+            rodflow::orientation::SymTensor::from_components([m[0], m[4], m[8], m[1], m[2], m[5]]);
+        let smallest = tensor.to_matrix().symmetric_eigenvalues().min();
+        assert!(smallest >= 0.0, "smallest eigenvalue {smallest}");
+    }
     // No /steady: the steady solver shears forwards only.
     assert!(!names(&f.group("/").unwrap()).contains(&"steady".to_owned()));
 }
