@@ -83,11 +83,19 @@ pub fn run(args: Args) -> Result<ExitCode, Failure> {
     for warning in &outcome.warnings {
         eprintln!("rodflow: warning: {warning}");
     }
-    report(&args, &outcome, &signal)
+    let free_surface = problem
+        .layer()
+        .is_none_or(|l| l.top_boundary() == rodflow::model::TopBoundary::FreeSurface);
+    report(&args, &outcome, &signal, free_surface)
 }
 
 /// Print the summary line and what the ending means; the exit code.
-fn report(args: &Args, outcome: &RunOutcome, signal: &AtomicUsize) -> Result<ExitCode, Failure> {
+fn report(
+    args: &Args,
+    outcome: &RunOutcome,
+    signal: &AtomicUsize,
+    free_surface: bool,
+) -> Result<ExitCode, Failure> {
     let t = significant(outcome.fin.time);
     let path = &outcome.path;
     let (how, result, note) = match &outcome.ending {
@@ -134,7 +142,10 @@ fn report(args: &Args, outcome: &RunOutcome, signal: &AtomicUsize) -> Result<Exi
         ),
     };
     if !args.quiet {
-        println!("{}", summary_line(&how, outcome, outcome.fields));
+        println!(
+            "{}",
+            summary_line(&how, outcome, outcome.fields, free_surface)
+        );
     }
     if let Some(note) = note {
         eprintln!("{note}");
@@ -144,26 +155,34 @@ fn report(args: &Args, outcome: &RunOutcome, signal: &AtomicUsize) -> Result<Exi
 
 /// "steady at t = … s: surface velocity …, bulk theta …, …, wrote OUT.h5".
 /// The bulk values are the final state's at the free surface, outside the
-/// bed's boundary layer.
-fn summary_line(how: &str, outcome: &RunOutcome, fields: Fields) -> String {
+/// bed's boundary layer. A layer between two walls (a Couette, annular cell
+/// or a chute) has its top node inside a wall's boundary layer: it reports
+/// the values at mid-gap instead, labelled so.
+fn summary_line(how: &str, outcome: &RunOutcome, fields: Fields, free_surface: bool) -> String {
     let (fin, stats, out) = (&outcome.fin, &outcome.stats, &outcome.path);
     let mut parts = Vec::new();
     let estimate = outcome.error_estimate.as_ref();
-    if let Some(&surface) = fin.velocity.last().filter(|_| fields.velocity) {
-        let error = estimate.and_then(|e| e.top_velocity_error());
-        parts.push(format!(
-            "surface velocity {}",
-            with_error(surface, "m/s", error)
-        ));
+    let (node, place) = if free_surface {
+        (fin.velocity.len().max(1) - 1, "bulk")
+    } else {
+        (fin.velocity.len() / 2, "mid-gap")
+    };
+    if let Some(&v) = fin.velocity.get(node).filter(|_| fields.velocity) {
+        if free_surface {
+            let error = estimate.and_then(|e| e.top_velocity_error());
+            parts.push(format!("surface velocity {}", with_error(v, "m/s", error)));
+        } else {
+            parts.push(format!("mid-gap velocity {v:.4e} m/s"));
+        }
     }
     if let Some(i) = fin
         .orientation
-        .last()
+        .get(node.min(fin.orientation.len().max(1) - 1))
         .filter(|_| fields.orientation)
         .map(invariants)
     {
         parts.push(format!(
-            "bulk theta {:.3} deg, bulk a_3 {:.4}",
+            "{place} theta {:.3} deg, {place} a_3 {:.4}",
             i.theta.to_degrees(),
             i.nematic_order
         ));
