@@ -163,6 +163,10 @@ fn check<'py>(py: Python<'py>, scenario: &Scenario) -> PyResult<Py<PyAny>> {
         out.set_item("outer_radius_m", a.outer_radius_m)?;
         out.set_item("yield_radius_isotropic_m", a.yield_radius_isotropic_m)?;
         out.set_item("yield_radius_bulk_m", a.yield_radius_bulk_m)?;
+        out.set_item(
+            "inner_shear_stress_isotropic_pa",
+            a.inner_shear_stress_isotropic_pa,
+        )?;
         out.set_item("centripetal_number", a.centripetal_number)?;
     }
     Ok(out.into_any().unbind())

@@ -162,9 +162,12 @@ fn print_annular(a: &AnnularReport) {
         if r > a.outer_radius_m {
             "the whole gap flows"
         } else {
-            "static outside it (not solved yet: exit 3)"
+            "static outside it"
         }
     };
+    if let Some(tau) = a.inner_shear_stress_isotropic_pa {
+        println!("  inner wall stress tau_i (isotropic stress, at the wall speed): {tau:.6e} Pa");
+    }
     if let Some(r) = a.yield_radius_isotropic_m {
         println!(
             "  yield radius r_c (isotropic stress): {r:.6e} m, {}",

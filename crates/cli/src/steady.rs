@@ -67,12 +67,16 @@ fn summary_line(solved: &Solved, out: &Path) -> String {
         );
     }
     // A chute: its plug's velocity and width.
-    if s.static_zone_width_m.is_finite() {
+    if s.plug_velocity_m_s.is_finite() {
         surface.push_str(&format!(
             "plug velocity {}, plug width {:.4e} m, ",
             with_error(s.plug_velocity_m_s, "m/s", error(PLUG_VELOCITY)),
             s.static_zone_width_m
         ));
+    }
+    // An annular cell with a static zone: where it begins.
+    if s.yield_radius_m.is_finite() {
+        surface.push_str(&format!("yield radius r_c {:.4e} m, ", s.yield_radius_m));
     }
     // A Couette cell driven at a speed: the wall's stress is the result.
     if let (Some(tau), Some(e)) = (solved.profiles.top_shear_stress_pa, error(TOP_SHEAR_STRESS)) {

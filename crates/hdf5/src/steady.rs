@@ -68,9 +68,11 @@ pub struct SteadyProfiles {
 /// How the steady solver obtains the orientation inside a static zone,
 /// the `/steady` attribute `static_zone_orientation`.
 pub const STATIC_ZONE_ORIENTATION: &str =
-    "linear in y between the static zone's edge nodes (d2A/dy2 = 0, docs/model.md Eq. (12.8)): \
-     with no shear there the equations leave it undetermined; a transient run keeps \
-     instead the orientation the grains had when they stopped";
+    "linear in y between the static zone's edge nodes (d2A/dy2 = 0, docs/model.md Eq. (12.8)), \
+     and uniform at its edge node's value where it reaches a wall (dA/dy = 0 there: the wall's \
+     jump flux vanishes with the rate, docs/model.md Eq. (13.10)): with no shear there the \
+     equations leave it undetermined; a transient run keeps instead the orientation the grains \
+     had when they stopped";
 
 /// The attributes of a static zone: its first start, last end and total
 /// width (m), the count of its nodes and how its orientation was obtained;
@@ -327,6 +329,13 @@ impl SteadyProfiles {
         ));
         if let Some(zone) = &self.static_zone {
             attributes.extend(static_zone_attributes(zone));
+            // An annular cell's yield radius, Eq. (13.9), where it has a static zone.
+            if let Some(r) = self
+                .outer_radius_m
+                .and_then(|outer| model::annular::yield_radius_of(zone, outer))
+            {
+                attributes.push(("yield_radius_m".to_owned(), Value::Real(r)));
+            }
         }
         if let Some(checked) = &self.admissibility {
             attributes.extend(admissibility_attributes(&checked.worst, checked.tolerance));

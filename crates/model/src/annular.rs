@@ -9,6 +9,7 @@
 //! plane cell; what differs is here: the wall stress falls as `r⁻²`
 //! (Eq. 13.7), and the velocity is `r ω` with `ω` integrated over the faces.
 
+use crate::StaticZone;
 use orientation::Cylinder;
 
 /// `σ_xy(r) = τ_i R_i²/r²` (Pa), Eq. (13.7): the steady shear stress at
@@ -65,6 +66,18 @@ pub fn yield_radius(
     }
     inner_radius
         * (std::f64::consts::SQRT_2 * inner_shear_stress / (phi * mu_s * normal_stress)).sqrt()
+}
+
+/// The yield radius `r_c` (m) of a steady state's static zone, Eq. (13.9):
+/// `R_o − y_c` with `y_c` the edge of the static zone nearest the inner
+/// cylinder (the largest end of its intervals, the grid running inward from
+/// the outer wall at `R_o`, m); `None` when the whole gap flows.
+pub fn yield_radius_of(zone: &StaticZone, outer_radius: f64) -> Option<f64> {
+    zone.intervals()
+        .iter()
+        .map(|&(_, end)| end)
+        .reduce(f64::max)
+        .map(|y| outer_radius - y)
 }
 
 /// The centripetal number `Ce = ρ U² (R_o² − R_i²)/(2 R_i² P)` (1), Eq. (13.8):

@@ -365,10 +365,23 @@ impl Layer {
     }
 
     /// Whether the geometry's loads leave a static zone inside a flowing
-    /// layer (a chute's plug) rather than no steady flow at all: there the
-    /// steady solvers follow docs/model.md Sec. 12.4 instead of diagnosing.
+    /// layer (a chute's plug, an annular cell's outer zone beyond its yield
+    /// radius) rather than no steady flow at all: there the steady solvers
+    /// follow docs/model.md Secs. 12.4 and 13.6 instead of diagnosing.
     pub fn admits_static_zone(&self) -> bool {
-        matches!(self.geometry, Geometry::Chute { .. })
+        matches!(
+            self.geometry,
+            Geometry::Chute { .. } | Geometry::Annular { .. }
+        )
+    }
+
+    /// An annular cell's yield radius `r_c` (m) of a steady state's static
+    /// zone (docs/model.md Eq. (13.9)): the radius of the static zone's
+    /// edge nearest the inner cylinder, `R_o − y_c`; `None` in another
+    /// geometry or when the whole gap flows.
+    pub fn yield_radius(&self, zone: &StaticZone) -> Option<f64> {
+        let c = self.grid().cylinder()?;
+        annular::yield_radius_of(zone, c.outer_radius())
     }
 
     /// How the top of the layer holds the grains.

@@ -151,10 +151,16 @@ pub struct AnnularReport {
     pub inner_radius_m: f64,
     /// Outer radius `R_o = R_i + h` (m).
     pub outer_radius_m: f64,
-    /// For a cell driven at a stress: the radius (m) where the isotropic
-    /// friction `√2 τ_i R_i²/(r² φ P)` falls to `μ_s`, Sec. 13.6 (`∞` for
-    /// `μ_s = 0`). The whole gap flows if it lies beyond `R_o`.
+    /// The radius (m) where the isotropic friction `√2 τ_i R_i²/(r² φ P)`
+    /// falls to `μ_s`, Eq. (13.9) (`∞` for `μ_s = 0`). The whole gap flows if
+    /// it lies beyond `R_o`. Driven at a speed, `τ_i` is the isotropic
+    /// steady solution's ([`AnnularReport::inner_shear_stress_isotropic_pa`]).
     pub yield_radius_isotropic_m: Option<f64>,
+    /// For a cell driven at a speed: the inner wall's shear stress `τ_i`
+    /// (Pa) of the isotropic steady solution (`η = 0`, no orientation) on
+    /// the scenario's grid, which turns the inner cylinder at its speed; `None`
+    /// if that solve fails (then no isotropic yield radius either).
+    pub inner_shear_stress_isotropic_pa: Option<f64>,
     /// The same for the bulk orientation: where the stress ratio falls to
     /// `T_c = μ_s S/(1 − μ_s c)` of the bulk's factors (Sec. 4.3), if the
     /// orientation evolves and `1 − μ_s c > 0`.
@@ -177,16 +183,14 @@ pub fn annular_report(layer: &Layer, bulk: Option<&SymTensor>) -> Option<Annular
     let outer = inner_radius + layer.height();
     let rheo = &layer.rheology;
     let mu_s = rheo.friction.static_friction();
-    let (mut iso, mut at_bulk, mut ce) = (None, None, None);
+    let iso;
+    let (mut at_bulk, mut ce, mut tau_iso) = (None, None, None);
+    let yield_radius = |tau: f64| {
+        model::annular::yield_radius(inner_radius, tau, normal_stress, rheo.anisotropy.phi, mu_s)
+    };
     match drive {
         model::CouetteDrive::ShearStress(tau) => {
-            iso = Some(model::annular::yield_radius(
-                inner_radius,
-                tau,
-                normal_stress,
-                rheo.anisotropy.phi,
-                mu_s,
-            ));
+            iso = Some(yield_radius(tau));
             at_bulk = bulk.and_then(|a| {
                 let (s, _) = rheo.shear_factor(std::f64::consts::FRAC_1_SQRT_2, a);
                 let (c, _) = rheo.normal_factor(std::f64::consts::FRAC_1_SQRT_2, a);
@@ -201,6 +205,8 @@ pub fn annular_report(layer: &Layer, bulk: Option<&SymTensor>) -> Option<Annular
             });
         }
         model::CouetteDrive::Speed(u) => {
+            tau_iso = isotropic_inner_shear_stress(layer);
+            iso = tau_iso.map(yield_radius);
             ce = Some(model::annular::centripetal_number(
                 layer.bulk_density,
                 u,
@@ -215,8 +221,27 @@ pub fn annular_report(layer: &Layer, bulk: Option<&SymTensor>) -> Option<Annular
         outer_radius_m: outer,
         yield_radius_isotropic_m: iso,
         yield_radius_bulk_m: at_bulk,
+        inner_shear_stress_isotropic_pa: tau_iso,
         centripetal_number: ce,
     })
+}
+
+/// The inner wall's shear stress (Pa) of the isotropic steady solution of
+/// an annular cell driven at a speed: `η = 0` with the orientation off, so
+/// the velocity is the isotropic inversion integrated over the faces (its
+/// static zone included, docs/model.md Sec. 13.6) and the secant on `τ_i`
+/// is the only iteration. `None` if it fails.
+fn isotropic_inner_shear_stress(layer: &Layer) -> Option<f64> {
+    let iso = layer
+        .at_time(0.0)
+        .with_physics(model::Physics {
+            orientation: false,
+            velocity: model::VelocityField::Momentum,
+        })
+        .ok()?;
+    steady::solve(&iso, &steady::NewtonOptions::default())
+        .ok()?
+        .top_shear_stress
 }
 
 /// The [`Report`] of a layer scenario; `None` for a homogeneous scene.

@@ -65,7 +65,17 @@ pub fn sensitivities(
                 .to_owned(),
         ));
     }
-    if base.admits_static_zone() {
+    if let model::Geometry::Annular { .. } = base.geometry {
+        // A yield radius inside the gap moves with every parameter too.
+        let zone = base.steady_faces(a, tau).map(|f| f.static_zone);
+        if zone.map_or(true, |z| !z.is_empty()) {
+            return Err(Failure::Input(
+                "sensitivities are not available for an annular cell with a static zone \
+                 (a yield radius inside the gap): its yield radius moves with every parameter"
+                    .to_owned(),
+            ));
+        }
+    } else if base.admits_static_zone() {
         // Its wall stress follows the second wall's slip law and its plug's
         // edges move with the parameters: neither is differentiated here.
         return Err(Failure::Input(

@@ -63,8 +63,13 @@ pub struct Summary {
     /// has none.
     pub static_zone_width_m: f64,
     /// Velocity of the static zone (m/s), which moves rigidly: the largest
-    /// node velocity of a chute; NaN where the geometry has none.
+    /// node velocity of a chute; NaN where the geometry has none (an
+    /// annular cell's static zone turns rigidly with its outer wall).
     pub plug_velocity_m_s: f64,
+    /// An annular cell's yield radius `r_c` (m), docs/model.md Eq. (13.9):
+    /// where its static zone begins; NaN where the whole gap flows and in
+    /// the other geometries.
+    pub yield_radius_m: f64,
     /// Wall time of the solve (ms).
     pub solve_ms: f64,
 }
@@ -225,6 +230,7 @@ pub fn solve_homogeneous(scene: &HomogeneousScene, scenario: &Scenario) -> Resul
             theta_max_height_m: f64::NAN,
             static_zone_width_m: f64::NAN,
             plug_velocity_m_s: f64::NAN,
+            yield_radius_m: f64::NAN,
             newton_iterations: 0,
             solve_ms,
         },
@@ -396,10 +402,17 @@ fn summarise(problem: &Layer, p: &SteadyProfiles, solve_ms: f64) -> Result<Summa
         theta_max_height_m,
         newton_iterations: p.iterations,
         static_zone_width_m: p.static_zone.as_ref().map_or(f64::NAN, |z| z.width()),
-        plug_velocity_m_s: match &p.static_zone {
-            Some(_) => p.velocity_m_s.iter().copied().fold(f64::NAN, f64::max),
-            None => f64::NAN,
+        plug_velocity_m_s: match (&p.static_zone, problem.geometry) {
+            (Some(_), Geometry::Chute { .. }) => {
+                p.velocity_m_s.iter().copied().fold(f64::NAN, f64::max)
+            }
+            _ => f64::NAN,
         },
+        yield_radius_m: p
+            .static_zone
+            .as_ref()
+            .and_then(|z| problem.yield_radius(z))
+            .unwrap_or(f64::NAN),
         solve_ms,
     })
 }
