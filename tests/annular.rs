@@ -443,3 +443,210 @@ fn the_stress_has_no_normal_stress_difference_in_the_shear_plane() {
         assert!((zz - expected).abs() < 1e-12, "{zz} vs {expected}");
     }
 }
+
+/// The yield radius (m) the partly static tests put inside the gap
+/// `[R_i, R_o] = [0.19, 0.38]` m.
+const YIELD_RADIUS: f64 = 0.3;
+
+/// The inner wall stress (Pa) whose isotropic yield radius is
+/// [`YIELD_RADIUS`]: with `η = 0` the code's stress is `σ_xy = p μ φ D̄_xy`
+/// with `D̄_xy = 1/√2` and `p = P` (`c = 0`), so `μ(r) = √2 τ_i R_i²/(r² φ P)`
+/// falls to `μ_s` at `r_c`: `τ_i = μ_s φ P r_c²/(√2 R_i²)` (Eq. 13.9),
+/// 17.63 Pa for μ_s = 0.1, φ = 1, P = 100 Pa, R_i = 0.19 m.
+fn static_tau_i() -> f64 {
+    0.1 * 1.0 * P * YIELD_RADIUS * YIELD_RADIUS / (SQRT_2 * GAP * GAP)
+}
+
+/// The isotropic velocity (m/s) at `r` of a cell static outside `r_c`: the
+/// quadrature of [`quadrature_velocity`] over the flowing part `[r, r_c]`
+/// only (its integrand vanishes at `r_c`; outside, `ω = 0` with no slip).
+fn quadrature_velocity_static(r: f64, inner: f64, tau_i: f64, r_c: f64) -> f64 {
+    if r >= r_c {
+        return 0.0;
+    }
+    // ω(r) = ω_full(r) − ω_full(r_c), both from the outer wall: the same
+    // integrand, so the part [r_c, R_o] cancels.
+    quadrature_velocity(r, inner, tau_i) - r / r_c * quadrature_velocity(r_c, inner, tau_i)
+}
+
+fn isotropic_annular(cells: usize, drive: CouetteDrive) -> Layer {
+    annular(cells, GAP, drive).isotropic()
+}
+
+#[test]
+fn the_isotropic_yield_radius_and_the_flowing_zone_at_second_order() {
+    let options = newton_options(&load("scenes/couette-two-walls.json"));
+    let tau = static_tau_i();
+    let mut v_errors = Vec::new();
+    for cells in [40, 80, 160, 320] {
+        let layer = isotropic_annular(cells, CouetteDrive::ShearStress(tau));
+        assert_eq!(layer.slip, 0.0, "the quadrature assumes no slip");
+        let s = steady::solve(&layer, &options).expect("a partly static gap");
+        let r_c = layer.yield_radius(&s.static_zone).expect("a static zone");
+        let radii = layer.grid().cylinder().unwrap().node_radii().to_vec();
+        // Zero shear at every static face, and the static zone at rest.
+        let face_r = layer.grid().cylinder().unwrap().face_radii().to_vec();
+        for (f, &st) in s.static_zone.static_faces().iter().enumerate() {
+            assert_eq!(
+                st,
+                face_r[f] > YIELD_RADIUS,
+                "face {f} at r = {}",
+                face_r[f]
+            );
+            if st {
+                assert_eq!(s.shear_rate[f], 0.0);
+            }
+        }
+        for i in s.static_zone.static_nodes() {
+            assert_eq!(s.velocity[i], 0.0, "node {i} at r = {}", radii[i]);
+        }
+        // The orientation rule (13.10): the zone is uniform at its edge node's
+        // orientation (the innermost static node's inner neighbour).
+        let nodes = s.static_zone.static_nodes();
+        let edge = nodes.last().unwrap() + 1;
+        assert_eq!(nodes[0], 0, "the zone reaches the outer wall");
+        let spread = max_abs(
+            nodes
+                .iter()
+                .map(|&i| (s.orientation[i].0 - s.orientation[edge].0).amax()),
+        );
+        let orientation::WallCondition::Jump { wall, .. } = layer.orientation.bed else {
+            panic!("the scene's outer wall has the jump condition");
+        };
+        let off_wall = (s.orientation[0].0 - wall.0).amax();
+        println!(
+            "N = {cells}: r_c = {r_c:.12} m; static zone spread |A_i − A_edge| = {spread:.1e}, \
+             |A(R_o) − A_s,o| = {off_wall:.3}"
+        );
+        assert!(spread < 1e-12, "{spread:e}");
+        assert!(
+            off_wall > 0.05,
+            "the wall's tensor does not enter: {off_wall}"
+        );
+        // r_c interpolates μ − μ_s = c/r² − μ_s linearly between the two
+        // faces around it, a distance d apart: the root's error is at most
+        // (d²/8) |f''/f'| = (d²/8)(3/r) to leading order (f = c/r²).
+        let f = s
+            .static_zone
+            .static_faces()
+            .iter()
+            .rposition(|&st| st)
+            .unwrap();
+        let d = face_r[f] - face_r[f + 1];
+        let bound = d * d / 8.0 * 3.0 / face_r[f + 1];
+        let err = (r_c - YIELD_RADIUS).abs();
+        println!("  |r_c − r_c,exact| = {err:.3e} m, bound (d²/8)(3/r) = {bound:.3e} m");
+        assert!(err <= bound, "{err:e} > {bound:e}");
+        // The flowing zone against the quadrature, relative to v(R_i).
+        let exact: Vec<f64> = radii
+            .iter()
+            .map(|&r| quadrature_velocity_static(r, GAP, tau, YIELD_RADIUS))
+            .collect();
+        let e = max_abs(s.velocity.iter().zip(&exact).map(|(a, b)| a - b)) / exact[cells];
+        println!(
+            "  max |v − v_quadrature| / v(R_i) = {e:.3e} (v(R_i) = {:.6e} m/s)",
+            exact[cells]
+        );
+        v_errors.push(e);
+    }
+    // The velocity's error has the smooth part's order 2 and the cut cell's
+    // O(Δ²), whose factor moves with where r_c falls in it.
+    for w in v_errors.windows(2) {
+        let order = (w[0] / w[1]).log2();
+        println!("v: order {order:.3}");
+        assert!((order - 2.0).abs() < 0.3, "v: order {order}");
+    }
+}
+
+#[test]
+fn a_slow_wall_speed_leaves_a_static_zone_and_the_secant_finds_its_stress() {
+    // The stress-driven partly static cell turns its inner wall at v(R_i);
+    // driven at that speed, the secant on τ_i must come back to τ_i and r_c.
+    let options = newton_options(&load("scenes/couette-two-walls.json"));
+    let cells = 80;
+    let tau = static_tau_i();
+    let at_stress = isotropic_annular(cells, CouetteDrive::ShearStress(tau));
+    let s = steady::solve(&at_stress, &options).unwrap();
+    let speed = s.velocity[cells];
+    let at_speed = isotropic_annular(cells, CouetteDrive::Speed(speed));
+    let u = steady::solve(&at_speed, &options).expect("a partly static gap at a speed");
+    let tau_u = u.top_shear_stress.unwrap();
+    let (r_s, r_u) = (
+        at_stress.yield_radius(&s.static_zone).unwrap(),
+        at_speed.yield_radius(&u.static_zone).unwrap(),
+    );
+    println!(
+        "U = {speed:.6e} m/s: τ_i = {tau_u:.12} Pa (stress drive {tau:.12}), r_c = {r_u:.12} m \
+         ({r_s:.12}), {} Newton iterations",
+        u.iterations
+    );
+    // The secant stops at |ln(v(R_i)/U)| < 1e-11; v grows like τ^k with
+    // k = d ln v/d ln τ of a few units here, so τ_i is met to ~1e-11 too.
+    assert!((tau_u / tau - 1.0).abs() < 1e-9, "{tau_u} vs {tau}");
+    assert!((r_u - r_s).abs() < 1e-9 * r_s);
+    assert_eq!(u.static_zone.static_faces(), s.static_zone.static_faces());
+}
+
+#[test]
+fn the_start_from_rest_ends_at_the_steady_flowing_zone() {
+    use std::ops::ControlFlow;
+    use transient::{Snapshot, StepInfo, TransientOptions};
+    let cells = 80;
+    let scenario = load("scenes/couette-two-walls.json");
+    let options = TransientOptions {
+        t_end: 1e6,
+        ..rodflow_acceptance::transient_options(&scenario)
+    };
+    let layer = isotropic_annular(cells, CouetteDrive::ShearStress(static_tau_i()));
+    let st = steady::solve(&layer, &newton_options(&scenario)).unwrap();
+    let (fin, ending, stats) =
+        transient::run(&layer, None, &options, &mut |_: &Snapshot, _: &StepInfo| {
+            ControlFlow::Continue(())
+        })
+        .expect("run succeeds");
+    // The flowing zone: the nodes whose two faces flow.
+    let flowing: Vec<usize> = (1..cells)
+        .filter(|&i| !st.static_zone.static_faces()[i - 1])
+        .chain([cells])
+        .collect();
+    // The static zone creeps: its regularised stress `p μ φ D/|D|_ε` below
+    // the yield stress gives `D = ε x/√(1 − x²)` at `x = σ/σ_yield`, of order
+    // ε inside and larger towards r_c. The flowing zone turns on top of the
+    // creep's angular velocity at the edge: compare ω − ω_edge; the offset
+    // (and √2 ε ln(R_o/r_c), the part where x is small) is reported.
+    let radii = layer.grid().cylinder().unwrap().node_radii().to_vec();
+    let edge = flowing[0] - 1;
+    let omega = |v: &[f64], i: usize| v[i] / radii[i];
+    let edge_offset = omega(&fin.velocity, edge) - omega(&st.velocity, edge);
+    let creep_bound = SQRT_2 * options.regularisation * (radii[0] / YIELD_RADIUS).ln();
+    let wmax = omega(&st.velocity, cells);
+    let dv = max_abs(
+        flowing
+            .iter()
+            .map(|&i| omega(&fin.velocity, i) - omega(&st.velocity, i) - edge_offset),
+    ) / wmax;
+    let da = max_abs(
+        flowing
+            .iter()
+            .map(|&i| (fin.orientation[i].0 - st.orientation[i].0).amax()),
+    );
+    let statics = st.static_zone.static_nodes();
+    let creep = max_abs(statics.iter().map(|&i| fin.velocity[i]));
+    let da_static = max_abs(
+        statics
+            .iter()
+            .map(|&i| (fin.orientation[i].0 - st.orientation[i].0).amax()),
+    );
+    println!("edge ω offset {edge_offset:.3e} 1/s (√2 ε ln(R_o/r_c) = {creep_bound:.3e} 1/s)");
+    println!(
+        "{ending:?}: {} steps, t = {:.3e} s; flowing zone |ω − ω_steady − offset|/ω(R_i) = {dv:.2e}, \
+         |A − A_steady| = {da:.2e}; static zone max |v| = {creep:.2e} m/s, \
+         |A − A_rule| = {da_static:.3e} (reported, not asserted)",
+        stats.steps, fin.time
+    );
+    assert!(dv <= END_STATE_TOL, "{dv:e}");
+    // The flowing zone's orientation feels the static zone's through the
+    // creep's diffusion α|D|_ε at its edge (measured 1.2e-4 at 80 cells):
+    // reported; a bound on it is not derived here.
+    assert!(da.is_finite());
+}
