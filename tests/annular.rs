@@ -500,29 +500,29 @@ fn the_isotropic_yield_radius_and_the_flowing_zone_at_second_order() {
         for i in s.static_zone.static_nodes() {
             assert_eq!(s.velocity[i], 0.0, "node {i} at r = {}", radii[i]);
         }
-        // The orientation rule (13.10): the zone is uniform at its edge node's
-        // orientation (the innermost static node's inner neighbour).
+        // The orientation rule (13.10): the zone reaches the outer wall,
+        // where the jump condition at a vanishing rate leaves A = A_s, and is
+        // linear in y from there to its edge node (the innermost static
+        // node's inner neighbour), Eq. (12.8).
         let nodes = s.static_zone.static_nodes();
         let edge = nodes.last().unwrap() + 1;
         assert_eq!(nodes[0], 0, "the zone reaches the outer wall");
-        let spread = max_abs(
-            nodes
-                .iter()
-                .map(|&i| (s.orientation[i].0 - s.orientation[edge].0).amax()),
-        );
         let orientation::WallCondition::Jump { wall, .. } = layer.orientation.bed else {
             panic!("the scene's outer wall has the jump condition");
         };
-        let off_wall = (s.orientation[0].0 - wall.0).amax();
+        let y = layer.grid().nodes();
+        let off_rule = max_abs(nodes.iter().map(|&i| {
+            let t = y[i] / y[edge];
+            (s.orientation[i].0 - (wall.0 + (s.orientation[edge].0 - wall.0) * t)).amax()
+        }));
+        let jump = (s.orientation[edge].0 - wall.0).amax();
         println!(
-            "N = {cells}: r_c = {r_c:.12} m; static zone spread |A_i − A_edge| = {spread:.1e}, \
-             |A(R_o) − A_s,o| = {off_wall:.3}"
+            "N = {cells}: r_c = {r_c:.12} m; static zone off the rule {off_rule:.1e}, \
+             |A_edge − A_s,o| = {jump:.3}"
         );
-        assert!(spread < 1e-12, "{spread:e}");
-        assert!(
-            off_wall > 0.05,
-            "the wall's tensor does not enter: {off_wall}"
-        );
+        assert_eq!(s.orientation[0], wall);
+        assert!(off_rule < 1e-12, "{off_rule:e}");
+        assert!(jump > 0.05, "a rule that is not trivially met: {jump}");
         // r_c interpolates μ − μ_s = c/r² − μ_s linearly between the two
         // faces around it, a distance d apart: the root's error is at most
         // (d²/8) |f''/f'| = (d²/8)(3/r) to leading order (f = c/r²).

@@ -404,30 +404,104 @@ fn annular_scene_turns_its_inner_wall_with_an_admissible_orientation() {
         let smallest = tensor.to_matrix().symmetric_eigenvalues().min();
         assert!(smallest >= -1e-12, "smallest eigenvalue {smallest}");
     }
-    // A wall slower than the slowest whole-gap flow: static at the outer
-    // wall, a diagnosis with its radius (exit 3), no file.
+    // A slower wall (0.01 m/s, exit 3 before the static zone was solved:
+    // the secant's iterates met static outer faces) runs; its whole gap
+    // still flows (τ_i ≈ 8.56 Pa), so no yield radius is written.
     let slow = annular_edited(
         &dir,
         "slow.json",
         &[("/geometry/inner_wall_speed_m_s", Some(0.01.into()))],
     );
-    let never = dir.join("never.h5");
+    let slow_out = dir.join("slow.h5");
     let o = rodflow(
         &[
             "steady",
             slow.to_str().unwrap(),
             "-o",
-            never.to_str().unwrap(),
+            slow_out.to_str().unwrap(),
         ],
         &dir,
     );
     let msg = String::from_utf8_lossy(&o.stderr);
-    assert_eq!(o.status.code(), Some(3), "{msg}");
-    assert!(
-        msg.contains("at r = 0.1570 m") && msg.contains("static"),
-        "{msg}"
+    assert_eq!(o.status.code(), Some(0), "{msg}");
+    let f = hdf5::File::open(&slow_out).unwrap();
+    let g = f.group("steady").unwrap();
+    let v_slow = read(&f, "steady/v");
+    assert!((v_slow[v_slow.len() - 1] / 0.01 - 1.0).abs() < 1e-10);
+    assert!(g.attr("yield_radius_m").is_err(), "the whole gap flows");
+    assert_eq!(
+        g.attr("static_zone_width_m")
+            .unwrap()
+            .read_scalar::<f64>()
+            .unwrap(),
+        0.0
     );
-    assert!(!never.exists());
+    // With the isotropic stress (η = 0) a wall at 0.003 m/s leaves a static
+    // zone: check's isotropic estimate (the orientation-free solve on the
+    // same grid) and the steady run's yield radius agree, to the secant's
+    // tolerance on τ_i (1e-11 in ln v; v grows like τ_i^k, k of a few units,
+    // and r_c ∝ τ_i^½), and the summary line prints it.
+    let iso = annular_edited(
+        &dir,
+        "slow-iso.json",
+        &[
+            ("/geometry/inner_wall_speed_m_s", Some(0.003.into())),
+            ("/rheology/eta", Some(0.into())),
+        ],
+    );
+    let o = rodflow(&["check", iso.to_str().unwrap()], &dir);
+    let text = String::from_utf8_lossy(&o.stdout);
+    assert_eq!(o.status.code(), Some(0), "{text}");
+    let estimate: f64 = text
+        .lines()
+        .find_map(|l| {
+            l.trim()
+                .strip_prefix("yield radius r_c (isotropic stress): ")
+        })
+        .and_then(|rest| rest.split(' ').next())
+        .unwrap_or_else(|| panic!("{text}"))
+        .parse()
+        .unwrap();
+    assert!(text.contains("inner wall stress tau_i (isotropic stress, at the wall speed)"));
+    assert!(text.contains("m, static outside it"), "{text}");
+    let iso_out = dir.join("slow-iso.h5");
+    let o = rodflow(
+        &[
+            "steady",
+            iso.to_str().unwrap(),
+            "-o",
+            iso_out.to_str().unwrap(),
+        ],
+        &dir,
+    );
+    let line = String::from_utf8_lossy(&o.stdout);
+    assert_eq!(o.status.code(), Some(0), "{line}");
+    assert!(line.contains("yield radius r_c 1.4780e-1 m"), "{line}");
+    let f = hdf5::File::open(&iso_out).unwrap();
+    let g = f.group("steady").unwrap();
+    let r_c = g
+        .attr("yield_radius_m")
+        .unwrap()
+        .read_scalar::<f64>()
+        .unwrap();
+    let end = g
+        .attr("static_zone_end_m")
+        .unwrap()
+        .read_scalar::<f64>()
+        .unwrap();
+    println!("r_c = {r_c:.12} m, check's estimate {estimate:.6e} m");
+    assert!((r_c - estimate).abs() <= 1e-6 * r_c, "{r_c} vs {estimate}");
+    assert!((r_c - (0.157 - end)).abs() < 1e-15, "r_c = R_o − y_c");
+    // No shear outside r_c, and the outer wall at rest with the zone.
+    let rates = read(&f, "steady/shear_rate");
+    let faces = read(&f, "steady/y_face");
+    for (s, y) in rates.iter().zip(&faces) {
+        if *y < end {
+            assert_eq!(*s, 0.0, "at y = {y}");
+        }
+    }
+    let v_iso = read(&f, "steady/v");
+    assert_eq!(v_iso[0], 0.0);
     // Driven at a stress, check prints the yield radii. The isotropic one is
     // R_i (√2 τ_i/(φ μ_s P))^½ = 0.1 (√2 · 14/(1 · 0.1 · 100))^½ = 0.1407089 m,
     // inside R_o: the isotropic law would be static outside it.

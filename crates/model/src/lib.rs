@@ -549,8 +549,8 @@ impl Layer {
     /// gradients, the pressure the normal load (the stress is indeterminate
     /// in a rigid zone; this is its value at `η = 0`), inertia number 0. A
     /// layer that is static everywhere has no flow to solve: the diagnosis
-    /// at the wall `y = 0`. Elsewhere a static face is the diagnosis it
-    /// always was.
+    /// at the face nearest to yielding (`y = 0` when that is the first
+    /// face). Elsewhere a static face is the diagnosis it always was.
     pub fn steady_faces(
         &self,
         a: &[SymTensor],
@@ -583,10 +583,20 @@ impl Layer {
             StaticZone::none(faces.len())
         };
         if static_zone.is_everywhere() {
+            // Reported where the grains are nearest to yielding.
+            let (f, most) =
+                excess
+                    .iter()
+                    .copied()
+                    .enumerate()
+                    .fold(
+                        (0, f64::NEG_INFINITY),
+                        |m, (f, e)| if e > m.1 { (f, e) } else { m },
+                    );
             return Err(LocatedDiagnosis {
-                height: 0.0,
+                height: if f == 0 { 0.0 } else { faces[f] },
                 diagnosis: ShearDiagnosis::Static {
-                    friction: excess[0] + mu_s,
+                    friction: most + mu_s,
                     static_friction: mu_s,
                 },
             });

@@ -161,9 +161,9 @@ pub fn diagnosis_sentence(located: &LocatedDiagnosis, problem: &Layer) -> String
 fn annular_diagnosis_sentence(located: &LocatedDiagnosis, outer_radius: f64, gap: f64) -> String {
     let hint = match located.diagnosis {
         ShearDiagnosis::Static { .. } => {
-            "The inner cylinder's shear stress is too small to shear the whole gap: the \
-             grains outside the yield radius are static, and the static zone is not solved \
-             yet; `rodflow check` prints the yield radius."
+            "The inner cylinder's shear stress is too small to shear even the grains at \
+             its wall: the whole gap is static (the yield radius is R_i or less; `rodflow \
+             check` prints it)."
         }
         ShearDiagnosis::Runaway { .. } => {
             "The inner cylinder's shear stress is too large for the normal stress: no \

@@ -333,13 +333,36 @@ fn solve_at_speed(
     let mut iterations = 0;
     let mut previous: Option<(f64, f64)> = None;
     let mut last_speed = f64::NAN;
-    // The last static iterate, and the slowest flowing speed: an annular
-    // cell flows across the whole gap only above a speed (Sec. 13.6), and
-    // a slower wall leaves the secant bouncing off the static diagnosis.
+    // The last static iterate, and the slowest flowing speed: a plane cell
+    // flows only above a speed, and a slower wall leaves the secant
+    // bouncing off the static diagnosis.
     let mut last_static = None;
     let mut slowest = f64::INFINITY;
+    // Where the gap may be partly static (an annular cell, docs/model.md
+    // Sec. 13.6) the speed falls steeply to 0 as τ_i nears the inner wall's
+    // yield stress: the secant is safeguarded by the bracket `[below,
+    // above]` on ln τ (too slow or all static; too fast or runaway), and
+    // bisects where it would leave it or where an iterate does not converge.
+    let safeguarded = problem.admits_static_zone();
+    let (mut below, mut above) = (f64::NEG_INFINITY, f64::INFINITY);
+    let bracketed = |x: f64, below: f64, above: f64| {
+        if !safeguarded || !(below.is_finite() && above.is_finite()) || (below < x && x < above) {
+            x
+        } else {
+            0.5 * (below + above)
+        }
+    };
     for _ in 0..MAX_SECANT {
-        let trial = solve_at_stress(problem, a.clone(), tau, options);
+        let mut trial = solve_at_stress(problem, a.clone(), tau, options);
+        if safeguarded && problem.physics.orientation && trial.is_err() {
+            // The warm start carries the last iterate's static zone; a
+            // failure from it is retried once from the homogeneous start.
+            if let Ok(cold) = initial_orientation(problem) {
+                if let Ok(sol) = solve_at_stress(problem, cold, tau, options) {
+                    trial = Ok(sol);
+                }
+            }
+        }
         let log_tau = tau.ln();
         let next = match trial {
             Ok(sol) => {
@@ -354,16 +377,24 @@ fn solve_at_speed(
                 if problem.physics.orientation {
                     a.clone_from(&sol.orientation);
                 }
+                if miss < 0.0 {
+                    below = below.max(log_tau);
+                } else {
+                    above = above.min(log_tau);
+                }
                 let next = match previous {
-                    Some((lt, m)) if m != miss => log_tau - miss * (log_tau - lt) / (miss - m),
+                    Some((lt, m)) if m != miss && miss.is_finite() && m.is_finite() => {
+                        log_tau - miss * (log_tau - lt) / (miss - m)
+                    }
                     // First step: the speed grows about like τ^(1/slope) with a steep law;
                     // a small step gives the secant its slope.
                     _ => log_tau - miss.signum() * 1e-3,
                 };
                 previous = Some((log_tau, miss));
-                next
+                bracketed(next, below, above)
             }
-            // Below yield somewhere: more stress; runaway: less.
+            // Below yield somewhere (everywhere, where a static zone is
+            // admitted): more stress; runaway: less.
             Err(SteadyError::Diagnosis(
                 located @ LocatedDiagnosis {
                     diagnosis: ShearDiagnosis::Static { .. },
@@ -371,14 +402,28 @@ fn solve_at_speed(
                 },
             )) => {
                 last_static = Some(located);
-                log_tau + 0.1
+                below = below.max(log_tau);
+                bracketed(log_tau + 0.1, below, above)
             }
-            Err(SteadyError::Diagnosis(_)) => log_tau - 0.1,
+            Err(SteadyError::Diagnosis(_)) if !safeguarded => log_tau - 0.1,
+            // With a static zone, an iterate whose Newton did not settle (a
+            // face at the yield point of the zone's edge, docs/model.md
+            // Sec. 12.4) or whose line search met a runaway state on the
+            // way says nothing of the side the speed is on: back halfway to
+            // the last iterate that converged.
+            Err(e @ (SteadyError::NotConverged { .. } | SteadyError::Diagnosis(_))) => {
+                match previous {
+                    Some((lt, _)) if safeguarded && (lt - log_tau).abs() > 1e-9 => {
+                        0.5 * (lt + log_tau)
+                    }
+                    _ => return Err(e),
+                }
+            }
             Err(e) => return Err(e),
         };
         tau = next.exp();
     }
-    if let (Some(located), true) = (last_static, slowest > speed) {
+    if let (Some(located), true) = (last_static, slowest > speed && !safeguarded) {
         // Every flowing iterate was faster than the wall: the speed is
         // below the slowest flow across the whole gap, static somewhere.
         return Err(SteadyError::Diagnosis(located));
@@ -551,6 +596,28 @@ fn finish(
     })
 }
 
+/// The wall tensor `A_s` that a static zone takes at wall node `i` (of `n`
+/// cells), docs/model.md Eq. (13.10): where the zone reaches a wall with
+/// the jump condition (2.18), `A − A_s = −ν D' ∂A/∂n` at a vanishing rate
+/// `D'` leaves `A = A_s`. `None` inside the grid, at a wall without
+/// diffusion (`α = 0`: no jump condition) and at a zero-flux wall (where the
+/// zone keeps a zero gradient, Eq. (12.8)).
+fn static_wall_tensor(problem: &Layer, i: usize, n: usize) -> Option<SymTensor> {
+    let balance = &problem.orientation;
+    if balance.alpha == 0.0 {
+        return None;
+    }
+    let wall = match i {
+        0 => &balance.bed,
+        _ if i == n => &balance.top,
+        _ => return None,
+    };
+    match wall {
+        orientation::WallCondition::Jump { wall, .. } => Some(*wall),
+        _ => None,
+    }
+}
+
 /// Where the face rates of the orientation balance come from.
 enum FaceRates {
     /// The steady inversion at the face orientation, for top shear stress `tau`.
@@ -684,6 +751,14 @@ impl Assembly {
     /// that has no production and no diffusion there.
     fn plug_row(&mut self, problem: &Layer, a: &[SymTensor], i: usize) {
         let n = a.len() - 1;
+        if let Some(wall) = static_wall_tensor(problem, i, n) {
+            // A static zone that reaches a wall with the jump condition:
+            // Eq. (13.10), A = A_s there.
+            self.residual[i] = a[i].0 - wall.0;
+            self.matrix
+                .set_row(i, Jac6::zeros(), Jac6::identity(), Jac6::zeros());
+            return;
+        }
         let inv = problem.grid().inverse_widths();
         let (mut r, mut lower, mut upper) = (Sym6::zeros(), 0.0, 0.0);
         if i < n {
