@@ -30,7 +30,11 @@
 //! ([`model::StaticZone`]): zero shear at the static faces, and in place of
 //! the degenerate balance of a node inside it (no production, no
 //! diffusion), the rule of docs/model.md Eq. (12.8): `∂²A/∂y² = 0`, the
-//! orientation linear between the plug's edge nodes.
+//! orientation linear between the plug's edge nodes. An annular cell's
+//! outer zone beyond its yield radius (docs/model.md Sec. 13.6) is one too;
+//! where a static zone reaches a wall with the jump condition it takes the
+//! wall's tensor there (Eq. (13.10)), and a speed drive's secant is then
+//! safeguarded by a bracket on `ln τ`.
 
 #![warn(missing_docs)]
 
@@ -83,8 +87,9 @@ pub struct SteadySolution {
     pub top_shear_stress: Option<f64>,
     /// Newton iterations taken (summed over the secant iterates on `τ`).
     pub iterations: usize,
-    /// The static zone (a chute's plug; empty elsewhere): its faces have no
-    /// shear, and its nodes' orientation follows docs/model.md Eq. (12.8).
+    /// The static zone (a chute's plug, an annular cell's outer zone; empty
+    /// elsewhere): its faces have no shear, and its nodes' orientation
+    /// follows docs/model.md Eqs. (12.8) and (13.10).
     pub static_zone: StaticZone,
     /// Largest update of the last iteration.
     pub last_update: f64,
@@ -346,7 +351,7 @@ fn solve_at_speed(
     let safeguarded = problem.admits_static_zone();
     let (mut below, mut above) = (f64::NEG_INFINITY, f64::INFINITY);
     let bracketed = |x: f64, below: f64, above: f64| {
-        if !safeguarded || !(below.is_finite() && above.is_finite()) || (below < x && x < above) {
+        if !(safeguarded && below.is_finite() && above.is_finite()) || (below < x && x < above) {
             x
         } else {
             0.5 * (below + above)
