@@ -12,7 +12,13 @@
 //!   shear, whatever its rate;
 //! - a cell driven at a speed turns its inner wall at that speed, and the
 //!   centripetal load it neglects is within the bound `Ce` (Eq. 13.8);
-//! - the start from rest ends at the steady solution, for both drives.
+//! - the start from rest ends at the steady solution, for both drives;
+//! - a partly static gap (Sec. 13.6): with `η = 0` the yield radius against
+//!   Eq. (13.9), the flowing zone against the quadrature at order 2, no
+//!   shear and no motion in the static zone, its orientation by the rule
+//!   (13.10); a speed drive's secant back at the stress drive's `τ_i`; the
+//!   start from rest at the steady flowing zone; the anisotropic cell
+//!   settling on every grid with the rule, its orders reported.
 //!
 //! Run with `--nocapture` to see the measured numbers.
 
@@ -649,4 +655,89 @@ fn the_start_from_rest_ends_at_the_steady_flowing_zone() {
     // creep's diffusion α|D|_ε at its edge (measured 1.2e-4 at 80 cells):
     // reported; a bound on it is not derived here.
     assert!(da.is_finite());
+}
+
+#[test]
+fn the_coupled_partly_static_cell_keeps_its_rule_and_reports_its_orders() {
+    // The anisotropic, diffusive cell (η = −0.9) at a wall stress that puts
+    // the bulk orientation's yield radius (T_c = μ_s S/(1 − μ_s c) of the
+    // bulk factors, Sec. 4.3) at r_c = 0.3 m: τ_i = T_c P r_c²/R_i². The
+    // Newton iteration must settle on every grid, and the static zone must
+    // follow (13.10). With the anisotropic stress the edge face's friction
+    // feels the zone's orientation through A_f = (A_i + A_{i+1})/2, so the
+    // yield radius moves by a fraction of a cell from grid to grid: the
+    // orders of the flowing zone are measured and reported, not asserted.
+    let options = newton_options(&load("scenes/couette-two-walls.json"));
+    let probe = annular(50, GAP, CouetteDrive::ShearStress(1.0));
+    let bulk = steady::bulk_orientation(&probe).unwrap();
+    let rheo = &probe.rheology;
+    let (s_f, _) = rheo.shear_factor(std::f64::consts::FRAC_1_SQRT_2, &bulk);
+    let (c_f, _) = rheo.normal_factor(std::f64::consts::FRAC_1_SQRT_2, &bulk);
+    let t_c = 0.1 * s_f / (1.0 - 0.1 * c_f);
+    let rc = YIELD_RADIUS;
+    let tau = t_c * P * rc * rc / (GAP * GAP);
+    let grids = [40, 80, 160, 320];
+    let solutions: Vec<_> = grids
+        .iter()
+        .map(|&n| {
+            let layer = annular(n, GAP, CouetteDrive::ShearStress(tau));
+            let s = steady::solve(&layer, &options);
+            match &s {
+                Ok(s) => println!(
+                    "N = {n}: τ_i = {tau:.4} Pa, r_c = {:?} m, {} Newton iterations",
+                    layer.yield_radius(&s.static_zone),
+                    s.iterations
+                ),
+                Err(e) => println!("N = {n}: {e}"),
+            }
+            let s = s.expect("a partly static coupled cell");
+            let orientation::WallCondition::Jump { wall, .. } = layer.orientation.bed else {
+                panic!("the scene's outer wall has the jump condition");
+            };
+            let nodes = s.static_zone.static_nodes();
+            assert_eq!(nodes[0], 0, "the zone reaches the outer wall");
+            let edge = nodes.last().unwrap() + 1;
+            let y = layer.grid().nodes();
+            let off_rule = max_abs(nodes.iter().map(|&i| {
+                let t = y[i] / y[edge];
+                (s.orientation[i].0 - (wall.0 + (s.orientation[edge].0 - wall.0) * t)).amax()
+            }));
+            assert!(off_rule < 1e-12, "{off_rule:e}");
+            s
+        })
+        .collect();
+    // The coarse nodes of the flowing zone, two coarse cells inside r_c.
+    let coarse = grids[0];
+    let at = |k: usize, i: usize| i * grids[k] / coarse;
+    let radii = annular(coarse, GAP, CouetteDrive::ShearStress(tau))
+        .grid()
+        .cylinder()
+        .unwrap()
+        .node_radii()
+        .to_vec();
+    let dr = GAP / coarse as f64;
+    let inside: Vec<usize> = (0..=coarse).filter(|&i| radii[i] < rc - 2.0 * dr).collect();
+    let differences: Vec<(f64, f64)> = (0..grids.len() - 1)
+        .map(|k| {
+            let (a, b) = (&solutions[k], &solutions[k + 1]);
+            let da = max_abs(
+                inside
+                    .iter()
+                    .map(|&i| (a.orientation[at(k, i)].0 - b.orientation[at(k + 1, i)].0).amax()),
+            );
+            let dv = max_abs(
+                inside
+                    .iter()
+                    .map(|&i| a.velocity[at(k, i)] - b.velocity[at(k + 1, i)]),
+            );
+            (da, dv)
+        })
+        .collect();
+    for w in differences.windows(2) {
+        let (oa, ov) = ((w[0].0 / w[1].0).log2(), (w[0].1 / w[1].1).log2());
+        println!(
+            "observed orders: A {oa:.3}, v {ov:.3} (differences {:.2e}, {:.2e})",
+            w[1].0, w[1].1
+        );
+    }
 }
