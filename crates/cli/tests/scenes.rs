@@ -502,6 +502,38 @@ fn annular_scene_turns_its_inner_wall_with_an_admissible_orientation() {
     }
     let v_iso = read(&f, "steady/v");
     assert_eq!(v_iso[0], 0.0);
+    // A gap static at every face: τ_i = 1 Pa with η = 0 puts r_c =
+    // 0.1 (√2 · 1/(1 · 0.1 · 100))^½ = 0.0376 m inside R_i. A diagnosis
+    // (exit 3) at the face nearest to yielding, the inner one: half a
+    // cell from R_i = 0.1 m (the scene's grid is clustered at the walls, its
+    // cells there below 1e-4 m), printed to four digits as 0.1000; no file.
+    let jammed = annular_edited(
+        &dir,
+        "jammed.json",
+        &[
+            ("/geometry/inner_wall_speed_m_s", None),
+            ("/geometry/inner_wall_shear_stress_pa", Some(1.into())),
+            ("/rheology/eta", Some(0.into())),
+        ],
+    );
+    let never = dir.join("never.h5");
+    let o = rodflow(
+        &[
+            "steady",
+            jammed.to_str().unwrap(),
+            "-o",
+            never.to_str().unwrap(),
+        ],
+        &dir,
+    );
+    let msg = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(3), "{msg}");
+    assert!(
+        msg.contains("at r = 0.1000 m ((R_o − r)/h = 0.99")
+            && msg.contains("the whole gap is static"),
+        "{msg}"
+    );
+    assert!(!never.exists());
     // Driven at a stress, check prints the yield radii. The isotropic one is
     // R_i (√2 τ_i/(φ μ_s P))^½ = 0.1 (√2 · 14/(1 · 0.1 · 100))^½ = 0.1407089 m,
     // inside R_o: the isotropic law would be static outside it.

@@ -175,3 +175,26 @@ fn parameters_without_a_derivative_are_refused_by_name() {
     assert!(refused("numerics.cells").contains("is not one of"));
     assert!(refused("geometry.top_wall_speed_m_s").contains("does not set"));
 }
+
+#[test]
+fn a_partly_static_annular_cell_is_refused() {
+    // The scene at 0.003 m/s with η = 0: its gap is static outside r_c ≈
+    // 0.148 m < R_o = 0.157 m (crates/cli/tests/scenes.rs), and r_c moves
+    // with every parameter: no derivative is taken.
+    let scenario = shipped("scenes/annular.json", 100)
+        .with_number("rheology.eta", 0.0)
+        .and_then(|s| s.with_number("geometry.inner_wall_speed_m_s", 0.003))
+        .unwrap();
+    let solved = solve(&layer(&scenario).unwrap(), &scenario).unwrap();
+    assert!(solved.summary.yield_radius_m < 0.157);
+    let tau = solved.profiles.top_shear_stress_pa.unwrap();
+    match sensitivities(
+        &scenario,
+        &solved.profiles.orientation,
+        tau,
+        &["rheology.friction.mu_1".to_owned()],
+    ) {
+        Err(e) => assert!(e.to_string().contains("static zone"), "{e}"),
+        Ok(_) => panic!("a partly static cell accepted"),
+    }
+}
