@@ -365,10 +365,23 @@ impl Layer {
     }
 
     /// Whether the geometry's loads leave a static zone inside a flowing
-    /// layer (a chute's plug) rather than no steady flow at all: there the
-    /// steady solvers follow docs/model.md Sec. 12.4 instead of diagnosing.
+    /// layer (a chute's plug, an annular cell's outer zone beyond its yield
+    /// radius) rather than no steady flow at all: there the steady solvers
+    /// follow docs/model.md Secs. 12.4 and 13.6 instead of diagnosing.
     pub fn admits_static_zone(&self) -> bool {
-        matches!(self.geometry, Geometry::Chute { .. })
+        matches!(
+            self.geometry,
+            Geometry::Chute { .. } | Geometry::Annular { .. }
+        )
+    }
+
+    /// An annular cell's yield radius `r_c` (m) of a steady state's static
+    /// zone (docs/model.md Eq. (13.9)): the radius of the static zone's
+    /// edge nearest the inner cylinder, `R_o − y_c`; `None` in another
+    /// geometry or when the whole gap flows.
+    pub fn yield_radius(&self, zone: &StaticZone) -> Option<f64> {
+        let c = self.grid().cylinder()?;
+        annular::yield_radius_of(zone, c.outer_radius())
     }
 
     /// How the top of the layer holds the grains.
@@ -536,8 +549,8 @@ impl Layer {
     /// gradients, the pressure the normal load (the stress is indeterminate
     /// in a rigid zone; this is its value at `η = 0`), inertia number 0. A
     /// layer that is static everywhere has no flow to solve: the diagnosis
-    /// at the wall `y = 0`. Elsewhere a static face is the diagnosis it
-    /// always was.
+    /// at the face nearest to yielding (`y = 0` when that is the first
+    /// face). Elsewhere a static face is the diagnosis it always was.
     pub fn steady_faces(
         &self,
         a: &[SymTensor],
@@ -570,10 +583,20 @@ impl Layer {
             StaticZone::none(faces.len())
         };
         if static_zone.is_everywhere() {
+            // Reported where the grains are nearest to yielding.
+            let (f, most) =
+                excess
+                    .iter()
+                    .copied()
+                    .enumerate()
+                    .fold(
+                        (0, f64::NEG_INFINITY),
+                        |m, (f, e)| if e > m.1 { (f, e) } else { m },
+                    );
             return Err(LocatedDiagnosis {
-                height: 0.0,
+                height: if f == 0 { 0.0 } else { faces[f] },
                 diagnosis: ShearDiagnosis::Static {
-                    friction: excess[0] + mu_s,
+                    friction: most + mu_s,
                     static_friction: mu_s,
                 },
             });
