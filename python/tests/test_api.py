@@ -20,6 +20,7 @@ installed (`pip install ./python`, done by scripts/venv.sh).
 
 import concurrent.futures
 import json
+import math
 import os
 import pathlib
 import signal
@@ -180,6 +181,29 @@ def test_check_gives_the_derived_numbers():
     assert c["slope_deg"] == 30
     lo, hi = c["flow_window_deg"]
     assert lo < 30 < hi and c["regime"] == "flowing"
+
+
+def test_check_gives_an_annular_cells_radii_and_a_chutes_plug():
+    scenes = REPO / "scenarios" / "scenes"
+    a = rodflow.Scenario.from_file(scenes / "annular.json")
+    c = a.check()
+    r_i, p = a.get("geometry.inner_radius_m"), a.get("geometry.normal_stress_pa")
+    mu_s, phi = a.get("rheology.friction.mu_s"), a.get("rheology.phi")
+    gap = a.get("geometry.height_diameters") * a.get("grains.diameter_m")
+    assert c["outer_radius_m"] == pytest.approx(r_i + gap, rel=1e-15)
+    # The isotropic yield radius of the isotropic wall stress: the friction
+    # sqrt(2) τ_i R_i²/(r² φ P) falls to μ_s there (docs/model.md Sec. 13.6).
+    tau = c["inner_shear_stress_isotropic_pa"]
+    r_c = r_i * math.sqrt(math.sqrt(2) * tau / (phi * mu_s * p))
+    assert c["yield_radius_isotropic_m"] == pytest.approx(r_c, rel=1e-12)
+    # A chute's plug: |ρ g (W/2 − y)| below t_c P, so its half-width is
+    # t_c P/(ρ g) (docs/model.md Eq. (12.7)).
+    ch = rodflow.Scenario.from_file(scenes / "chute.json")
+    k = ch.check()
+    rho_g = ch.get("rheology.bulk_density_kg_m3") * ch.get("gravity_m_s2")
+    half = k["plug_yield_stress_ratio"] * ch.get("geometry.normal_stress_pa") / rho_g
+    assert k["plug_half_width_m"] == pytest.approx(half, rel=1e-12)
+    assert not k["plug_jammed"]
 
 
 def test_a_thread_pool_gives_the_serial_answers():
