@@ -38,8 +38,13 @@ pub fn run(path: &Path) -> Result<(), Failure> {
     );
     if let Some(drive) = &d.drive {
         println!(
-            "  drive: {drive}; `rodflow run` only, steady only after t = {} s",
-            drive.table.last_change()
+            "  drive: {drive}; `rodflow run` only, steady only after t = {} s{}",
+            drive.table.last_change(),
+            if report.annular.is_some() {
+                " (the annular numbers are for the loads from then on)"
+            } else {
+                ""
+            }
         );
     }
     if let Some(plug) = report.plug {
@@ -77,7 +82,12 @@ pub fn run(path: &Path) -> Result<(), Failure> {
         inv.nematic_order,
         inv.ordering
     );
-    if let (Some(slope_deg), Some(window)) = (report.slope_deg, report.window) {
+    // A slope that changes in time: the window for the slope it starts at.
+    // (Rounded to 1e-9 deg: its radians in `derived` come back as 29.999999999999996.)
+    let slope_deg = report.slope_deg.or(d
+        .slope_rad
+        .map(|gamma| (gamma.to_degrees() * 1e9).round() / 1e9));
+    if let (Some(slope_deg), Some(window)) = (slope_deg, report.window) {
         print_window(slope_deg, window);
     }
     Ok(())
@@ -167,6 +177,8 @@ fn print_annular(a: &AnnularReport) {
     let flows = |r: f64| {
         if r > a.outer_radius_m {
             "the whole gap flows"
+        } else if r <= a.inner_radius_m {
+            "the whole gap is static"
         } else {
             "static outside it"
         }

@@ -582,6 +582,22 @@ fn drive_schedules_are_checked_and_refused_by_the_steady_solver() {
     assert_eq!(code, Some(0), "{msg}");
     let msg = expect_invalid(&dir, &valid, "geometry.slope_deg_schedule");
     assert!(msg.contains("no steady state of its own"), "{msg}");
+    // The run: steady at the new slope, with the error estimate of its loads.
+    let mut v = slope_table(json!([30, 30, 31]));
+    v["numerics"] = json!({"cells": 100});
+    let path = scenario_file(&dir, "step.json", &v.to_string());
+    let out = dir.join("step.h5");
+    let o = run(
+        &["run", path.to_str().unwrap(), "-o", out.to_str().unwrap()],
+        &dir,
+    );
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    let line = String::from_utf8_lossy(&o.stdout).into_owned();
+    assert!(
+        line.starts_with("steady at t = ") && line.contains(" ± "),
+        "{line}"
+    );
+    assert!(!stderr(&o).contains("no error estimate"), "{}", stderr(&o));
     for (v, field) in [
         (
             slope_table(json!([30, 30, 95])),

@@ -38,6 +38,13 @@ impl TimeTable {
                     w[0], w[1]
                 ));
             }
+            if w[1] > w[0] && w[1] - w[0] < TIME_RESOLUTION * w[1].abs().max(1.0) {
+                return Err(format!(
+                    "the times {} s and {} s are closer than {TIME_RESOLUTION:e} of their size: \
+                     give a step as the same time twice",
+                    w[0], w[1]
+                ));
+            }
             if k + 2 < times.len() && times[k + 2] == w[0] {
                 return Err(format!("the time {} s is given three times", w[0]));
             }
@@ -100,14 +107,21 @@ impl TimeTable {
     }
 }
 
+/// The smallest relative distance between two different times of a table
+/// (of `max(1 s, t)`): an integrator cannot stop at two times closer than
+/// this, nor at a time this close to where it is.
+pub const TIME_RESOLUTION: f64 = 1e-9;
+
 /// Where an integrator from `t0` to `t_end` (s) stops: the times of `table`
-/// strictly between them (each once), then `t_end`.
+/// between them (each once, none within [`TIME_RESOLUTION`] of either
+/// end), then `t_end`.
 pub fn integration_stops(table: Option<&TimeTable>, t0: f64, t_end: f64) -> Vec<f64> {
+    let apart = |a: f64, b: f64| (a - b).abs() >= TIME_RESOLUTION * a.abs().max(b.abs()).max(1.0);
     let mut stops: Vec<f64> = table
         .map(|t| t.breakpoints().to_vec())
         .unwrap_or_default()
         .into_iter()
-        .filter(|&t| t > t0 && t < t_end)
+        .filter(|&t| t > t0 && t < t_end && apart(t, t0) && apart(t, t_end))
         .collect();
     stops.dedup();
     stops.push(t_end);
@@ -264,6 +278,9 @@ mod tests {
         assert_eq!(integration_stops(Some(&t), 1.0, 4.0), [3.0, 4.0]);
         assert_eq!(integration_stops(Some(&t), 0.0, 9.0), [1.0, 3.0, 5.0, 9.0]);
         assert_eq!(integration_stops(None, 0.0, 9.0), [9.0]);
+        // A time within the resolution of the end is the end.
+        let near = TimeTable::new(vec![5.0, 5.0, 39.99999999999999], vec![1.0, -1.0, 0.0]).unwrap();
+        assert_eq!(integration_stops(Some(&near), 0.0, 40.0), [5.0, 40.0]);
     }
 
     #[test]
@@ -308,6 +325,10 @@ mod tests {
         assert!(bad(vec![2.0, 1.0], vec![1.0, 1.0]).contains("decrease"));
         assert!(bad(vec![1.0, 1.0, 1.0], vec![1.0, 2.0, 3.0]).contains("three"));
         assert!(bad(vec![-1.0], vec![1.0]).contains(">= 0"));
+        // Two times an integrator cannot tell apart: a step is a repeated time.
+        assert!(bad(vec![5.0, 5.000000000000001], vec![1.0, -1.0]).contains("same time twice"));
+        assert!(bad(vec![0.0, 1e-20], vec![0.0, 1.0]).contains("same time twice"));
+        assert!(TimeTable::new(vec![0.0, 1e-9], vec![0.0, 1.0]).is_ok());
         assert!(bad(vec![0.0], vec![f64::NAN]).contains("finite"));
     }
 }

@@ -107,6 +107,13 @@ pub fn estimate_error(scenario: &Scenario, solved: &mut Solved) -> Result<bool, 
     ) else {
         return Ok(false);
     };
+    // A drive's steady state is that of its loads after the table's last
+    // time (docs/model.md Sec. 6.1): both grids are solved there.
+    let end_loads = |layer: Box<Layer>| match &layer.drive {
+        Some(d) => layer.at_time(d.table.last_change()),
+        None => *layer,
+    };
+    let (fine_layer, coarse_layer) = (end_loads(fine_layer), end_loads(coarse_layer));
     let on_coarse = solve(&coarse_layer, &coarse).map_err(|e| match e {
         Failure::Diagnosis(d) => Failure::Other(format!(
             "the error estimate's solve on {coarse_cells} cells failed: {}",

@@ -274,7 +274,13 @@ pub fn report(scenario: &Scenario) -> Result<Option<Report>, crate::Failure> {
         let rho_g = derived.bulk_density_kg_m3 * derived.gravity_m_s2;
         plug(&derived.rheology, &a, derived.height_m, p, rho_g)
     });
-    let annular = annular_report(&layer, bulk.as_ref());
+    // A drive's derived numbers are those of its loads after the table's
+    // last time, where a run can become steady (docs/model.md Sec. 6.1).
+    let end_loads = match &layer.drive {
+        Some(d) => layer.at_time(d.table.last_change()),
+        None => (*layer).clone(),
+    };
+    let annular = annular_report(&end_loads, bulk.as_ref());
     Ok(Some(Report {
         plug,
         annular,

@@ -734,3 +734,34 @@ fn layer_drives_are_checked_field_by_field() {
     let msg = invalid(&v, "geometry.drive_scale_schedule");
     assert!(msg.contains("velocity solved"), "{msg}");
 }
+
+/// A prescribed velocity that means something else in a chute or an
+/// annular cell is refused: `uniform_shear` would move a chute's wall at
+/// rest and is not a uniform shear of an annulus, and the isotropic profile
+/// (`bagnold`) does not shear a chute's plug.
+#[test]
+fn prescribed_velocities_that_do_not_fit_a_geometry_are_refused() {
+    let scene = |name: &str| -> Value {
+        let path = format!(
+            "{}/../../scenarios/scenes/{name}.json",
+            env!("CARGO_MANIFEST_DIR")
+        );
+        serde_json::from_str(&std::fs::read_to_string(path).unwrap()).unwrap()
+    };
+    for (name, velocity) in [
+        (
+            "chute",
+            json!({"from": "uniform_shear", "shear_rate_per_s": 0.3}),
+        ),
+        ("chute", json!({"from": "bagnold"})),
+        (
+            "annular",
+            json!({"from": "uniform_shear", "shear_rate_per_s": 0.3}),
+        ),
+    ] {
+        let mut v = scene(name);
+        v["physics"] = json!({ "velocity": velocity });
+        let msg = invalid(&v, "physics.velocity.from");
+        assert!(msg.contains("give a table"), "{msg}");
+    }
+}

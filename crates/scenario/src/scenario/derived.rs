@@ -111,6 +111,32 @@ impl Scenario {
             _ => None,
         };
         self.physics.velocity.check(height_m)?;
+        match (kind, &self.physics.velocity) {
+            (
+                GeometryKind::Chute,
+                VelocitySource::UniformShear { .. } | VelocitySource::Bagnold,
+            ) => {
+                let name = match self.physics.velocity {
+                    VelocitySource::Bagnold => "\"bagnold\"",
+                    _ => "\"uniform_shear\"",
+                };
+                return Err(invalid(
+                    "physics.velocity.from",
+                    name,
+                    "a chute's walls are at rest: a uniform shear would move one, and the \
+                     isotropic profile does not shear its plug; give a table",
+                ));
+            }
+            (GeometryKind::Annular, VelocitySource::UniformShear { .. }) => {
+                return Err(invalid(
+                    "physics.velocity.from",
+                    "\"uniform_shear\"",
+                    "v = shear_rate_per_s y is not a uniform shear of an annular cell (its \
+                     rate is r d(v/r)/dr); give a table",
+                ))
+            }
+            _ => {}
+        }
         let drive = slope_drive.or(wall_drive);
         if drive.is_some() && self.physics.velocity != VelocitySource::Momentum {
             let field = match kind {
