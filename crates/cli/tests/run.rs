@@ -48,6 +48,15 @@ fn rodflow(args: &[&Path], extra: &[&str], env: &[(&str, &str)]) -> Output {
     cmd.output().expect("rodflow runs")
 }
 
+/// One test at a time: a child process inherits the HDF5 files another
+/// test thread holds open (HDF5 opens them without close-on-exec), and
+/// with them their locks, so a parallel test's `rodflow` could find a file
+/// "in use" that its own test has closed.
+fn serial() -> std::sync::MutexGuard<'static, ()> {
+    static LOCK: std::sync::Mutex<()> = std::sync::Mutex::new(());
+    LOCK.lock().unwrap_or_else(|poisoned| poisoned.into_inner())
+}
+
 fn text(bytes: &[u8]) -> String {
     String::from_utf8_lossy(bytes).into_owned()
 }
@@ -86,6 +95,7 @@ fn distance(a: &[f64], b: &[f64], relative: bool) -> f64 {
 
 #[test]
 fn steady_run_writes_the_documented_layout() {
+    let _serial = serial();
     let dir = temp_dir("layout");
     let requested = [0.01, 0.1, 1.0, 10.0, 100.0];
     let s = scenario(&dir, "paper.json", 50, |v| {
@@ -239,6 +249,7 @@ fn steady_run_writes_the_documented_layout() {
 
 #[test]
 fn t_end_and_diagnosis_endings() {
+    let _serial = serial();
     let dir = temp_dir("endings");
     let s = scenario(&dir, "short.json", 50, |v| {
         v["transient"] = json!({ "t_end_s": 0.5 })
@@ -285,6 +296,7 @@ fn t_end_and_diagnosis_endings() {
 
 #[test]
 fn resumed_run_ends_as_the_uninterrupted_one() {
+    let _serial = serial();
     let dir = temp_dir("resume");
     let s = scenario(&dir, "paper.json", 50, |_| {});
     let whole = dir.join("whole.h5");
@@ -331,6 +343,7 @@ fn resumed_run_ends_as_the_uninterrupted_one() {
 
 #[test]
 fn files_that_cannot_be_resumed_are_refused() {
+    let _serial = serial();
     let dir = temp_dir("refuse");
     let s = scenario(&dir, "paper.json", 50, |_| {});
     let resume = |file: &Path, scenario: &Path| {
@@ -443,6 +456,7 @@ fn send(child: &Child, signal: &str) {
 
 #[test]
 fn sigint_and_sigterm_interrupt_cleanly() {
+    let _serial = serial();
     for (signal, code, name) in [("-INT", 130, "SIGINT"), ("-TERM", 143, "SIGTERM")] {
         let dir = temp_dir("signal");
         let (child, _, out) = spawn_and_wait(&dir, 3);
@@ -462,6 +476,7 @@ fn sigint_and_sigterm_interrupt_cleanly() {
 
 #[test]
 fn sigkill_leaves_a_readable_file_that_resumes() {
+    let _serial = serial();
     let dir = temp_dir("kill");
     let (mut child, s, out) = spawn_and_wait(&dir, 3);
     send(&child, "-KILL");
@@ -519,6 +534,7 @@ fn assert_in_use(o: &Output, out: &Path, what: &str) {
 
 #[test]
 fn a_second_writer_is_refused_and_the_running_run_ends_intact() {
+    let _serial = serial();
     let dir = temp_dir("second-writer");
     let (child, s, out) = spawn_and_wait(&dir, 2);
     let (scen, file) = (s.to_str().unwrap(), out.to_str().unwrap());
@@ -555,6 +571,7 @@ fn a_second_writer_is_refused_and_the_running_run_ends_intact() {
 
 #[test]
 fn a_file_open_in_a_reader_is_never_replaced() {
+    let _serial = serial();
     let dir = temp_dir("reader");
     let s = scenario(&dir, "small.json", 20, |_| {});
     let out = dir.join("small.h5");
@@ -596,6 +613,7 @@ fn a_file_open_in_a_reader_is_never_replaced() {
 /// says so.
 #[test]
 fn an_inadmissible_state_ends_the_run_with_a_diagnosis() {
+    let _serial = serial();
     let dir = temp_dir("inadmissible");
     let s = scenario(&dir, "paper.json", 50, |_| {});
     let out = dir.join("run.h5");

@@ -199,10 +199,22 @@ impl TransientFile {
                     .collect();
                 append_rows(ds, k, &(series.row)(s, &inv), &tail)?;
             }
-            // `time` last: a reader (and resume) takes the shortest series as
-            // the number of complete snapshots.
-            append_rows(&open.time, k, &[s.time_s], &[])
+            Ok(())
         });
+        result.map_err(|e| self.hdf5_error(e))?;
+        // Two flushes, so that `time` (which a reader and resume take as the
+        // number of complete snapshots) grows only once the fields' rows are
+        // in the file. HDF5 writes a flush's metadata in no promised order:
+        // a run killed inside one can leave a field's new extent without the
+        // index of its new chunk (the row then reads as zeros). The fields
+        // may show such a row past the times; `time` itself cannot, since
+        // its chunk holds many rows and is indexed from the first snapshot
+        // on, so a new time changes only its extent, after its data. (The
+        // disk-space reservation, for both writes, follows the second.)
+        self.file.flush().map_err(|e| self.hdf5_error(e))?;
+        let result = self
+            .opened()
+            .and_then(|open| append_rows(&open.time, k, &[s.time_s], &[]));
         result.map_err(|e| self.hdf5_error(e))?;
         self.snapshots += 1;
         self.write_pending()?;

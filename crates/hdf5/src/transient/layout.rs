@@ -26,6 +26,11 @@ use orientation::{Invariants, SymTensor};
 /// Rows per chunk of the per-step datasets (a few KiB per chunk).
 const STEP_CHUNK: usize = 512;
 
+/// Rows per chunk of the snapshot times (8 KiB): the chunk exists from the
+/// first snapshot on, so appending a time changes only the dataset's
+/// extent, never its chunk index (see `TransientFile::append_snapshot`).
+const TIME_CHUNK: usize = 1024;
+
 /// Name of the group holding the time history.
 pub const TRANSIENT_GROUP: &str = "transient";
 
@@ -278,7 +283,7 @@ pub(super) fn create_layout(
     }
     attach_present(&group, &[("y_bar", &["y"])])?;
     let n = heights_m.len();
-    let time = extendable(&group, &TIME, &[], 1)?;
+    let time = extendable(&group, &TIME, &[], TIME_CHUNK)?;
     set_scale(&time, TIME.name)?;
     for series in recorded_series(fields) {
         let tail: Vec<usize> = std::iter::once(n)
