@@ -126,8 +126,11 @@ fn layout_units_and_coordinates() {
         assert_eq!(string_attr(&ds, "coordinates"), coordinates, "{name}");
         assert!(!string_attr(&ds, "long_name").is_empty(), "{name}");
         if name != "y" && name != "y_bar" {
-            // Extendable along time, one snapshot per chunk.
-            assert_eq!(ds.chunk().unwrap()[0], 1, "{name}");
+            // Extendable along time: the fields one snapshot per chunk, the
+            // times 1024 to a chunk (a new time changes only the extent, so
+            // a killed flush cannot leave a time without its data).
+            let rows = if name == "time" { 1024 } else { 1 };
+            assert_eq!(ds.chunk().unwrap()[0], rows, "{name}");
             assert!(ds.is_resizable(), "{name}");
         }
     }
