@@ -178,46 +178,41 @@ impl NamedFlowSpec {
     }
 }
 
+/// A moving wall's drive: exactly one of its speed (m/s) and its shear
+/// stress (Pa), each `> 0`, given as (field, value).
+fn driven_wall(speed: (&str, Option<f64>), stress: (&str, Option<f64>)) -> Check<CouetteDrive> {
+    Ok(match exactly_one(speed, stress)? {
+        Either::First(u) => CouetteDrive::Speed(positive(speed.0, u)?),
+        Either::Second(t) => CouetteDrive::ShearStress(positive(stress.0, t)?),
+    })
+}
+
 impl Geometry {
     /// A Couette cell's top wall: its normal stress (Pa) and its drive.
     pub(super) fn couette_loads(&self) -> Check<(f64, CouetteDrive)> {
-        let p = positive(
-            "geometry.normal_stress_pa",
-            self.normal_stress_pa.ok_or_else(|| {
-                invalid(
-                    "geometry.normal_stress_pa",
-                    "missing",
-                    "a Couette cell needs the normal stress on its top wall, > 0",
-                )
-            })?,
-        )?;
-        let drive = match exactly_one(
+        let p =
+            self.normal_stress("a Couette cell needs the normal stress on its top wall, > 0")?;
+        let drive = driven_wall(
             ("geometry.top_wall_speed_m_s", self.top_wall_speed_m_s),
             (
                 "geometry.top_wall_shear_stress_pa",
                 self.top_wall_shear_stress_pa,
             ),
-        )? {
-            Either::First(u) => CouetteDrive::Speed(positive("geometry.top_wall_speed_m_s", u)?),
-            Either::Second(t) => {
-                CouetteDrive::ShearStress(positive("geometry.top_wall_shear_stress_pa", t)?)
-            }
-        };
+        )?;
         Ok((p, drive))
     }
 
     /// A chute's normal stress on its walls `P` (Pa), `> 0`.
     pub(super) fn chute_normal_stress(&self) -> Check<f64> {
-        positive(
-            "geometry.normal_stress_pa",
-            self.normal_stress_pa.ok_or_else(|| {
-                invalid(
-                    "geometry.normal_stress_pa",
-                    "missing",
-                    "a chute needs the normal stress on its walls, > 0",
-                )
-            })?,
-        )
+        self.normal_stress("a chute needs the normal stress on its walls, > 0")
+    }
+
+    /// `geometry.normal_stress_pa` (Pa), `> 0`; `missing` says why it is needed.
+    fn normal_stress(&self, missing: &str) -> Check<f64> {
+        let p = self
+            .normal_stress_pa
+            .ok_or_else(|| invalid("geometry.normal_stress_pa", "missing", missing))?;
+        positive("geometry.normal_stress_pa", p)
     }
 
     /// An annular cell's loads: the inner radius `R_i` (m), the confining
@@ -240,28 +235,16 @@ impl Geometry {
                 format!("must be at least 1e-6 of the gap ({gap} m)"),
             ));
         }
-        let p = positive(
-            "geometry.normal_stress_pa",
-            self.normal_stress_pa.ok_or_else(|| {
-                invalid(
-                    "geometry.normal_stress_pa",
-                    "missing",
-                    "an annular cell needs the confining normal stress on its outer wall, > 0",
-                )
-            })?,
+        let p = self.normal_stress(
+            "an annular cell needs the confining normal stress on its outer wall, > 0",
         )?;
-        let drive = match exactly_one(
+        let drive = driven_wall(
             ("geometry.inner_wall_speed_m_s", self.inner_wall_speed_m_s),
             (
                 "geometry.inner_wall_shear_stress_pa",
                 self.inner_wall_shear_stress_pa,
             ),
-        )? {
-            Either::First(u) => CouetteDrive::Speed(positive("geometry.inner_wall_speed_m_s", u)?),
-            Either::Second(t) => {
-                CouetteDrive::ShearStress(positive("geometry.inner_wall_shear_stress_pa", t)?)
-            }
-        };
+        )?;
         Ok((radius, p, drive))
     }
 

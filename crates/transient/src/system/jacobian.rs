@@ -2,6 +2,7 @@
 //! CSC order of that pattern, and the Jacobian-vector product, all from the
 //! same face and node derivatives.
 
+use super::annulus::Annulus;
 use super::faces::Face;
 use super::System;
 use orientation::{NodeJacobian, Sym6};
@@ -112,23 +113,7 @@ impl System<'_> {
                 } else {
                     dv(0) / p.slip
                 };
-                out[k] = match an {
-                    Some(an) => {
-                        let right = if i < n {
-                            right * an.face_weight[i]
-                        } else {
-                            0.0
-                        };
-                        let left = left
-                            * if i > 0 {
-                                an.face_weight[i - 1]
-                            } else {
-                                an.bed_weight
-                            };
-                        (right - left) * an.inverse_mass[i]
-                    }
-                    None => (right - left) / (p.bulk_density * vols[i]),
-                };
+                out[k] = velocity_row(an, i, n, right, left, p.bulk_density * vols[i]);
             }
             if let Some(k) = lay.orientation[i] {
                 let nj = &cache.node_jac[i];
@@ -223,24 +208,7 @@ impl System<'_> {
         let vel_row = |i: usize, dsig: &dyn Fn(usize) -> f64, bed: f64, top: f64| {
             let right = if i < n { dsig(i) } else { top };
             let left = if i > 0 { dsig(i - 1) } else { bed };
-            match an {
-                // Eq. (13.6): the face stresses weighted by r_f², the walls by R².
-                Some(an) => {
-                    let right = if i < n {
-                        right * an.face_weight[i]
-                    } else {
-                        0.0
-                    };
-                    let left = left
-                        * if i > 0 {
-                            an.face_weight[i - 1]
-                        } else {
-                            an.bed_weight
-                        };
-                    (right - left) * an.inverse_mass[i]
-                }
-                None => (right - left) / (rho * vols[i]),
-            }
+            velocity_row(an, i, n, right, left, rho * vols[i])
         };
         for j in 0..=n {
             let near = j.saturating_sub(1)..=(j + 1).min(n);
@@ -316,5 +284,29 @@ impl System<'_> {
                 }
             }
         }
+    }
+}
+
+/// The derivative of node `i`'s velocity residual (of `N = n`) from those of
+/// the stresses on its right and left (`right`, `left`), with `mass` its
+/// `ρ vol_i`. In an annulus, Eq. (13.6): the face stresses weighted by
+/// `r_f²`, the bed by `R_o²`, the top stress (given) without a derivative.
+fn velocity_row(an: Option<&Annulus>, i: usize, n: usize, right: f64, left: f64, mass: f64) -> f64 {
+    match an {
+        Some(an) => {
+            let right = if i < n {
+                right * an.face_weight[i]
+            } else {
+                0.0
+            };
+            let left = left
+                * if i > 0 {
+                    an.face_weight[i - 1]
+                } else {
+                    an.bed_weight
+                };
+            (right - left) * an.inverse_mass[i]
+        }
+        None => (right - left) / mass,
     }
 }
