@@ -222,9 +222,13 @@ def test_h5py_paths_and_attributes_are_kept(steady_file):
 
 
 def test_a_killed_run_still_opens_in_xarray(tmp_path):
-    s = scenario(tmp_path, 1000, name="fine.json")
+    # About a second to steady state, its history written every 0.1 s: the
+    # first blocks are in the file well before the run ends.
+    s = scenario(tmp_path, 4000, name="fine.json")
     out = tmp_path / "fine.h5"
-    child = subprocess.Popen([str(binary()), "run", str(s), "-o", str(out), "-q"])
+    child = subprocess.Popen(
+        [str(binary()), "run", str(s), "-o", str(out), "-q", "--write-interval", "0.1"]
+    )
     # Wait on the run, not the clock: until its file holds 3 snapshots (read
     # without HDF5's file lock, which the writer holds).
     try:
@@ -248,7 +252,7 @@ def test_a_killed_run_still_opens_in_xarray(tmp_path):
         t = f["transient/time"][:]
     assert len(t) >= 3
     with xr.open_dataset(out, group="transient", engine="h5netcdf") as ds:
-        assert ds["v"].dims == ("time", "y") and ds.sizes["y"] == 1001
+        assert ds["v"].dims == ("time", "y") and ds.sizes["y"] == 4001
         complete = ds.isel(time=slice(0, len(t)))
         np.testing.assert_array_equal(complete["time"].values, t)
         assert np.all(np.diff(complete["time"].values) > 0)

@@ -96,6 +96,11 @@ enum Command {
         /// Skip the error estimate (a second solve on half the cells).
         #[arg(long)]
         no_error_estimate: bool,
+        /// Wall time between two writes of the history to OUT.h5 (s, 0 or
+        /// more; 0: every snapshot as it comes) [default: 1]. A run killed
+        /// without warning loses at most this much of its history.
+        #[arg(long, value_name = "SECONDS", allow_negative_numbers = true)]
+        write_interval: Option<f64>,
     },
     /// Fit scenario parameters to measured profiles (weighted least squares
     /// with exact sensitivities); writes OUTDIR/fit.json, best.json and fit.h5.
@@ -175,6 +180,7 @@ fn main() -> ExitCode {
             quiet,
             resume,
             no_error_estimate,
+            write_interval,
         } => match run::run(run::Args {
             scenario,
             output,
@@ -182,6 +188,7 @@ fn main() -> ExitCode {
             quiet,
             resume,
             error_estimate: !no_error_estimate,
+            write_interval_s: write_interval,
         }) {
             // 0, or 130/143 after a signal (the run reported it).
             Ok(code) => return code,

@@ -54,6 +54,9 @@ pub struct Args {
     pub resume: Option<PathBuf>,
     /// Estimate the discretisation error of the steady end state.
     pub error_estimate: bool,
+    /// Wall time between two writes of the history (s) [default: the
+    /// library's].
+    pub write_interval_s: Option<f64>,
 }
 
 /// Run `rodflow run`: the exit code of a run that ended (0, or 130/143
@@ -67,6 +70,7 @@ pub fn run(args: Args) -> Result<ExitCode, Failure> {
         resume: args.resume.clone(),
         stop_after_snapshots: stop_after_snapshots()?,
         error_estimate: args.error_estimate,
+        write_interval: args.write_interval_s.map(write_interval).transpose()?,
     };
     let signal = install_signal_flags()?;
     let mut monitor = Cli {
@@ -208,6 +212,15 @@ fn stop_after_snapshots() -> Result<Option<usize>, Failure> {
         }),
         Err(_) => Ok(None),
     }
+}
+
+/// `--write-interval SECONDS` as a duration: a finite wall time, 0 or more.
+fn write_interval(seconds: f64) -> Result<Duration, Failure> {
+    Duration::try_from_secs_f64(seconds).map_err(|_| {
+        Failure::Input(format!(
+            "--write-interval = {seconds}: must be a wall time in seconds, 0 or more (finite)"
+        ))
+    })
 }
 
 /// Catch SIGINT and SIGTERM: the returned value becomes the exit code of the

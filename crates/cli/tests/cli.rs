@@ -330,6 +330,36 @@ fn usage_errors_exit_2() {
     std::fs::remove_dir_all(&dir).unwrap();
 }
 
+/// `--write-interval` takes a wall time in seconds, 0 or more: anything
+/// else exits 2, naming the option and its range, before a file is made.
+#[test]
+fn a_bad_write_interval_exits_2_naming_the_option() {
+    let dir = temp_dir("interval");
+    let scenario = scenario_file(&dir, "paper.json", &paper_value().to_string());
+    let out_path = dir.join("interval.h5");
+    for bad in ["-1", "nan", "inf", "1e400", "soon"] {
+        let out = run(
+            &[
+                "run",
+                scenario.to_str().unwrap(),
+                "-o",
+                out_path.to_str().unwrap(),
+                "--write-interval",
+                bad,
+            ],
+            &dir,
+        );
+        let err = stderr(&out);
+        assert_eq!(out.status.code(), Some(2), "{bad}: {err}");
+        assert!(err.contains("--write-interval"), "{bad}: {err}");
+        if bad != "soon" {
+            assert!(err.contains("0 or more"), "{bad}: {err}");
+        }
+        assert!(!out_path.exists(), "{bad}");
+    }
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
 /// Run a slope with no steady flow: exit 3, no file, the height named.
 fn expect_no_flow(slope_deg: f64, word: &str) {
     let dir = temp_dir("noflow");

@@ -409,17 +409,26 @@ fn files_that_cannot_be_resumed_are_refused() {
     );
 }
 
-/// Spawn a run of a 1000-cell scenario (a few seconds to steady state) and
-/// wait until its file holds at least `snapshots` snapshots. No wall-clock
+/// Cells of the runs the signal tests spawn: about a second to steady state.
+const SPAWNED_CELLS: usize = 4000;
+
+/// Wall time between the spawned runs' writes (s): their first blocks are
+/// in the file well before they end.
+const SPAWNED_WRITE_INTERVAL: &str = "0.1";
+
+/// Spawn a run of a [`SPAWNED_CELLS`]-cell scenario, writing its history
+/// every [`SPAWNED_WRITE_INTERVAL`], and wait until its file holds at least
+/// `snapshots` snapshots. No wall-clock
 /// limit: the wait ends on what the run does (its file grows, or the
 /// process ends), however loaded the machine is.
 // The child is returned to the caller, which waits for it (clippy cannot see that).
 #[allow(clippy::zombie_processes)]
 fn spawn_and_wait(dir: &Path, snapshots: usize) -> (Child, PathBuf, PathBuf) {
-    let s = scenario(dir, "fine.json", 1000, |_| {});
+    let s = scenario(dir, "fine.json", SPAWNED_CELLS, |_| {});
     let out = dir.join("fine.h5");
     let mut child = Command::new(BIN)
         .args(["run", s.to_str().unwrap(), "-o", out.to_str().unwrap()])
+        .args(["--write-interval", SPAWNED_WRITE_INTERVAL])
         .stdout(Stdio::piped())
         .stderr(Stdio::piped())
         .spawn()
@@ -489,7 +498,8 @@ fn sigkill_leaves_a_readable_file_that_resumes() {
     let t_count = time.len();
     assert!(t_count >= 3);
     assert!(time.windows(2).all(|w| w[1] > w[0]));
-    for (name, per_row) in [("v", 1001), ("p", 1001), ("A", 1001 * 9)] {
+    let nodes = SPAWNED_CELLS + 1;
+    for (name, per_row) in [("v", nodes), ("p", nodes), ("A", nodes * 9)] {
         let ds = f.dataset(&format!("transient/{name}")).unwrap();
         assert!(ds.shape()[0] >= t_count, "{name}");
         let values: Vec<f64> = ds.read_raw().unwrap();
@@ -566,7 +576,7 @@ fn a_second_writer_is_refused_and_the_running_run_ends_intact() {
     assert_eq!(string_attr(&f, "status"), "steady");
     let time = read(&f, "transient/time");
     assert!(time.len() >= 2 && time.windows(2).all(|w| w[1] > w[0]));
-    assert_eq!(read(&f, "steady/v").len(), 1001);
+    assert_eq!(read(&f, "steady/v").len(), SPAWNED_CELLS + 1);
 }
 
 #[test]

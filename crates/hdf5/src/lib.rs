@@ -17,5 +17,5 @@ pub use in_use::refuse_if_in_use;
 pub use steady::{write_steady, SensitivityProfiles, SteadyProfiles};
 pub use transient::{
     Fields, History, ResumeError, RunStatistics, RunStatus, SnapshotFields, StepRecord,
-    StoredSnapshot, TransientFile, TransientMemory,
+    StoredSnapshot, TransientFile, TransientMemory, BLOCK_BYTES, WRITE_INTERVAL,
 };

@@ -37,6 +37,45 @@ fn write_within(parent: &Group, described: &Described, outer: &[&Group]) -> hdf5
     Ok(group)
 }
 
+/// Write a whole text dataset. HDF5 converts variable-length strings
+/// through a background buffer that it allocates zeroed at its default
+/// size of 1 MiB for every write; a few of these cost a short run more
+/// than its integration, so the transfer asks for a buffer of the
+/// labels' own size.
+fn write_text(dataset: &Dataset, labels: &[VarLenUnicode]) -> hdf5::Result<()> {
+    use hdf5_sys::h5d::H5Dwrite;
+    use hdf5_sys::h5p::{H5Pclose, H5Pcreate, H5Pset_buffer, H5P_CLS_DATASET_XFER};
+    use hdf5_sys::h5s::H5S_ALL;
+    let memory = hdf5::Datatype::from_type::<VarLenUnicode>()?;
+    let bytes = std::mem::size_of_val(labels).max(64);
+    let status = hdf5::sync::sync(|| unsafe {
+        let transfer = H5Pcreate(*H5P_CLS_DATASET_XFER);
+        if transfer < 0 {
+            return -1;
+        }
+        let mut status = H5Pset_buffer(transfer, bytes, std::ptr::null_mut(), std::ptr::null_mut());
+        if status >= 0 {
+            status = H5Dwrite(
+                dataset.id(),
+                memory.id(),
+                H5S_ALL,
+                H5S_ALL,
+                transfer,
+                labels.as_ptr().cast(),
+            );
+        }
+        H5Pclose(transfer);
+        status
+    });
+    if status < 0 {
+        return Err(hdf5::Error::from(format!(
+            "cannot write the labels of {}",
+            dataset.name()
+        )));
+    }
+    Ok(())
+}
+
 /// Write one variable into `group` as a fixed-size dataset with its
 /// attributes; a coordinate becomes the dimension scale of its name.
 pub fn write_variable(group: &Group, variable: &Variable) -> hdf5::Result<Dataset> {
@@ -63,7 +102,7 @@ pub fn write_variable(group: &Group, variable: &Variable) -> hdf5::Result<Datase
                 .new_dataset::<VarLenUnicode>()
                 .shape(shape)
                 .create(name)?;
-            d.write_raw(&labels)?;
+            write_text(&d, &labels)?;
             d
         }
     };

@@ -8,8 +8,10 @@ use orientation::SymTensor;
 use rodflow_hdf5::dimensions::{is_attached, is_scale};
 use rodflow_hdf5::{
     OutputError, ResumeError, RunStatistics, RunStatus, SnapshotFields, StepRecord, TransientFile,
+    WRITE_INTERVAL,
 };
 use std::path::{Path, PathBuf};
+use std::time::Duration;
 
 fn temp_path(tag: &str) -> PathBuf {
     let nanos = std::time::SystemTime::now()
@@ -81,7 +83,18 @@ fn string_attr(loc: &hdf5::Location, name: &str) -> String {
 /// Write `snapshots` snapshots (at t = 1, 2, ...) with `steps_per` steps
 /// before each.
 fn write(path: &Path, snapshots: usize, steps_per: usize) -> TransientFile {
+    write_every(path, snapshots, steps_per, WRITE_INTERVAL)
+}
+
+/// [`write`] with blocks written at most every `interval` of wall time.
+fn write_every(
+    path: &Path,
+    snapshots: usize,
+    steps_per: usize,
+    interval: Duration,
+) -> TransientFile {
     let mut f = TransientFile::create(path, SCENARIO, &heights(), false).unwrap();
+    f.set_write_interval(interval);
     for k in 0..snapshots {
         for j in 1..=steps_per {
             let t = k as f64 + j as f64 / steps_per as f64;
@@ -95,9 +108,10 @@ fn write(path: &Path, snapshots: usize, steps_per: usize) -> TransientFile {
 #[test]
 fn layout_units_and_coordinates() {
     let path = temp_path("layout");
-    let f = write(&path, 3, 60);
-    // Complete while the writer still holds the file (flushed after each
-    // snapshot; the CLI tests read a running file from another process).
+    let f = write_every(&path, 3, 60, Duration::ZERO);
+    // Complete while the writer still holds the file (with no write
+    // interval, flushed after each snapshot; the CLI tests read a running
+    // file from another process).
     {
         let reader = hdf5::File::open(&path).unwrap();
         assert_eq!(string_attr(&reader, "status"), "running");
@@ -300,6 +314,71 @@ fn resume_returns_the_last_snapshot_and_appends() {
     assert!(is_attached(&residual, &step, 0).unwrap());
     assert_eq!(*steps.last().unwrap(), 2.5);
     assert!(steps.windows(2).all(|w| w[1] > w[0]));
+    std::fs::remove_file(&path).unwrap();
+}
+
+/// The lengths of `time` and of the steps' `time` in a file this process's
+/// writer holds (HDF5 shares the open file: what the writer has handed to
+/// HDF5, not what is queued in it).
+fn in_file(path: &Path) -> (usize, usize) {
+    let reader = hdf5::File::open(path).unwrap();
+    let length = |name: &str| reader.dataset(name).unwrap().shape()[0];
+    (length("transient/time"), length("transient/steps/time"))
+}
+
+#[test]
+fn blocks_reach_the_file_at_the_interval_and_at_each_status() {
+    // A long interval: nothing in the file until the status changes, then
+    // all of it, in order.
+    let path = temp_path("block");
+    let mut f = write_every(&path, 4, 3, Duration::from_secs(3600));
+    assert_eq!(f.snapshots(), 4, "queued snapshots count as recorded");
+    assert_eq!(in_file(&path), (0, 0));
+    f.set_status(&RunStatus::Interrupted).unwrap();
+    assert_eq!(in_file(&path), (4, 12));
+    f.append_snapshot(&state(5.0).fields()).unwrap();
+    assert_eq!(in_file(&path), (4, 12));
+    f.close().unwrap();
+    let file = hdf5::File::open(&path).unwrap();
+    let time: Vec<f64> = file.dataset("transient/time").unwrap().read_raw().unwrap();
+    assert_eq!(time, [1.0, 2.0, 3.0, 4.0, 5.0]);
+    let v = file
+        .dataset("transient/v")
+        .unwrap()
+        .read_2d::<f64>()
+        .unwrap();
+    for (k, t) in time.iter().enumerate() {
+        assert_eq!(v.row(k).to_vec(), state(*t).v, "snapshot {k}");
+    }
+    let steps: Vec<f64> = file
+        .dataset("transient/steps/time")
+        .unwrap()
+        .read_raw()
+        .unwrap();
+    assert_eq!(steps.len(), 12);
+    assert!(steps.windows(2).all(|w| w[1] > w[0]));
+    drop(file);
+    std::fs::remove_file(&path).unwrap();
+
+    // No interval: each snapshot in the file as it comes, with the step
+    // rows before it.
+    let path = temp_path("every");
+    let mut f = write_every(&path, 2, 3, Duration::ZERO);
+    assert_eq!(in_file(&path), (2, 6));
+    f.push_step(state(2.5).step()).unwrap();
+    assert_eq!(in_file(&path), (2, 6));
+    f.append_snapshot(&state(3.0).fields()).unwrap();
+    assert_eq!(in_file(&path), (3, 7));
+    drop(f);
+    std::fs::remove_file(&path).unwrap();
+
+    // A short interval: a block once it has passed.
+    let path = temp_path("due");
+    let mut f = write_every(&path, 2, 1, Duration::from_millis(50));
+    std::thread::sleep(Duration::from_millis(60));
+    f.append_snapshot(&state(3.0).fields()).unwrap();
+    assert_eq!(in_file(&path), (3, 2));
+    drop(f);
     std::fs::remove_file(&path).unwrap();
 }
 

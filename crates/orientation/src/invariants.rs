@@ -60,14 +60,17 @@ pub fn invariants(a: &SymTensor) -> Invariants {
 
 /// [`invariants`] of a tensor with `A_xz = A_yz = 0`, in closed form: the
 /// eigenvalues `m ± r` of the in-plane block, with `m = (A_xx + A_yy)/2`
-/// and `r = hypot((A_xx − A_yy)/2, A_xy)`, and `A_zz` along `k`; the
+/// and `r = √(((A_xx − A_yy)/2)² + A_xy²)`, and `A_zz` along `k`; the
 /// in-plane principal direction at `φ = atan2(2 A_xy, A_xx − A_yy)/2`.
+/// (The components are of order one: `hypot`'s guard against overflow
+/// would buy nothing here, at several times the cost of a square root.)
 /// The out-of-plane components are ignored.
 pub fn in_plane_invariants(a: &SymTensor) -> Invariants {
     let c = &a.0;
     let (xx, yy, zz, xy) = (c[0], c[1], c[2], c[3]);
     let m = 0.5 * (xx + yy);
-    let r = (0.5 * (xx - yy)).hypot(xy);
+    let half_difference = 0.5 * (xx - yy);
+    let r = (half_difference * half_difference + xy * xy).sqrt();
     let high = m + r;
     let mut ev = [m - r, high, zz];
     ev.sort_by(f64::total_cmp);

@@ -21,6 +21,7 @@ use rodflow_hdf5::{
 use rodflow_scenario::Scenario;
 use std::ops::ControlFlow;
 use std::path::{Path, PathBuf};
+use std::time::Duration;
 use transient::homogeneous::run_homogeneous_driven;
 use transient::{Ending, RunStats, Snapshot, StepInfo, StepState, TransientError};
 
@@ -42,6 +43,11 @@ pub struct RunRequest {
     /// steady result from a solve on half the cells
     /// ([`crate::accuracy::estimate_error`]).
     pub error_estimate: bool,
+    /// Wall time between two writes of the history to the file (zero:
+    /// every snapshot as it comes) [default, `None`:
+    /// [`rodflow_hdf5::WRITE_INTERVAL`]]. A run killed without warning
+    /// loses at most this much of its history.
+    pub write_interval: Option<Duration>,
 }
 
 /// The caller's view of a run while it goes.
@@ -150,6 +156,9 @@ pub fn run(
             (file, None)
         }
     };
+    if let Some(interval) = request.write_interval {
+        file.set_write_interval(interval);
+    }
     let options = transient_options(scenario);
     let recorded = record(
         &mut file, scenario, problem, initial, &options, request, monitor,

@@ -1,10 +1,14 @@
 //! The growing transient file: created under its final name with an empty
-//! layout, then appended to snapshot by snapshot and flushed each time, with
-//! its disk space reserved ahead of the data so that a failed write cannot
-//! leave it unreadable.
+//! layout, then appended to in blocks of snapshots and step records, each
+//! block flushed, with its disk space reserved ahead of the data so that a
+//! failed write cannot leave it unreadable.
 //!
-//! Per-step records are buffered and appended every [`STEP_BATCH`] steps and
-//! at every snapshot, which keeps the I/O per step negligible.
+//! A block is written once [`TransientFile::set_write_interval`]'s wall time
+//! has passed since the last one (by default [`WRITE_INTERVAL`]), once it
+//! holds [`BLOCK_BYTES`], and whenever the status changes or the file
+//! closes. Each flush writes a dozen pieces of HDF5 metadata, so writing
+//! every snapshot as it comes cost a short run twice its integration; a
+//! killed run loses at most the interval's snapshots.
 
 use super::history::History;
 use super::layout::{
@@ -23,10 +27,20 @@ use model::admissibility::Admissibility;
 use model::measures::BoundaryLayer;
 use orientation::{invariants, Invariants};
 use std::path::{Path, PathBuf};
+use std::time::{Duration, Instant};
 
-/// Step records are appended to the file in batches of this many (and at
-/// every snapshot).
-pub const STEP_BATCH: usize = 50;
+/// The wall time between two blocks' writes, unless
+/// [`TransientFile::set_write_interval`] says otherwise: what a run killed
+/// without warning (SIGKILL, a power cut) can lose of its history.
+pub const WRITE_INTERVAL: Duration = Duration::from_secs(1);
+
+/// A block is written once its snapshots hold this many bytes of node
+/// values, whatever the interval: it bounds the memory a queue takes and
+/// the disk space reserved for it.
+pub const BLOCK_BYTES: usize = 16 << 20;
+
+/// The step records a full file still takes, from its end reserve.
+const STEPS_WHEN_FULL: usize = 50;
 
 /// Disk space kept allocated past the end of the HDF5 data for the writes
 /// that end a run (status, statistics, the last step records, `/steady`
@@ -55,13 +69,15 @@ pub(super) fn growing_file() -> hdf5::FileBuilder {
 /// A write that fails half-way (a file-size limit, a full disk) can leave
 /// HDF5's superblock pointing past the end of the file, which no reader can
 /// open. The writer therefore keeps the file's disk space allocated ahead
-/// of its data: after every flush it extends the file with zeros to two
-/// snapshots plus [`END_RESERVE_BYTES`] past the data's end (HDF5 ignores
-/// bytes past its end of allocation), so every write lands in space that
-/// is already there. When that extension fails, the writer stops growing:
-/// [`TransientFile::append_snapshot`] returns [`OutputError::NoSpace`], the
-/// file keeps every snapshot flushed before, and the small final writes
-/// (status, statistics) still fit in the reserve.
+/// of its data: the file is extended with zeros to cover the queued
+/// snapshots and step records, two snapshots more and
+/// [`END_RESERVE_BYTES`] past the data's end (HDF5 ignores bytes past its
+/// end of allocation), so every write lands in space that is already
+/// there. When that extension fails, the writer writes what was covered
+/// and stops growing: [`TransientFile::append_snapshot`] returns
+/// [`OutputError::NoSpace`], the file keeps every snapshot written before,
+/// and the small final writes (status, statistics) still fit in the
+/// reserve.
 #[derive(Debug)]
 pub struct TransientFile {
     /// The open HDF5 file.
@@ -78,6 +94,14 @@ pub struct TransientFile {
     pub(super) steps_written: usize,
     /// Step records not yet written.
     pub(super) pending: Vec<StepRecord>,
+    /// Snapshots not yet written, as the rows of their series.
+    pub(super) queued: Vec<QueuedSnapshot>,
+    /// The wall time between two blocks' writes.
+    pub(super) interval: Duration,
+    /// When the last block was written.
+    pub(super) last_write: Instant,
+    /// The file's length known to be allocated (bytes): the reserve.
+    pub(super) reserved: u64,
     /// The root `status` last written.
     pub(super) status: &'static str,
     /// The datasets appended to, opened once (opening a dataset by name
@@ -158,11 +182,15 @@ impl TransientFile {
             snapshots: 0,
             steps_written: 0,
             pending: Vec::new(),
+            queued: Vec::new(),
+            interval: WRITE_INTERVAL,
+            last_write: Instant::now(),
+            reserved: 0,
             status: RunStatus::Running.name(),
             open: None,
             full: None,
         };
-        if let Err(e) = created.reserve() {
+        if let Err(e) = created.reserve(0, 0) {
             // Not even room for the layout and one snapshot: leave nothing.
             drop(created);
             let _ = std::fs::remove_file(path);
@@ -179,64 +207,58 @@ impl TransientFile {
         &self.path
     }
 
-    /// Snapshots in the file.
+    /// Snapshots recorded: those in the file and those queued for the
+    /// next block.
     pub fn snapshots(&self) -> usize {
-        self.snapshots
+        self.snapshots + self.queued.len()
     }
 
-    /// Append a snapshot (and the buffered step records) and flush the file.
+    /// Write a block at most every `interval` of wall time (zero: every
+    /// snapshot as it comes, and the step records with it).
+    pub fn set_write_interval(&mut self, interval: Duration) {
+        self.interval = interval;
+    }
+
+    /// Queue a snapshot; the queue reaches the file as one block once the
+    /// write interval has passed (see the module's documentation).
     pub fn append_snapshot(&mut self, s: &SnapshotFields) -> Result<(), OutputError> {
         self.check_room()?;
         let n = self.nodes;
         let f = self.fields;
         check_snapshot(s, f, n)?;
         let inv: Vec<Invariants> = s.orientation.iter().map(invariants).collect();
-        let k = self.snapshots;
-        let result = self.opened().and_then(|open| {
-            for (series, ds) in recorded_series(f).zip(&open.series) {
-                let tail: Vec<usize> = std::iter::once(n)
-                    .chain(series.tail.iter().copied())
-                    .collect();
-                append_rows(ds, k, &(series.row)(s, &inv), &tail)?;
-            }
-            Ok(())
-        });
-        result.map_err(|e| self.hdf5_error(e))?;
-        // Two flushes, so that `time` (which a reader and resume take as the
-        // number of complete snapshots) grows only once the fields' rows are
-        // in the file. HDF5 writes a flush's metadata in no promised order:
-        // a run killed inside one can leave a field's new extent without the
-        // index of its new chunk (the row then reads as zeros). The fields
-        // may show such a row past the times; `time` itself cannot, since
-        // its chunk holds many rows and is indexed from the first snapshot
-        // on, so a new time changes only its extent, after its data. (The
-        // disk-space reservation, for both writes, follows the second.)
-        self.file.flush().map_err(|e| self.hdf5_error(e))?;
-        let result = self
-            .opened()
-            .and_then(|open| append_rows(&open.time, k, &[s.time_s], &[]));
-        result.map_err(|e| self.hdf5_error(e))?;
-        self.snapshots += 1;
-        self.write_pending()?;
-        self.flush()
+        let rows = recorded_series(f)
+            .map(|series| (series.row)(s, &inv))
+            .collect();
+        let snapshot = QueuedSnapshot {
+            time_s: s.time_s,
+            rows,
+        };
+        self.queued.push(snapshot);
+        self.write_if_due()
     }
 
-    /// Record a step; the records reach the file every [`STEP_BATCH`] steps,
-    /// with every snapshot and when the status changes.
+    /// Record a step; the records reach the file with the next block (with
+    /// the next snapshot if the write interval is zero).
     pub fn push_step(&mut self, record: StepRecord) -> Result<(), OutputError> {
-        self.pending.push(record);
-        if self.pending.len() >= STEP_BATCH {
-            self.write_pending()?;
-            self.flush()?;
+        if self.full.is_some() {
+            // A full file keeps the steps its end reserve holds.
+            if self.pending.len() < STEPS_WHEN_FULL {
+                self.pending.push(record);
+            }
+            return Ok(());
         }
-        Ok(())
+        self.pending.push(record);
+        if self.interval.is_zero() {
+            return Ok(());
+        }
+        self.write_if_due()
     }
 
     /// Set the root `status` (and the `diagnosis` or `error` message
     /// attribute that goes with it, removing a stale one); writes the
     /// buffered step records and flushes.
     pub fn set_status(&mut self, status: &RunStatus) -> Result<(), OutputError> {
-        self.write_pending()?;
         let result = (|| {
             set_string_attr(&self.file, "status", status.name())?;
             self.status = status.name();
@@ -249,7 +271,7 @@ impl TransientFile {
             Ok(())
         })();
         result.map_err(|e| self.hdf5_error(e))?;
-        self.flush()
+        self.write_block()
     }
 
     /// Write the run statistics as root attributes (replacing those of an
@@ -263,7 +285,7 @@ impl TransientFile {
             write_attributes(&self.file, &attributes)
         })();
         result.map_err(|e| self.hdf5_error(e))?;
-        self.flush()
+        self.write_block()
     }
 
     /// Write the root attributes of the final state's boundary layer
@@ -271,11 +293,12 @@ impl TransientFile {
     pub fn write_resolution(&mut self, layer: &BoundaryLayer) -> Result<(), OutputError> {
         let written = write_boundary_layer(&self.file, layer);
         written.map_err(|e| self.hdf5_error(e))?;
-        self.flush()
+        self.write_block()
     }
 
     /// Write `/steady` (the steady solver's result) beside `/transient`.
     pub fn write_steady(&mut self, profiles: &SteadyProfiles) -> Result<(), OutputError> {
+        self.write_block()?;
         self.check_room()?;
         if self.file.link_exists("steady") {
             let unlinked = self.file.unlink("steady");
@@ -298,7 +321,7 @@ impl TransientFile {
             .group(TRANSIENT_GROUP)
             .and_then(|g| write_admissibility(&g, worst, tolerance));
         result.map_err(|e| self.hdf5_error(e))?;
-        self.flush()
+        self.write_block()
     }
 
     /// The worst values written by an earlier session of this run
@@ -308,15 +331,91 @@ impl TransientFile {
         read_admissibility(&group)
     }
 
-    /// Write the buffered step records, flush and close the file, then
-    /// read it back ([`read_back`]): its status and snapshot count must be
-    /// those written.
+    /// Write the queued block, flush and close the file, then read it back
+    /// ([`read_back`]): its status and snapshot count must be those
+    /// written.
     pub fn close(mut self) -> Result<(), OutputError> {
-        self.write_pending()?;
-        self.flush()?;
+        self.write_block()?;
         let (path, status, snapshots) = (self.path.clone(), self.status, self.snapshots);
         drop(self);
         read_back(&path, status, TRANSIENT_GROUP, TIME.name, snapshots)
+    }
+
+    /// Write the block if the interval has passed or the queue is full.
+    fn write_if_due(&mut self) -> Result<(), OutputError> {
+        let snapshot_bytes = self
+            .queued
+            .first()
+            .map_or(0, |q| q.rows.iter().map(|r| 8 * r.len()).sum::<usize>());
+        let queued_bytes = snapshot_bytes * self.queued.len();
+        if self.last_write.elapsed() >= self.interval || queued_bytes >= BLOCK_BYTES {
+            self.write_block()?;
+        }
+        Ok(())
+    }
+
+    /// Write the queued snapshots and step records as one block, and
+    /// flush. Without room for the whole block, its snapshots go one at a
+    /// time, as many as fit (see [`TransientFile`]).
+    fn write_block(&mut self) -> Result<(), OutputError> {
+        self.last_write = Instant::now();
+        let queued = std::mem::take(&mut self.queued);
+        if !queued.is_empty() && self.reserve(queued.len(), self.pending.len()).is_err() {
+            // Each snapshot lands in the two kept ahead by the last flush;
+            // the flush after it keeps two more, or marks the file full.
+            self.full = None;
+            for q in &queued {
+                self.write_snapshots(std::slice::from_ref(q))?;
+                if let Err(e) = self.flush() {
+                    self.pending.truncate(STEPS_WHEN_FULL);
+                    return Err(e);
+                }
+            }
+            if self.reserve(0, self.pending.len()).is_err() {
+                self.pending.truncate(STEPS_WHEN_FULL);
+            }
+        } else if !queued.is_empty() {
+            self.write_snapshots(&queued)?;
+        }
+        self.write_pending()?;
+        self.flush()
+    }
+
+    /// Append `queued`'s rows to their series, flush, then their times.
+    fn write_snapshots(&mut self, queued: &[QueuedSnapshot]) -> Result<(), OutputError> {
+        let n = self.nodes;
+        let k = self.snapshots;
+        let fields = self.fields;
+        let result = self.opened().and_then(|open| {
+            for (i, (series, ds)) in recorded_series(fields).zip(&open.series).enumerate() {
+                let tail: Vec<usize> = std::iter::once(n)
+                    .chain(series.tail.iter().copied())
+                    .collect();
+                let rows: Vec<f64> = queued
+                    .iter()
+                    .flat_map(|q| q.rows[i].iter().copied())
+                    .collect();
+                append_rows(ds, k, &rows, &tail)?;
+            }
+            Ok(())
+        });
+        result.map_err(|e| self.hdf5_error(e))?;
+        // Two flushes, so that `time` (which a reader and resume take as the
+        // number of complete snapshots) grows only once the fields' rows are
+        // in the file. HDF5 writes a flush's metadata in no promised order:
+        // a run killed inside one can leave a field's new extent without the
+        // index of its new chunks (the rows then read as zeros). The fields
+        // may show such rows past the times; `time` itself cannot, since
+        // its chunk holds many rows and is indexed from the first snapshot
+        // on, so new times change only its extent, after its data.
+        self.file.flush().map_err(|e| self.hdf5_error(e))?;
+        let times: Vec<f64> = queued.iter().map(|q| q.time_s).collect();
+        let result = self
+            .opened()
+            .and_then(|open| append_rows(&open.time, k, &times, &[]));
+        result.map_err(|e| self.hdf5_error(e))?;
+        self.snapshots += queued.len();
+        Ok(())
     }
 
     /// Flush, then keep the disk space reserved ahead of the data (see
@@ -324,7 +423,7 @@ impl TransientFile {
     fn flush(&mut self) -> Result<(), OutputError> {
         self.file.flush().map_err(|e| self.hdf5_error(e))?;
         if self.full.is_none() {
-            self.reserve()?;
+            self.reserve(0, 0)?;
         }
         Ok(())
     }
@@ -340,37 +439,51 @@ impl TransientFile {
         }
     }
 
-    /// Extend the file with zeros to two snapshots plus
-    /// [`END_RESERVE_BYTES`] past the end of HDF5's data; on failure mark
-    /// the file full.
-    fn reserve(&mut self) -> Result<(), OutputError> {
-        use std::os::unix::fs::FileExt;
+    /// Allocate the file's disk space, if it is shorter, to the end of
+    /// HDF5's data plus `snapshots` snapshots and `steps` step records, two
+    /// snapshots more and [`END_RESERVE_BYTES`]; on failure mark the file
+    /// full. `posix_fallocate` takes the space (or fails, on a full disk
+    /// or past a file-size limit) without writing it; the bytes read as
+    /// zeros, past HDF5's end of allocation, until data lands there.
+    fn reserve(&mut self, snapshots: usize, steps: usize) -> Result<(), OutputError> {
+        use std::os::fd::AsRawFd;
         // 16 numbers per node and snapshot (v, p, A, θ, a_3, ζ and slack for
-        // chunk-index nodes), twice.
-        let snapshot = 2 * 16 * 8 * self.nodes as u64;
-        let want = self.file.size() + snapshot + END_RESERVE_BYTES;
-        let extended = (|| {
-            let physical = std::fs::metadata(&self.path)?.len();
-            if physical >= want {
-                return Ok(());
-            }
+        // chunk-index nodes); a step record's columns and their slack.
+        let snapshot = 16 * 8 * self.nodes as u64;
+        let step = 2 * 8 * STEP_COLUMNS.len() as u64;
+        let want = self.file.size()
+            + (snapshots as u64 + 2) * snapshot
+            + steps as u64 * step
+            + END_RESERVE_BYTES;
+        if want <= self.reserved {
+            return Ok(());
+        }
+        let extended = (|| -> std::io::Result<u64> {
             let f = std::fs::OpenOptions::new().write(true).open(&self.path)?;
-            let zeros = vec![0u8; 64 * 1024];
-            let mut at = physical;
-            while at < want {
-                let len = (want - at).min(zeros.len() as u64) as usize;
-                f.write_all_at(&zeros[..len], at)?;
-                at += len as u64;
+            let physical = f.metadata()?.len();
+            if physical >= want {
+                return Ok(physical);
             }
-            Ok(())
+            let (at, len) = (physical as libc::off_t, (want - physical) as libc::off_t);
+            // SAFETY: a plain system call on a descriptor this closure owns.
+            match unsafe { libc::posix_fallocate(f.as_raw_fd(), at, len) } {
+                0 => Ok(want),
+                errno => Err(std::io::Error::from_raw_os_error(errno)),
+            }
         })();
-        extended.map_err(|source: std::io::Error| {
-            self.full = Some(source.to_string());
-            OutputError::NoSpace {
-                path: self.path.clone(),
-                source,
+        match extended {
+            Ok(at) => {
+                self.reserved = at;
+                Ok(())
             }
-        })
+            Err(source) => {
+                self.full = Some(source.to_string());
+                Err(OutputError::NoSpace {
+                    path: self.path.clone(),
+                    source,
+                })
+            }
+        }
     }
 
     /// The datasets appended to, opened on first use.
@@ -401,15 +514,10 @@ impl TransientFile {
         }
     }
 
-    /// Append the buffered step records (without flushing). A full file
-    /// takes at most one batch more, from its end reserve.
+    /// Append the buffered step records (without flushing).
     fn write_pending(&mut self) -> Result<(), OutputError> {
         if self.pending.is_empty() {
             return Ok(());
-        }
-        if self.full.is_some() && self.pending.len() > STEP_BATCH {
-            self.pending.clear();
-            return self.check_room();
         }
         let k = self.steps_written;
         let pending = std::mem::take(&mut self.pending);
@@ -428,6 +536,15 @@ impl TransientFile {
     }
 }
 
+/// A snapshot waiting for its block: its time and the rows of its series.
+#[derive(Debug)]
+pub(super) struct QueuedSnapshot {
+    /// The snapshot's time (s).
+    time_s: f64,
+    /// Its row of each series of [`recorded_series`], in that order.
+    rows: Vec<Vec<f64>>,
+}
+
 /// The datasets of `/transient` a run appends to.
 #[derive(Debug)]
 pub(super) struct OpenDatasets {
@@ -444,10 +561,8 @@ pub(super) struct OpenDatasets {
 impl Drop for TransientFile {
     fn drop(&mut self) {
         // Best effort for a writer dropped without close (e.g. on an error
-        // path): keep the buffered step records.
-        if self.write_pending().is_ok() {
-            let _ = self.file.flush();
-        }
+        // path): keep the queued block.
+        let _ = self.write_block();
     }
 }
 

@@ -2,13 +2,12 @@
 //! while the run goes (layout: `docs/output.md`).
 //!
 //! A steady file appears only when complete; a transient file is created
-//! under its final name and grows instead. Every snapshot is appended to
-//! extendable datasets (one chunk per snapshot) and the file is flushed, so
-//! a run that is killed leaves a readable file holding every snapshot so far
-//! (the root `status` then still says `running`), from which
-//! [`TransientFile::resume`] continues. Per-step diagnostics are buffered and
-//! appended every [`STEP_BATCH`] steps and at every snapshot, which keeps the
-//! I/O per step negligible.
+//! under its final name and grows instead. Snapshots (one chunk each) and
+//! per-step diagnostics are queued and appended to extendable datasets in
+//! blocks, one every [`WRITE_INTERVAL`] of wall time and whenever the status
+//! changes, each block flushed. A run that is killed leaves a readable file
+//! holding every block so far (the root `status` then still says
+//! `running`), from which [`TransientFile::resume`] continues.
 //!
 //! The writer knows nothing of the solver: the caller hands it node fields
 //! and step data in the plain structs of this module.
@@ -39,7 +38,7 @@ mod memory;
 mod records;
 mod resume;
 
-pub use file::{TransientFile, END_RESERVE_BYTES, STEP_BATCH};
+pub use file::{TransientFile, BLOCK_BYTES, END_RESERVE_BYTES, WRITE_INTERVAL};
 pub use history::History;
 pub use layout::{STEPS_GROUP, TRANSIENT_GROUP};
 pub use memory::TransientMemory;
