@@ -62,6 +62,38 @@ pub(super) fn growing_file() -> hdf5::FileBuilder {
     builder
 }
 
+/// Where [`TransientFile::create_with`] makes the layout of `path`: a
+/// hidden name in the same directory (so that a rename keeps it on the
+/// same file system), unique to this process.
+fn staging_path(path: &Path) -> PathBuf {
+    let name = path
+        .file_name()
+        .map_or_else(|| "rodflow.h5".into(), |n| n.to_string_lossy().into_owned());
+    path.with_file_name(format!(".{name}.{}.creating", std::process::id()))
+}
+
+/// Give the file made at `staging` its final name `path`: replacing an
+/// existing file with `force`, else only if there is none (a hard link
+/// fails on an existing name, atomically; where the file system has no
+/// hard links, a check and a rename).
+fn publish(staging: &Path, path: &Path, force: bool) -> Result<(), OutputError> {
+    let io = |source| OutputError::Io {
+        path: path.to_owned(),
+        source,
+    };
+    if force {
+        return std::fs::rename(staging, path).map_err(io);
+    }
+    match std::fs::hard_link(staging, path) {
+        Ok(()) => std::fs::remove_file(staging).map_err(io),
+        Err(e) if e.kind() == std::io::ErrorKind::AlreadyExists => {
+            Err(OutputError::Exists(path.to_owned()))
+        }
+        Err(_) if path.exists() => Err(OutputError::Exists(path.to_owned())),
+        Err(_) => std::fs::rename(staging, path).map_err(io),
+    }
+}
+
 /// An open transient result file, positioned to append.
 ///
 /// # Faults
@@ -158,22 +190,20 @@ impl TransientFile {
         if force {
             refuse_if_in_use(path)?;
         }
-        // Without force, create_excl fails if the file appeared meanwhile.
-        let file = if force {
-            growing_file().create(path)
-        } else {
-            growing_file().create_excl(path)
-        }
-        .map_err(|e| {
-            if !force && path.exists() {
-                OutputError::Exists(path.to_owned())
-            } else {
-                hdf5_error(e)
-            }
-        })?;
-        create_layout(&file, scenario_json, heights_m, fields)
+        // The layout is made under a staging name beside `path` and only
+        // then given the final name, so that a run killed while it creates
+        // its file leaves no unreadable file there.
+        let staging = staging_path(path);
+        let file = growing_file().create(&staging).map_err(hdf5_error)?;
+        let published = create_layout(&file, scenario_json, heights_m, fields)
             .and_then(|()| file.flush())
-            .map_err(hdf5_error)?;
+            .map_err(hdf5_error)
+            .and_then(|()| publish(&staging, path, force));
+        if let Err(e) = published {
+            drop(file);
+            let _ = std::fs::remove_file(&staging);
+            return Err(e);
+        }
         let mut created = TransientFile {
             file,
             fields,
@@ -391,10 +421,10 @@ impl TransientFile {
                 let tail: Vec<usize> = std::iter::once(n)
                     .chain(series.tail.iter().copied())
                     .collect();
-                let rows: Vec<f64> = queued
-                    .iter()
-                    .flat_map(|q| q.rows[i].iter().copied())
-                    .collect();
+                let mut rows = Vec::with_capacity(queued.len() * queued[0].rows[i].len());
+                for q in queued {
+                    rows.extend_from_slice(&q.rows[i]);
+                }
                 append_rows(ds, k, &rows, &tail)?;
             }
             Ok(())
