@@ -6,23 +6,13 @@
 use hdf5::types::VarLenUnicode;
 use serde_json::{json, Value};
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
+use std::process::Output;
 
 mod common;
-use common::temp_dir;
-
-const BIN: &str = env!("CARGO_BIN_EXE_rodflow");
+use common::{rodflow, temp_dir};
 
 fn scene() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenarios/scenes/chute.json")
-}
-
-fn rodflow(args: &[&str], cwd: &Path) -> Output {
-    Command::new(BIN)
-        .args(args)
-        .current_dir(cwd)
-        .output()
-        .expect("rodflow runs")
 }
 
 fn stderr(o: &Output) -> String {

@@ -2,15 +2,12 @@
 //! exit codes and messages for invalid input and for scenarios without a
 //! steady flow, and `rodflow check`.
 
-use hdf5::types::VarLenUnicode;
 use serde_json::{json, Value};
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
+use std::process::Output;
 
 mod common;
-use common::temp_dir;
-
-const BIN: &str = env!("CARGO_BIN_EXE_rodflow");
+use common::{rodflow, string_attr, temp_dir};
 
 fn repo() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("../..")
@@ -18,14 +15,6 @@ fn repo() -> PathBuf {
 
 fn paper(name: &str) -> PathBuf {
     repo().join("scenarios/paper").join(name)
-}
-
-fn run(args: &[&str], cwd: &Path) -> Output {
-    Command::new(BIN)
-        .args(args)
-        .current_dir(cwd)
-        .output()
-        .expect("rodflow runs")
 }
 
 fn stderr(out: &Output) -> String {
@@ -55,17 +44,12 @@ fn edited(dir: &Path, pointer: &str, value: Value) -> PathBuf {
     scenario_file(dir, "edited.json", &v.to_string())
 }
 
-fn string_attr(loc: &hdf5::Location, name: &str) -> String {
-    let v: VarLenUnicode = loc.attr(name).unwrap().read_scalar().unwrap();
-    v.as_str().to_owned()
-}
-
 #[test]
 fn steady_writes_the_documented_layout() {
     let dir = temp_dir("layout");
     let out_path = dir.join("paper.h5");
     let scenario = paper("alpha-0.01_nu-0.json");
-    let out = run(
+    let out = rodflow(
         &[
             "steady",
             scenario.to_str().unwrap(),
@@ -173,7 +157,7 @@ fn steady_writes_the_documented_layout() {
     // Without it: no second solve, no attributes, no ±. (The file is
     // closed first: rodflow never replaces a file a reader holds.)
     drop((g, file));
-    let out = run(
+    let out = rodflow(
         &[
             "steady",
             scenario.to_str().unwrap(),
@@ -200,14 +184,14 @@ fn force_quiet_and_default_output_path() {
     let scenario = paper("alpha-0.01_nu-0.05.json");
     let s = scenario.to_str().unwrap();
     // Default output: <scenario stem>.h5 in the working directory.
-    let first = run(&["steady", s, "--quiet"], &dir);
+    let first = rodflow(&["steady", s, "--quiet"], &dir);
     assert_eq!(first.status.code(), Some(0), "{}", stderr(&first));
     assert!(first.stdout.is_empty(), "--quiet prints nothing");
     let out_path = dir.join("alpha-0.01_nu-0.05.h5");
     assert!(out_path.exists());
     std::fs::write(&out_path, b"not overwritten").unwrap();
 
-    let again = run(&["steady", s], &dir);
+    let again = rodflow(&["steady", s], &dir);
     assert_eq!(again.status.code(), Some(1), "{}", stderr(&again));
     let msg = stderr(&again);
     assert!(
@@ -216,7 +200,7 @@ fn force_quiet_and_default_output_path() {
     );
     assert_eq!(std::fs::read(&out_path).unwrap(), b"not overwritten");
 
-    let forced = run(&["steady", s, "--force"], &dir);
+    let forced = rodflow(&["steady", s, "--force"], &dir);
     assert_eq!(forced.status.code(), Some(0), "{}", stderr(&forced));
     hdf5::File::open(&out_path)
         .unwrap()
@@ -235,7 +219,7 @@ fn force_quiet_and_default_output_path() {
 /// message naming `field`; return the message.
 fn expect_invalid(dir: &Path, scenario: &Path, field: &str) -> String {
     let out_path = dir.join("never.h5");
-    let out = run(
+    let out = rodflow(
         &[
             "steady",
             scenario.to_str().unwrap(),
@@ -324,7 +308,7 @@ fn usage_errors_exit_2() {
         &["frobnicate"][..],
         &["steady", "x.json", "--bogus"][..],
     ] {
-        let out = run(args, &dir);
+        let out = rodflow(args, &dir);
         assert_eq!(out.status.code(), Some(2), "{args:?}: {}", stderr(&out));
     }
     std::fs::remove_dir_all(&dir).unwrap();
@@ -338,7 +322,7 @@ fn a_bad_write_interval_exits_2_naming_the_option() {
     let scenario = scenario_file(&dir, "paper.json", &paper_value().to_string());
     let out_path = dir.join("interval.h5");
     for bad in ["-1", "nan", "inf", "1e400", "soon"] {
-        let out = run(
+        let out = rodflow(
             &[
                 "run",
                 scenario.to_str().unwrap(),
@@ -365,7 +349,7 @@ fn expect_no_flow(slope_deg: f64, word: &str) {
     let dir = temp_dir("noflow");
     let scenario = edited(&dir, "/geometry/slope_deg", json!(slope_deg));
     let out_path = dir.join("noflow.h5");
-    let out = run(
+    let out = rodflow(
         &[
             "steady",
             scenario.to_str().unwrap(),
@@ -403,7 +387,7 @@ fn steep_slope_runs_away_exit_3() {
 #[test]
 fn check_prints_shape_coefficients_and_window() {
     let dir = temp_dir("check");
-    let out = run(
+    let out = rodflow(
         &["check", paper("alpha-0.01_nu-0.05.json").to_str().unwrap()],
         &dir,
     );
@@ -441,7 +425,7 @@ fn check_prints_shape_coefficients_and_window() {
     grains.remove("psi");
     grains.insert("length_m".into(), json!(3.5 * 0.0019));
     let rods = scenario_file(&dir, "rods.json", &v.to_string());
-    let out = run(&["check", rods.to_str().unwrap()], &dir);
+    let out = rodflow(&["check", rods.to_str().unwrap()], &dir);
     assert_eq!(out.status.code(), Some(0), "{}", stderr(&out));
     let text = stdout(&out);
     assert!(
@@ -450,20 +434,22 @@ fn check_prints_shape_coefficients_and_window() {
     );
     let bad = edited(&dir, "/orientation/alpha_bar", json!(-1));
     assert_eq!(
-        run(&["check", bad.to_str().unwrap()], &dir).status.code(),
+        rodflow(&["check", bad.to_str().unwrap()], &dir)
+            .status
+            .code(),
         Some(2)
     );
     // Rods without randomisation tumble: a valid scenario without a bulk
     // orientation, which `check` says and `steady` diagnoses (exit 3).
     let tumbling = edited(&dir, "/grains/psi", json!(0.0));
-    let out = run(&["check", tumbling.to_str().unwrap()], &dir);
+    let out = rodflow(&["check", tumbling.to_str().unwrap()], &dir);
     assert_eq!(out.status.code(), Some(0), "{}", stderr(&out));
     assert!(
         stdout(&out).contains("bulk orientation: none"),
         "{}",
         stdout(&out)
     );
-    let out = run(
+    let out = rodflow(
         &["steady", tumbling.to_str().unwrap(), "-o", "tumbling.h5"],
         &dir,
     );
@@ -477,7 +463,7 @@ fn bagnold_scenario_matches_the_exact_profile() {
     let dir = temp_dir("bagnold");
     let scenario = repo().join("scenarios/bagnold.json");
     let out_path = dir.join("bagnold.h5");
-    let out = run(
+    let out = rodflow(
         &[
             "steady",
             scenario.to_str().unwrap(),
@@ -595,7 +581,7 @@ fn drive_schedules_are_checked_and_refused_by_the_steady_solver() {
     let dir = temp_dir("invalid-drives");
     let check = |v: &Value, name: &str| {
         let path = scenario_file(&dir, name, &v.to_string());
-        let out = run(&["check", path.to_str().unwrap()], &dir);
+        let out = rodflow(&["check", path.to_str().unwrap()], &dir);
         (out.status.code(), stderr(&out), path)
     };
     let slope_table = |values: Value| {
@@ -617,7 +603,7 @@ fn drive_schedules_are_checked_and_refused_by_the_steady_solver() {
     v["numerics"] = json!({"cells": 100});
     let path = scenario_file(&dir, "step.json", &v.to_string());
     let out = dir.join("step.h5");
-    let o = run(
+    let o = rodflow(
         &["run", path.to_str().unwrap(), "-o", out.to_str().unwrap()],
         &dir,
     );
@@ -681,7 +667,7 @@ fn sensitivities_are_written_with_units() {
     let dir = temp_dir("sensitivities");
     let out = dir.join("s.h5");
     let scenario = paper("alpha-0.01_nu-0.05.json");
-    let o = run(
+    let o = rodflow(
         &[
             "steady",
             scenario.to_str().unwrap(),
@@ -721,7 +707,7 @@ fn sensitivities_are_written_with_units() {
 
     let surface = |slope: f64| -> f64 {
         let s = edited(&dir, "/geometry/slope_deg", json!(slope));
-        let o = run(
+        let o = rodflow(
             &[
                 "steady",
                 s.to_str().unwrap(),
@@ -741,7 +727,7 @@ fn sensitivities_are_written_with_units() {
     let exact = *dv.last().unwrap();
     assert!((exact - fd).abs() < 1e-4 * fd.abs(), "{exact} vs {fd}");
 
-    let o = run(
+    let o = rodflow(
         &[
             "steady",
             scenario.to_str().unwrap(),
@@ -771,7 +757,7 @@ fn sensitivities_are_written_with_units() {
 fn fit_writes_the_report_and_the_fitted_scenario() {
     let dir = temp_dir("fit");
     let fit_file = repo().join("scenarios/fit/fit.json");
-    let out = run(&["fit", fit_file.to_str().unwrap(), "-o", "out"], &dir);
+    let out = rodflow(&["fit", fit_file.to_str().unwrap(), "-o", "out"], &dir);
     assert_eq!(out.status.code(), Some(0), "{}", stderr(&out));
     let printed = stdout(&out);
     assert!(printed.starts_with("fit: converged, chi2 "), "{printed}");
@@ -801,7 +787,7 @@ fn fit_writes_the_report_and_the_fitted_scenario() {
         report["parameters"][0]["value"].as_f64()
     );
     // Existing outputs need --force.
-    let again = run(&["fit", fit_file.to_str().unwrap(), "-o", "out"], &dir);
+    let again = rodflow(&["fit", fit_file.to_str().unwrap(), "-o", "out"], &dir);
     assert_eq!(again.status.code(), Some(1));
     assert!(stderr(&again).contains("--force"));
 
@@ -813,7 +799,7 @@ fn fit_writes_the_report_and_the_fitted_scenario() {
             paper("alpha-0.01_nu-0.05.json").display()
         ),
     );
-    let out = run(&["fit", bad.to_str().unwrap()], &dir);
+    let out = rodflow(&["fit", bad.to_str().unwrap()], &dir);
     assert_eq!(out.status.code(), Some(2));
     assert!(
         stderr(&out).contains("parameters: at least one parameter"),
@@ -835,7 +821,7 @@ fn fit_writes_the_report_and_the_fitted_scenario() {
             paper("alpha-0.01_nu-0.05.json").display()
         ),
     );
-    let out = run(&["fit", flat.to_str().unwrap(), "-o", "flat"], &dir);
+    let out = rodflow(&["fit", flat.to_str().unwrap(), "-o", "flat"], &dir);
     assert_eq!(out.status.code(), Some(3), "{}", stderr(&out));
     assert!(stderr(&out).contains("no steady flow at the initial parameters"));
     std::fs::remove_dir_all(&dir).unwrap();

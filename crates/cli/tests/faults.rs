@@ -4,15 +4,12 @@
 //! non-zero exit code; what was written before the fault stays readable,
 //! and nothing half-written appears under the final name.
 
-use hdf5::types::VarLenUnicode;
 use serde_json::{json, Value};
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 
 mod common;
-use common::temp_dir;
-
-const BIN: &str = env!("CARGO_BIN_EXE_rodflow");
+use common::{string_attr, temp_dir, text, BIN};
 
 /// The paper scenario on `cells` cells, edited, written to `dir/name`.
 fn scenario(dir: &Path, name: &str, cells: usize, edit: impl FnOnce(&mut Value)) -> PathBuf {
@@ -24,15 +21,6 @@ fn scenario(dir: &Path, name: &str, cells: usize, edit: impl FnOnce(&mut Value))
     let path = dir.join(name);
     std::fs::write(&path, v.to_string()).unwrap();
     path
-}
-
-fn text(bytes: &[u8]) -> String {
-    String::from_utf8_lossy(bytes).into_owned()
-}
-
-fn string_attr(loc: &hdf5::Location, name: &str) -> String {
-    let v: VarLenUnicode = loc.attr(name).unwrap().read_scalar().unwrap();
-    v.as_str().to_owned()
 }
 
 /// `rodflow ARGS` under `ulimit -f BLOCKS` (sh's 512-byte blocks).

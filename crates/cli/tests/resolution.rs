@@ -11,9 +11,7 @@ use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 
 mod common;
-use common::temp_dir;
-
-const BIN: &str = env!("CARGO_BIN_EXE_rodflow");
+use common::{temp_dir, text, BIN};
 
 fn repo() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("../..")
@@ -32,10 +30,6 @@ fn thin_layer(dir: &Path, cells: usize) -> PathBuf {
 
 fn rodflow(args: &[&str]) -> Output {
     Command::new(BIN).args(args).output().expect("rodflow runs")
-}
-
-fn text(bytes: &[u8]) -> String {
-    String::from_utf8_lossy(bytes).into_owned()
 }
 
 /// The three resolution attributes of a file: (δ, cells, under_resolved).

@@ -12,16 +12,13 @@
 //! (rtol 1e-6, atol 1e-9) and the regularisation (O(ε²) = 1e-10) are
 //! smaller still. Measured: 3e-8 (resume) and 1e-7 (steady) at 50 cells.
 
-use hdf5::types::VarLenUnicode;
 use serde_json::{json, Value};
 use std::path::{Path, PathBuf};
 use std::process::{Child, Command, Output, Stdio};
 use std::time::Duration;
 
 mod common;
-use common::temp_dir;
-
-const BIN: &str = env!("CARGO_BIN_EXE_rodflow");
+use common::{read, string_attr, temp_dir, text, BIN};
 
 /// See the crate documentation.
 const END_STATE_TOL: f64 = 1e-5;
@@ -55,19 +52,6 @@ fn rodflow(args: &[&Path], extra: &[&str], env: &[(&str, &str)]) -> Output {
 fn serial() -> std::sync::MutexGuard<'static, ()> {
     static LOCK: std::sync::Mutex<()> = std::sync::Mutex::new(());
     LOCK.lock().unwrap_or_else(|poisoned| poisoned.into_inner())
-}
-
-fn text(bytes: &[u8]) -> String {
-    String::from_utf8_lossy(bytes).into_owned()
-}
-
-fn string_attr(loc: &hdf5::Location, name: &str) -> String {
-    let v: VarLenUnicode = loc.attr(name).unwrap().read_scalar().unwrap();
-    v.as_str().to_owned()
-}
-
-fn read(file: &hdf5::File, name: &str) -> Vec<f64> {
-    file.dataset(name).unwrap().read_raw().unwrap()
 }
 
 /// The last row of a `[T, ...]` dataset.

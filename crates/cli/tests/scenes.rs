@@ -3,25 +3,14 @@
 //! has and no others, and the answers carry the physics the scene names.
 
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
 
 mod common;
-use common::temp_dir;
-
-const BIN: &str = env!("CARGO_BIN_EXE_rodflow");
+use common::{read, rodflow, temp_dir};
 
 fn scene(name: &str) -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR"))
         .join("../../scenarios/scenes")
         .join(format!("{name}.json"))
-}
-
-fn rodflow(args: &[&str], cwd: &Path) -> Output {
-    Command::new(BIN)
-        .args(args)
-        .current_dir(cwd)
-        .output()
-        .expect("rodflow runs")
 }
 
 /// Run `rodflow <command>` on a scene into `out`, expecting exit code `code`.
@@ -49,10 +38,6 @@ fn names(group: &hdf5::Group) -> Vec<String> {
     let mut n = group.member_names().unwrap();
     n.sort();
     n
-}
-
-fn read(file: &hdf5::File, name: &str) -> Vec<f64> {
-    file.dataset(name).unwrap().read_raw().unwrap()
 }
 
 const SCENES: [&str; 13] = [

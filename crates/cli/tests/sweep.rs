@@ -9,9 +9,7 @@ use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 
 mod common;
-use common::temp_dir;
-
-const BIN: &str = env!("CARGO_BIN_EXE_rodflow");
+use common::{read, string_attr, temp_dir, text, BIN};
 
 fn repo() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("../..")
@@ -36,10 +34,6 @@ fn run(args: &[&str], cwd: &Path) -> Output {
         .expect("rodflow runs")
 }
 
-fn text(bytes: &[u8]) -> String {
-    String::from_utf8_lossy(bytes).into_owned()
-}
-
 fn sweep_file(dir: &Path, value: &Value) -> PathBuf {
     let path = dir.join("sweep.json");
     std::fs::write(&path, value.to_string()).unwrap();
@@ -53,15 +47,6 @@ fn index(dir: &Path, stem: &str) -> Value {
 
 fn cases(index: &Value) -> Vec<Value> {
     index["cases"].as_array().unwrap().clone()
-}
-
-fn read(file: &hdf5::File, name: &str) -> Vec<f64> {
-    file.dataset(name).unwrap().read_raw::<f64>().unwrap()
-}
-
-fn string_attr(file: &hdf5::File, name: &str) -> String {
-    let v: hdf5::types::VarLenUnicode = file.attr(name).unwrap().read_scalar().unwrap();
-    v.as_str().to_owned()
 }
 
 /// `x` printed as `{:.p$}`, to compare with the steady summary line.
