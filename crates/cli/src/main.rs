@@ -96,9 +96,11 @@ enum Command {
         /// Skip the error estimate (a second solve on half the cells).
         #[arg(long)]
         no_error_estimate: bool,
-        /// Wall time between two writes of the history to OUT.h5 (s, 0 or
-        /// more; 0: every snapshot as it comes) [default: 1]. A run killed
-        /// without warning loses at most this much of its history.
+        /// Wall time between two writes of the history to OUT.h5 (s, from 0
+        /// to 1e9; 0: every snapshot as it comes, with the step rows before
+        /// it) [default: 1]. A run killed without warning loses at most
+        /// this much of its history (with 0, the step rows since the last
+        /// snapshot).
         #[arg(long, value_name = "SECONDS", allow_negative_numbers = true)]
         write_interval: Option<f64>,
     },

@@ -214,13 +214,19 @@ fn stop_after_snapshots() -> Result<Option<usize>, Failure> {
     }
 }
 
-/// `--write-interval SECONDS` as a duration: a finite wall time, 0 or more.
+/// The longest `--write-interval` (s): about 30 years.
+const WRITE_INTERVAL_MAX_S: f64 = 1e9;
+
+/// `--write-interval SECONDS` as a duration: a wall time from 0 to
+/// [`WRITE_INTERVAL_MAX_S`].
 fn write_interval(seconds: f64) -> Result<Duration, Failure> {
-    Duration::try_from_secs_f64(seconds).map_err(|_| {
-        Failure::Input(format!(
-            "--write-interval = {seconds}: must be a wall time in seconds, 0 or more (finite)"
-        ))
-    })
+    if !(0.0..=WRITE_INTERVAL_MAX_S).contains(&seconds) {
+        return Err(Failure::Input(format!(
+            "--write-interval = {seconds}: must be a wall time in seconds, from 0 to \
+             {WRITE_INTERVAL_MAX_S:e}"
+        )));
+    }
+    Ok(Duration::from_secs_f64(seconds))
 }
 
 /// Catch SIGINT and SIGTERM: the returned value becomes the exit code of the

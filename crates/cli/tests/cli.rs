@@ -314,14 +314,14 @@ fn usage_errors_exit_2() {
     std::fs::remove_dir_all(&dir).unwrap();
 }
 
-/// `--write-interval` takes a wall time in seconds, 0 or more: anything
+/// `--write-interval` takes a wall time in seconds from 0 to 1e9: anything
 /// else exits 2, naming the option and its range, before a file is made.
 #[test]
 fn a_bad_write_interval_exits_2_naming_the_option() {
     let dir = temp_dir("interval");
     let scenario = scenario_file(&dir, "paper.json", &paper_value().to_string());
     let out_path = dir.join("interval.h5");
-    for bad in ["-1", "nan", "inf", "1e400", "soon"] {
+    for bad in ["-1", "nan", "inf", "1e400", "1e30", "soon"] {
         let out = rodflow(
             &[
                 "run",
@@ -337,7 +337,7 @@ fn a_bad_write_interval_exits_2_naming_the_option() {
         assert_eq!(out.status.code(), Some(2), "{bad}: {err}");
         assert!(err.contains("--write-interval"), "{bad}: {err}");
         if bad != "soon" {
-            assert!(err.contains("0 or more"), "{bad}: {err}");
+            assert!(err.contains("from 0 to 1e9"), "{bad}: {err}");
         }
         assert!(!out_path.exists(), "{bad}");
     }

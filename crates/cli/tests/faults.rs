@@ -102,6 +102,125 @@ fn file_size_limit_mid_run_keeps_the_snapshots_before_it() {
     std::fs::remove_dir_all(&dir).unwrap();
 }
 
+/// Check the outcome of a run under a file-size limit: either it ended
+/// (exit 0, its file whole, a row for every step), or it failed with the limit named (exit 1)
+/// and left no file or a readable one, status `failed`, its times
+/// increasing and its fields finite up to them.
+fn outcome_is_clean(o: &Output, out: &Path, case: &str) {
+    let err = text(&o.stderr);
+    match o.status.code() {
+        Some(0) => {}
+        Some(1) => assert!(err.contains("File too large"), "{case}: {err}"),
+        other => panic!("{case}: exit {other:?}: {err}"),
+    }
+    if !out.exists() {
+        assert_eq!(
+            o.status.code(),
+            Some(1),
+            "{case}: no file after a clean end"
+        );
+        return;
+    }
+    let f = hdf5::File::open(out).unwrap_or_else(|e| panic!("{case}: unreadable: {e}: {err}"));
+    let status = string_attr(&f, "status");
+    if o.status.code() == Some(1) {
+        assert_eq!(status, "failed", "{case}");
+    } else {
+        assert!(status == "steady" || status == "t_end", "{case}: {status}");
+        // Every step's row is there.
+        let steps: u64 = f.attr("steps").unwrap().read_scalar().unwrap();
+        let rows = f.dataset("transient/steps/time").unwrap().shape()[0];
+        assert_eq!(rows as u64, steps, "{case}");
+    }
+    let time: Vec<f64> = f.dataset("transient/time").unwrap().read_raw().unwrap();
+    assert!(time.windows(2).all(|w| w[1] > w[0]), "{case}");
+    let a = f.dataset("transient/A").unwrap();
+    let values: Vec<f64> = a.read_raw().unwrap();
+    let per_row: usize = a.shape()[1..].iter().product();
+    assert!(
+        values[..time.len() * per_row].iter().all(|x| x.is_finite()),
+        "{case}"
+    );
+}
+
+/// A file-size limit anywhere in a run never leaves an unreadable file, nor
+/// a run that ends "well" having lost its rows: swept over the limits where
+/// the layout, the blocks of snapshots, the step rows and the end writes
+/// meet it, for a layer (one block of ~70 snapshots of 51 nodes) and for a
+/// homogeneous scene (one node, 5000 snapshots, where the chunks' index
+/// outweighs the numbers). Before the reserve counted the index and the
+/// step chunks, a limit of 972 blocks left the layer's file unreadable,
+/// and 350 and 600–700 the scene's.
+#[test]
+fn file_size_limits_swept_leave_readable_files() {
+    let dir = temp_dir("ulimit-sweep");
+    let layer = scenario(&dir, "layer.json", 50, |_| {});
+    let shear = {
+        let path = Path::new(env!("CARGO_MANIFEST_DIR"))
+            .join("../../scenarios/scenes/homogeneous-simple-shear.json");
+        let mut v: Value = serde_json::from_str(&std::fs::read_to_string(path).unwrap()).unwrap();
+        let t_end = v["transient"]["t_end_s"].as_f64().unwrap_or(2000.0);
+        let times: Vec<f64> = (1..=5000).map(|k| t_end * k as f64 / 5000.0).collect();
+        v["transient"]["snapshot_times_s"] = json!(times);
+        let path = dir.join("shear.json");
+        std::fs::write(&path, v.to_string()).unwrap();
+        path
+    };
+    let out = dir.join("out.h5");
+    let cases = (900..=1100)
+        .step_by(8)
+        .map(|blocks| (&layer, blocks))
+        .chain((300..=800).step_by(50).map(|blocks| (&shear, blocks)));
+    for (s, blocks) in cases {
+        let _ = std::fs::remove_file(&out);
+        let o = limited(
+            blocks,
+            &[
+                "run",
+                s.to_str().unwrap(),
+                "-o",
+                out.to_str().unwrap(),
+                "--quiet",
+            ],
+        );
+        outcome_is_clean(&o, &out, &format!("{} at {blocks} blocks", s.display()));
+    }
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+/// With `--force`, an old file stays until the new one is whole: a run whose
+/// new file cannot even be made (its layout and first disk space past a
+/// file-size limit) fails and leaves the old file as it was.
+#[test]
+fn a_forced_run_that_cannot_make_its_file_keeps_the_old_one() {
+    let dir = temp_dir("ulimit-force");
+    let s = scenario(&dir, "fine.json", 4000, |_| {});
+    let out = dir.join("old.h5");
+    std::fs::write(&out, "precious").unwrap();
+    let o = limited(
+        1000,
+        &[
+            "run",
+            s.to_str().unwrap(),
+            "-o",
+            out.to_str().unwrap(),
+            "--force",
+            "--quiet",
+        ],
+    );
+    let err = text(&o.stderr);
+    assert_eq!(o.status.code(), Some(1), "{err}");
+    assert!(err.contains("File too large"), "{err}");
+    assert_eq!(std::fs::read_to_string(&out).unwrap(), "precious");
+    let left: Vec<_> = std::fs::read_dir(&dir)
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .filter(|n| n != "old.h5" && n != "fine.json")
+        .collect();
+    assert!(left.is_empty(), "{left:?}");
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
 /// Output paths that cannot be written. The tests run as root, for whom a
 /// `chmod 555` directory is still writable; instead: a path below a regular
 /// file (not a directory, for anyone) and a path in /proc (no regular files

@@ -136,15 +136,19 @@ pub fn describe_steady_file(
     root.groups.push(profiles.describe());
     Ok(root)
 }
-/// Write the `/steady` group of `profiles` into an open file (used by
-/// [`write_steady`], and by the transient writer after a steady ending so
+/// Write the `/steady` group of `profiles` into an open file, at `path`
+/// for the errors (used by the transient writer after a steady ending so
 /// that the steady solver's result sits beside the time history).
-pub fn write_steady_group(file: &hdf5::File, profiles: &SteadyProfiles) -> Result<(), OutputError> {
+pub fn write_steady_group(
+    file: &hdf5::File,
+    path: &Path,
+    profiles: &SteadyProfiles,
+) -> Result<(), OutputError> {
     profiles.check()?;
     profiles
         .write_group(file)
         .map_err(|source| OutputError::Hdf5 {
-            path: PathBuf::from(file.filename()),
+            path: path.to_owned(),
             source,
         })
 }

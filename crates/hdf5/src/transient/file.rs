@@ -1,7 +1,8 @@
-//! The growing transient file: created under its final name with an empty
-//! layout, then appended to in blocks of snapshots and step records, each
-//! block flushed, with its disk space reserved ahead of the data so that a
-//! failed write cannot leave it unreadable.
+//! The growing transient file: its empty layout made under a staging name
+//! and then published under its final one, then appended to in blocks of
+//! snapshots and step records, each block flushed, with its disk space
+//! reserved ahead of the data so that a failed write cannot leave it
+//! unreadable.
 //!
 //! A block is written once [`TransientFile::set_write_interval`]'s wall time
 //! has passed since the last one (by default [`WRITE_INTERVAL`]), once it
@@ -10,10 +11,11 @@
 //! every snapshot as it comes cost a short run twice its integration; a
 //! killed run loses at most the interval's snapshots.
 
+use super::disk::{allocate, end_of_data, publish, staging_path, trim};
 use super::history::History;
 use super::layout::{
     append_rows, create_layout, recorded_series, remove_attr, resize_steps, set_string_attr,
-    STEPS_GROUP, STEP_COLUMNS, TIME, TRANSIENT_GROUP,
+    STEPS_GROUP, STEP_CHUNK, STEP_COLUMNS, TIME, TRANSIENT_GROUP,
 };
 use super::layout::{check_snapshot, statistics_attributes};
 use super::records::{Fields, RunStatistics, RunStatus, SnapshotFields, StepRecord};
@@ -43,10 +45,19 @@ pub const BLOCK_BYTES: usize = 16 << 20;
 const STEPS_WHEN_FULL: usize = 50;
 
 /// Disk space kept allocated past the end of the HDF5 data for the writes
-/// that end a run (status, statistics, the last step records, `/steady`
-/// of a small grid), on top of two snapshots' worth; see
-/// [`TransientFile`].
-pub const END_RESERVE_BYTES: u64 = 64 * 1024;
+/// that end a run (status and error strings, statistics, the last step
+/// records with the first chunks of their datasets), on top of two
+/// snapshots' worth (which hold `/steady`); see [`TransientFile`].
+pub const END_RESERVE_BYTES: u64 = 128 * 1024;
+
+/// Bytes a snapshot may add to the file beyond its numbers: the index
+/// entries of its chunks (one per node series, and the times'), and their
+/// share of the index nodes. About 600 were measured on one node.
+const SNAPSHOT_INDEX_BYTES: u64 = 2048;
+
+/// Bytes a new chunk of a step column may add: its 512 rows (4 KiB) and an
+/// index node.
+const STEP_CHUNK_BYTES: u64 = 8 * 1024;
 
 /// The file options of a growing file: no raw-data chunk cache, so that
 /// every append's data reaches the file inside its `H5Dwrite`, before the
@@ -62,38 +73,6 @@ pub(super) fn growing_file() -> hdf5::FileBuilder {
     builder
 }
 
-/// Where [`TransientFile::create_with`] makes the layout of `path`: a
-/// hidden name in the same directory (so that a rename keeps it on the
-/// same file system), unique to this process.
-fn staging_path(path: &Path) -> PathBuf {
-    let name = path
-        .file_name()
-        .map_or_else(|| "rodflow.h5".into(), |n| n.to_string_lossy().into_owned());
-    path.with_file_name(format!(".{name}.{}.creating", std::process::id()))
-}
-
-/// Give the file made at `staging` its final name `path`: replacing an
-/// existing file with `force`, else only if there is none (a hard link
-/// fails on an existing name, atomically; where the file system has no
-/// hard links, a check and a rename).
-fn publish(staging: &Path, path: &Path, force: bool) -> Result<(), OutputError> {
-    let io = |source| OutputError::Io {
-        path: path.to_owned(),
-        source,
-    };
-    if force {
-        return std::fs::rename(staging, path).map_err(io);
-    }
-    match std::fs::hard_link(staging, path) {
-        Ok(()) => std::fs::remove_file(staging).map_err(io),
-        Err(e) if e.kind() == std::io::ErrorKind::AlreadyExists => {
-            Err(OutputError::Exists(path.to_owned()))
-        }
-        Err(_) if path.exists() => Err(OutputError::Exists(path.to_owned())),
-        Err(_) => std::fs::rename(staging, path).map_err(io),
-    }
-}
-
 /// An open transient result file, positioned to append.
 ///
 /// # Faults
@@ -101,15 +80,16 @@ fn publish(staging: &Path, path: &Path, force: bool) -> Result<(), OutputError> 
 /// A write that fails half-way (a file-size limit, a full disk) can leave
 /// HDF5's superblock pointing past the end of the file, which no reader can
 /// open. The writer therefore keeps the file's disk space allocated ahead
-/// of its data: the file is extended with zeros to cover the queued
-/// snapshots and step records, two snapshots more and
+/// of its data: before a block is written, the file is allocated to hold
+/// its snapshots and step records, two snapshots more and
 /// [`END_RESERVE_BYTES`] past the data's end (HDF5 ignores bytes past its
 /// end of allocation), so every write lands in space that is already
-/// there. When that extension fails, the writer writes what was covered
-/// and stops growing: [`TransientFile::append_snapshot`] returns
+/// there. Without room for the whole block, its snapshots go one at a
+/// time, each with its own allocation, as many as fit. Once an allocation
+/// fails the writer stops growing: the write returns
 /// [`OutputError::NoSpace`], the file keeps every snapshot written before,
-/// and the small final writes (status, statistics) still fit in the
-/// reserve.
+/// and the small final writes (status, statistics, at most
+/// [`STEPS_WHEN_FULL`] step records) still fit in the reserve.
 #[derive(Debug)]
 pub struct TransientFile {
     /// The open HDF5 file.
@@ -190,20 +170,12 @@ impl TransientFile {
         if force {
             refuse_if_in_use(path)?;
         }
-        // The layout is made under a staging name beside `path` and only
-        // then given the final name, so that a run killed while it creates
-        // its file leaves no unreadable file there.
+        // The layout is made under a staging name beside `path`, with its
+        // first disk space, and only then given the final name: a run
+        // killed while it creates its file leaves no unreadable file there,
+        // and with `force` the old file stays until the new one is whole.
         let staging = staging_path(path);
         let file = growing_file().create(&staging).map_err(hdf5_error)?;
-        let published = create_layout(&file, scenario_json, heights_m, fields)
-            .and_then(|()| file.flush())
-            .map_err(hdf5_error)
-            .and_then(|()| publish(&staging, path, force));
-        if let Err(e) = published {
-            drop(file);
-            let _ = std::fs::remove_file(&staging);
-            return Err(e);
-        }
         let mut created = TransientFile {
             file,
             fields,
@@ -220,14 +192,31 @@ impl TransientFile {
             open: None,
             full: None,
         };
-        if let Err(e) = created.reserve(0, 0) {
-            // Not even room for the layout and one snapshot: leave nothing.
+        let ready = create_layout(&created.file, scenario_json, heights_m, fields)
+            .and_then(|()| created.file.flush())
+            .map_err(hdf5_error)
+            .and_then(|()| {
+                // Not even room for the layout and one snapshot: an error
+                // of the file, not of a run that filled it.
+                created.reserve(0, 0).map_err(|e| match e {
+                    OutputError::NoSpace { path, source } => OutputError::Io { path, source },
+                    other => other,
+                })
+            })
+            // The name again, just before it is replaced: a reader (or a
+            // second run) may have opened it meanwhile.
+            .and_then(|()| {
+                if force {
+                    refuse_if_in_use(path)
+                } else {
+                    Ok(())
+                }
+            })
+            .and_then(|()| publish(&staging, path, force));
+        if let Err(e) = ready {
             drop(created);
-            let _ = std::fs::remove_file(path);
-            return Err(match e {
-                OutputError::NoSpace { path, source } => OutputError::Io { path, source },
-                other => other,
-            });
+            let _ = std::fs::remove_file(&staging);
+            return Err(e);
         }
         Ok(created)
     }
@@ -334,7 +323,7 @@ impl TransientFile {
             let unlinked = self.file.unlink("steady");
             unlinked.map_err(|e| self.hdf5_error(e))?;
         }
-        write_steady_group(&self.file, profiles)?;
+        write_steady_group(&self.file, &self.path, profiles)?;
         self.flush()
     }
 
@@ -361,13 +350,19 @@ impl TransientFile {
         read_admissibility(&group)
     }
 
-    /// Write the queued block, flush and close the file, then read it back
-    /// ([`read_back`]): its status and snapshot count must be those
-    /// written.
+    /// Write the queued block, flush and close the file, cut it to its
+    /// data, then read it back ([`read_back`]): its status and snapshot
+    /// count must be those written.
     pub fn close(mut self) -> Result<(), OutputError> {
         self.write_block()?;
         let (path, status, snapshots) = (self.path.clone(), self.status, self.snapshots);
+        let end = end_of_data(&self.file);
         drop(self);
+        // The space reserved ahead and not used; a file that cannot be cut
+        // is still whole, only longer.
+        if let Some(end) = end {
+            let _ = trim(&path, end);
+        }
         read_back(&path, status, TRANSIENT_GROUP, TIME.name, snapshots)
     }
 
@@ -385,30 +380,40 @@ impl TransientFile {
     }
 
     /// Write the queued snapshots and step records as one block, and
-    /// flush. Without room for the whole block, its snapshots go one at a
-    /// time, as many as fit (see [`TransientFile`]).
+    /// flush; without room for the whole block, [`Self::write_what_fits`].
     fn write_block(&mut self) -> Result<(), OutputError> {
         self.last_write = Instant::now();
         let queued = std::mem::take(&mut self.queued);
-        if !queued.is_empty() && self.reserve(queued.len(), self.pending.len()).is_err() {
-            // Each snapshot lands in the two kept ahead by the last flush;
-            // the flush after it keeps two more, or marks the file full.
-            self.full = None;
-            for q in &queued {
-                self.write_snapshots(std::slice::from_ref(q))?;
-                if let Err(e) = self.flush() {
-                    self.pending.truncate(STEPS_WHEN_FULL);
-                    return Err(e);
-                }
-            }
-            if self.reserve(0, self.pending.len()).is_err() {
-                self.pending.truncate(STEPS_WHEN_FULL);
-            }
-        } else if !queued.is_empty() {
+        if self.full.is_none() && self.reserve(queued.len(), self.pending.len()).is_err() {
+            return self.write_what_fits(&queued);
+        }
+        if !queued.is_empty() {
             self.write_snapshots(&queued)?;
         }
         self.write_pending()?;
         self.flush()
+    }
+
+    /// The snapshots of `queued` one at a time, each once its own space is
+    /// allocated, then the step records if they fit; at the first
+    /// allocation that fails, [`OutputError::NoSpace`], with at most
+    /// [`STEPS_WHEN_FULL`] step records kept for the end reserve.
+    fn write_what_fits(&mut self, queued: &[QueuedSnapshot]) -> Result<(), OutputError> {
+        self.full = None;
+        let outcome = (|| {
+            for q in queued {
+                self.reserve(1, 0)?;
+                self.write_snapshots(std::slice::from_ref(q))?;
+                self.file.flush().map_err(|e| self.hdf5_error(e))?;
+            }
+            self.reserve(0, self.pending.len())?;
+            self.write_pending()?;
+            self.flush()
+        })();
+        if outcome.is_err() {
+            self.pending.truncate(STEPS_WHEN_FULL);
+        }
+        outcome
     }
 
     /// Append `queued`'s rows to their series, flush, then their times.
@@ -471,37 +476,25 @@ impl TransientFile {
 
     /// Allocate the file's disk space, if it is shorter, to the end of
     /// HDF5's data plus `snapshots` snapshots and `steps` step records, two
-    /// snapshots more and [`END_RESERVE_BYTES`]; on failure mark the file
-    /// full. `posix_fallocate` takes the space (or fails, on a full disk
-    /// or past a file-size limit) without writing it; the bytes read as
-    /// zeros, past HDF5's end of allocation, until data lands there.
+    /// snapshots more and [`END_RESERVE_BYTES`] ([`allocate`]); on failure
+    /// mark the file full.
     fn reserve(&mut self, snapshots: usize, steps: usize) -> Result<(), OutputError> {
-        use std::os::fd::AsRawFd;
-        // 16 numbers per node and snapshot (v, p, A, θ, a_3, ζ and slack for
-        // chunk-index nodes); a step record's columns and their slack.
-        let snapshot = 16 * 8 * self.nodes as u64;
-        let step = 2 * 8 * STEP_COLUMNS.len() as u64;
+        // 16 numbers per node and snapshot (v, p, A, θ, a_3, ζ and slack),
+        // with its chunks' index entries; a step record's columns, twice,
+        // with a new chunk of every column per `STEP_CHUNK` records and one
+        // more for the chunk a record may open.
+        let snapshot = 16 * 8 * self.nodes as u64 + SNAPSHOT_INDEX_BYTES;
+        let columns = STEP_COLUMNS.len() as u64;
+        let step_chunks = (steps / STEP_CHUNK) as u64 + u64::from(steps > 0);
         let want = self.file.size()
             + (snapshots as u64 + 2) * snapshot
-            + steps as u64 * step
+            + steps as u64 * 2 * 8 * columns
+            + step_chunks * columns * STEP_CHUNK_BYTES
             + END_RESERVE_BYTES;
         if want <= self.reserved {
             return Ok(());
         }
-        let extended = (|| -> std::io::Result<u64> {
-            let f = std::fs::OpenOptions::new().write(true).open(&self.path)?;
-            let physical = f.metadata()?.len();
-            if physical >= want {
-                return Ok(physical);
-            }
-            let (at, len) = (physical as libc::off_t, (want - physical) as libc::off_t);
-            // SAFETY: a plain system call on a descriptor this closure owns.
-            match unsafe { libc::posix_fallocate(f.as_raw_fd(), at, len) } {
-                0 => Ok(want),
-                errno => Err(std::io::Error::from_raw_os_error(errno)),
-            }
-        })();
-        match extended {
+        match allocate(&self.file, want) {
             Ok(at) => {
                 self.reserved = at;
                 Ok(())

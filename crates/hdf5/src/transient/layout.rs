@@ -24,7 +24,7 @@ use ndarray::{ArrayViewD, IxDyn};
 use orientation::{Invariants, SymTensor};
 
 /// Rows per chunk of the per-step datasets (a few KiB per chunk).
-const STEP_CHUNK: usize = 512;
+pub(super) const STEP_CHUNK: usize = 512;
 
 /// Rows per chunk of the snapshot times (8 KiB): the chunk exists from the
 /// first snapshot on, so appending a time changes only the dataset's

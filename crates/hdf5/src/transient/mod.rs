@@ -17,6 +17,8 @@
 //! - `records`: the plain records written and read back.
 //! - `layout`: the datasets of `/transient`: created, appended, read back.
 //! - `history`: the [`History`] trait a run records into.
+//! - `disk`: the file on disk: its staging name, publishing it under the
+//!   final one, allocating its disk space.
 //! - `file`: [`TransientFile`], the growing file and its disk-space reserve.
 //! - `memory`: [`TransientMemory`], the same history in memory, described
 //!   as the file's layout.
@@ -26,11 +28,13 @@
 //!
 //! ```text
 //! records ← layout ← history ← file, memory ← resume
+//! disk ← file
 //! ```
 //!
 //! `resume` adds [`TransientFile::resume`] to the type `file` defines, so
 //! the file's writing never depends on how a file is reopened.
 
+mod disk;
 mod file;
 mod history;
 mod layout;

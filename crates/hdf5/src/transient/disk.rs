@@ -1,0 +1,119 @@
+//! The growing file on disk: made under a staging name and published under
+//! its final one, and its disk space allocated ahead of the data.
+
+use crate::OutputError;
+use std::io;
+use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicUsize, Ordering};
+
+/// A hidden name beside `path` for a file being made: in the same
+/// directory (so that a rename keeps it on the same file system), short
+/// (so that any valid `path` leaves room for it), unique to this process
+/// and call.
+pub(super) fn staging_path(path: &Path) -> PathBuf {
+    static COUNT: AtomicUsize = AtomicUsize::new(0);
+    let k = COUNT.fetch_add(1, Ordering::Relaxed);
+    path.with_file_name(format!(".rodflow-{}-{k}.creating", std::process::id()))
+}
+
+/// Give the file made at `staging` its final name `path`: replacing an
+/// existing file with `force`, else only if there is none.
+///
+/// Without `force` the name is claimed atomically: by a hard link, which
+/// fails on an existing name; where the file system has none, by creating
+/// `path` exclusively and renaming over that placeholder (a kill in
+/// between leaves it empty, never replaces another file).
+pub(super) fn publish(staging: &Path, path: &Path, force: bool) -> Result<(), OutputError> {
+    let io = |source| OutputError::Io {
+        path: path.to_owned(),
+        source,
+    };
+    if force {
+        return std::fs::rename(staging, path).map_err(io);
+    }
+    let exists = || OutputError::Exists(path.to_owned());
+    match std::fs::hard_link(staging, path) {
+        Ok(()) => return std::fs::remove_file(staging).map_err(io),
+        Err(e) if e.kind() == io::ErrorKind::AlreadyExists => return Err(exists()),
+        Err(_) => {}
+    }
+    match std::fs::OpenOptions::new()
+        .write(true)
+        .create_new(true)
+        .open(path)
+    {
+        Ok(_) => std::fs::rename(staging, path).map_err(io),
+        Err(e) if e.kind() == io::ErrorKind::AlreadyExists => Err(exists()),
+        Err(e) => Err(io(e)),
+    }
+}
+
+/// Allocate the disk space of the open `file` up to `want` bytes if it is
+/// shorter, through its own descriptor (whatever name the file has now);
+/// the file's allocated length.
+///
+/// `posix_fallocate` takes the space, or fails on a full disk or past a
+/// file-size limit, without writing it: the bytes read as zeros, past
+/// HDF5's end of allocation, until data lands there ([`trim`] cuts what
+/// is left when the file closes).
+pub(super) fn allocate(file: &hdf5::File, want: u64) -> io::Result<u64> {
+    let fd = descriptor(file)?;
+    // SAFETY: `fd` is the open descriptor HDF5 holds for `file`, which
+    // outlives this call; `st` is written by fstat before it is read.
+    let physical = unsafe {
+        let mut st: libc::stat = std::mem::zeroed();
+        if libc::fstat(fd, &mut st) != 0 {
+            return Err(io::Error::last_os_error());
+        }
+        st.st_size as u64
+    };
+    if physical >= want {
+        return Ok(physical);
+    }
+    let (at, len) = (physical as libc::off_t, (want - physical) as libc::off_t);
+    // SAFETY: a plain system call on the descriptor above.
+    match unsafe { libc::posix_fallocate(fd, at, len) } {
+        0 => Ok(want),
+        errno => Err(io::Error::from_raw_os_error(errno)),
+    }
+}
+
+extern "C" {
+    // HDF5 >= 1.10.2; hdf5-sys does not bind it.
+    fn H5Fget_eoa(file_id: hdf5_sys::h5i::hid_t, eoa: *mut u64) -> hdf5_sys::h5::herr_t;
+}
+
+/// The end of HDF5's allocation in `file` (bytes): where its data ends,
+/// whatever space lies allocated past it.
+pub(super) fn end_of_data(file: &hdf5::File) -> Option<u64> {
+    let mut eoa = 0u64;
+    // SAFETY: HDF5 writes one address into `eoa`.
+    let status = hdf5::sync::sync(|| unsafe { H5Fget_eoa(file.id(), &mut eoa) });
+    (status >= 0).then_some(eoa)
+}
+
+/// Cut the closed file at `path` to `length` bytes if it is longer: the
+/// space [`allocate`] kept ahead of data that never came.
+pub(super) fn trim(path: &Path, length: u64) -> io::Result<()> {
+    let f = std::fs::OpenOptions::new().write(true).open(path)?;
+    if f.metadata()?.len() > length {
+        f.set_len(length)?;
+    }
+    Ok(())
+}
+
+/// The POSIX descriptor of a file opened with HDF5's default (sec2)
+/// driver.
+fn descriptor(file: &hdf5::File) -> io::Result<libc::c_int> {
+    use hdf5_sys::h5f::H5Fget_vfd_handle;
+    use hdf5_sys::h5p::H5P_DEFAULT;
+    let mut handle: *mut std::ffi::c_void = std::ptr::null_mut();
+    // SAFETY: HDF5 writes a pointer to the driver's handle, for the sec2
+    // driver its `int` descriptor, valid while the file is open.
+    let status =
+        hdf5::sync::sync(|| unsafe { H5Fget_vfd_handle(file.id(), H5P_DEFAULT, &mut handle) });
+    if status < 0 || handle.is_null() {
+        return Err(io::Error::other("HDF5 gave no file descriptor"));
+    }
+    Ok(unsafe { *(handle as *const libc::c_int) })
+}
