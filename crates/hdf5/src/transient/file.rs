@@ -275,9 +275,10 @@ impl TransientFile {
     }
 
     /// Set the root `status` (and the `diagnosis` or `error` message
-    /// attribute that goes with it, removing a stale one); writes the
-    /// buffered step records and flushes.
+    /// attribute that goes with it, removing a stale one), after the queued
+    /// block, and flush.
     pub fn set_status(&mut self, status: &RunStatus) -> Result<(), OutputError> {
+        self.write_queued()?;
         let result = (|| {
             set_string_attr(&self.file, "status", status.name())?;
             self.status = status.name();
@@ -290,12 +291,13 @@ impl TransientFile {
             Ok(())
         })();
         result.map_err(|e| self.hdf5_error(e))?;
-        self.write_block()
+        self.flush()
     }
 
     /// Write the run statistics as root attributes (replacing those of an
     /// earlier session).
     pub fn write_statistics(&mut self, stats: &RunStatistics) -> Result<(), OutputError> {
+        self.write_queued()?;
         let result = (|| {
             let attributes = statistics_attributes(stats);
             for (name, _) in &attributes {
@@ -304,20 +306,21 @@ impl TransientFile {
             write_attributes(&self.file, &attributes)
         })();
         result.map_err(|e| self.hdf5_error(e))?;
-        self.write_block()
+        self.flush()
     }
 
     /// Write the root attributes of the final state's boundary layer
     /// ([`write_boundary_layer`]).
     pub fn write_resolution(&mut self, layer: &BoundaryLayer) -> Result<(), OutputError> {
+        self.write_queued()?;
         let written = write_boundary_layer(&self.file, layer);
         written.map_err(|e| self.hdf5_error(e))?;
-        self.write_block()
+        self.flush()
     }
 
     /// Write `/steady` (the steady solver's result) beside `/transient`.
     pub fn write_steady(&mut self, profiles: &SteadyProfiles) -> Result<(), OutputError> {
-        self.write_block()?;
+        self.write_queued()?;
         self.check_room()?;
         if self.file.link_exists("steady") {
             let unlinked = self.file.unlink("steady");
@@ -335,12 +338,13 @@ impl TransientFile {
         worst: &Admissibility,
         tolerance: f64,
     ) -> Result<(), OutputError> {
+        self.write_queued()?;
         let result = self
             .file
             .group(TRANSIENT_GROUP)
             .and_then(|g| write_admissibility(&g, worst, tolerance));
         result.map_err(|e| self.hdf5_error(e))?;
-        self.write_block()
+        self.flush()
     }
 
     /// The worst values written by an earlier session of this run
@@ -377,6 +381,17 @@ impl TransientFile {
             self.write_block()?;
         }
         Ok(())
+    }
+
+    /// The queued block, if there is one, in a flush of its own: the end
+    /// writes (status, statistics, `/steady`) that follow it go in the
+    /// next, so that a file killed in between never says the run is over
+    /// without its last snapshots.
+    fn write_queued(&mut self) -> Result<(), OutputError> {
+        if self.queued.is_empty() && self.pending.is_empty() {
+            return Ok(());
+        }
+        self.write_block()
     }
 
     /// Write the queued snapshots and step records as one block, and
