@@ -1,10 +1,45 @@
 //! The growing file on disk: made under a staging name and published under
 //! its final one, and its disk space allocated ahead of the data.
 
+use super::layout::{STEP_CHUNK, STEP_COLUMNS};
 use crate::OutputError;
 use std::io;
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicUsize, Ordering};
+
+/// Disk space kept allocated past the end of the HDF5 data for the writes
+/// that end a run (status and error strings, statistics, the last step
+/// records with the first chunks of their datasets), on top of two
+/// snapshots' worth (which hold `/steady`); see
+/// [`super::TransientFile`].
+pub const END_RESERVE_BYTES: u64 = 128 * 1024;
+
+/// Bytes a snapshot may add to the file beyond its numbers: the index
+/// entries of its chunks (one per node series, and the times'), and their
+/// share of the index nodes. About 600 were measured on one node.
+const SNAPSHOT_INDEX_BYTES: u64 = 2048;
+
+/// Bytes a new chunk of a step column may add: its 512 rows (4 KiB) and an
+/// index node.
+const STEP_CHUNK_BYTES: u64 = 8 * 1024;
+
+/// The disk space to keep allocated past the end of a file's data on
+/// `nodes` nodes for `snapshots` snapshots and `steps` step records about
+/// to be written, two snapshots more and [`END_RESERVE_BYTES`] (bytes).
+///
+/// A snapshot: 16 numbers per node (v, p, A, θ, a_3, ζ and slack) and its
+/// chunks' index entries. A step record: its columns, twice, with a new
+/// chunk of every column per `STEP_CHUNK` records and one more for the
+/// chunk a record may open.
+pub(super) fn room_for(nodes: usize, snapshots: usize, steps: usize) -> u64 {
+    let snapshot = 16 * 8 * nodes as u64 + SNAPSHOT_INDEX_BYTES;
+    let columns = STEP_COLUMNS.len() as u64;
+    let step_chunks = (steps / STEP_CHUNK) as u64 + u64::from(steps > 0);
+    (snapshots as u64 + 2) * snapshot
+        + steps as u64 * 2 * 8 * columns
+        + step_chunks * columns * STEP_CHUNK_BYTES
+        + END_RESERVE_BYTES
+}
 
 /// A hidden name beside `path` for a file being made: in the same
 /// directory (so that a rename keeps it on the same file system), short

@@ -11,11 +11,11 @@
 //! every snapshot as it comes cost a short run twice its integration; a
 //! killed run loses at most the interval's snapshots.
 
-use super::disk::{allocate, end_of_data, publish, staging_path, trim};
+use super::disk::{allocate, end_of_data, publish, room_for, staging_path, trim};
 use super::history::History;
 use super::layout::{
     append_rows, create_layout, recorded_series, remove_attr, resize_steps, set_string_attr,
-    STEPS_GROUP, STEP_CHUNK, STEP_COLUMNS, TIME, TRANSIENT_GROUP,
+    STEPS_GROUP, STEP_COLUMNS, TIME, TRANSIENT_GROUP,
 };
 use super::layout::{check_snapshot, statistics_attributes};
 use super::records::{Fields, RunStatistics, RunStatus, SnapshotFields, StepRecord};
@@ -44,21 +44,6 @@ pub const BLOCK_BYTES: usize = 16 << 20;
 /// The step records a full file still takes, from its end reserve.
 const STEPS_WHEN_FULL: usize = 50;
 
-/// Disk space kept allocated past the end of the HDF5 data for the writes
-/// that end a run (status and error strings, statistics, the last step
-/// records with the first chunks of their datasets), on top of two
-/// snapshots' worth (which hold `/steady`); see [`TransientFile`].
-pub const END_RESERVE_BYTES: u64 = 128 * 1024;
-
-/// Bytes a snapshot may add to the file beyond its numbers: the index
-/// entries of its chunks (one per node series, and the times'), and their
-/// share of the index nodes. About 600 were measured on one node.
-const SNAPSHOT_INDEX_BYTES: u64 = 2048;
-
-/// Bytes a new chunk of a step column may add: its 512 rows (4 KiB) and an
-/// index node.
-const STEP_CHUNK_BYTES: u64 = 8 * 1024;
-
 /// The file options of a growing file: no raw-data chunk cache, so that
 /// every append's data reaches the file inside its `H5Dwrite`, before the
 /// flush that writes the metadata pointing at it. With a cache, the data
@@ -82,14 +67,14 @@ pub(super) fn growing_file() -> hdf5::FileBuilder {
 /// open. The writer therefore keeps the file's disk space allocated ahead
 /// of its data: before a block is written, the file is allocated to hold
 /// its snapshots and step records, two snapshots more and
-/// [`END_RESERVE_BYTES`] past the data's end (HDF5 ignores bytes past its
+/// [`END_RESERVE_BYTES`](super::END_RESERVE_BYTES) past the data's end (HDF5 ignores bytes past its
 /// end of allocation), so every write lands in space that is already
 /// there. Without room for the whole block, its snapshots go one at a
 /// time, each with its own allocation, as many as fit. Once an allocation
 /// fails the writer stops growing: the write returns
 /// [`OutputError::NoSpace`], the file keeps every snapshot written before,
-/// and the small final writes (status, statistics, at most
-/// [`STEPS_WHEN_FULL`] step records) still fit in the reserve.
+/// and the small final writes (status, statistics, at most 50 step
+/// records) still fit in the reserve.
 #[derive(Debug)]
 pub struct TransientFile {
     /// The open HDF5 file.
@@ -491,21 +476,10 @@ impl TransientFile {
 
     /// Allocate the file's disk space, if it is shorter, to the end of
     /// HDF5's data plus `snapshots` snapshots and `steps` step records, two
-    /// snapshots more and [`END_RESERVE_BYTES`] ([`allocate`]); on failure
+    /// snapshots more and [`END_RESERVE_BYTES`](super::END_RESERVE_BYTES) ([`allocate`]); on failure
     /// mark the file full.
     fn reserve(&mut self, snapshots: usize, steps: usize) -> Result<(), OutputError> {
-        // 16 numbers per node and snapshot (v, p, A, θ, a_3, ζ and slack),
-        // with its chunks' index entries; a step record's columns, twice,
-        // with a new chunk of every column per `STEP_CHUNK` records and one
-        // more for the chunk a record may open.
-        let snapshot = 16 * 8 * self.nodes as u64 + SNAPSHOT_INDEX_BYTES;
-        let columns = STEP_COLUMNS.len() as u64;
-        let step_chunks = (steps / STEP_CHUNK) as u64 + u64::from(steps > 0);
-        let want = self.file.size()
-            + (snapshots as u64 + 2) * snapshot
-            + steps as u64 * 2 * 8 * columns
-            + step_chunks * columns * STEP_CHUNK_BYTES
-            + END_RESERVE_BYTES;
+        let want = self.file.size() + room_for(self.nodes, snapshots, steps);
         if want <= self.reserved {
             return Ok(());
         }

@@ -28,7 +28,7 @@
 //!
 //! ```text
 //! records ← layout ← history ← file, memory ← resume
-//! disk ← file
+//! layout ← disk ← file
 //! ```
 //!
 //! `resume` adds [`TransientFile::resume`] to the type `file` defines, so
@@ -42,7 +42,8 @@ mod memory;
 mod records;
 mod resume;
 
-pub use file::{TransientFile, BLOCK_BYTES, END_RESERVE_BYTES, WRITE_INTERVAL};
+pub use disk::END_RESERVE_BYTES;
+pub use file::{TransientFile, BLOCK_BYTES, WRITE_INTERVAL};
 pub use history::History;
 pub use layout::{STEPS_GROUP, TRANSIENT_GROUP};
 pub use memory::TransientMemory;
