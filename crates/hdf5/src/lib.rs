@@ -7,6 +7,7 @@ pub mod dimensions;
 mod error;
 pub mod fit;
 pub mod in_use;
+mod publish;
 pub mod render;
 pub mod steady;
 pub mod transient;

@@ -7,7 +7,8 @@
 use crate::attributes::*;
 use crate::described::{Attribute, Described, Value, Variable};
 use crate::dimensions::{tensor_coordinates, COLUMN, EIGENVALUE, ROW};
-use crate::in_use::{read_back, refuse_if_in_use};
+use crate::in_use::read_back;
+use crate::publish::{check_destination, publish};
 use crate::render::write_group;
 use crate::OutputError;
 use model::accuracy::ErrorEstimate;
@@ -474,36 +475,15 @@ pub(crate) fn write_atomically(
     force: bool,
     fill: impl FnOnce(&hdf5::File) -> hdf5::Result<()>,
 ) -> Result<(), OutputError> {
-    if !force && path.exists() {
-        return Err(OutputError::Exists(path.to_owned()));
-    }
-    let dir = match path.parent() {
-        Some(d) if !d.as_os_str().is_empty() => d.to_owned(),
-        _ => PathBuf::from("."),
-    };
-    if !dir.is_dir() {
-        return Err(OutputError::NoDirectory(dir));
-    }
+    check_destination(path, force)?;
     let hdf5_error = |source| OutputError::Hdf5 {
         path: path.to_owned(),
         source,
     };
-    // Replacing a file another process holds open would pull it from under
-    // that process: refuse, before and after the (short) solve's write.
-    if force {
-        refuse_if_in_use(path)?;
-    }
     let (tmp, file) = create_temporary(path).map_err(hdf5_error)?;
     let filled = fill(&file).and_then(|()| file.close());
     let published = filled
         .map_err(hdf5_error)
-        .and_then(|()| {
-            if force {
-                refuse_if_in_use(path)
-            } else {
-                Ok(())
-            }
-        })
         .and_then(|()| publish(&tmp, path, force));
     if published.is_err() {
         // Best effort: the temporary file is ours and incomplete.
@@ -529,25 +509,4 @@ fn create_temporary(path: &Path) -> hdf5::Result<(PathBuf, hdf5::File)> {
         }
     }
     Err(last.unwrap_or_else(|| hdf5::Error::from("no temporary file name available")))
-}
-
-/// Move the finished temporary file to `path`: without `force` through a
-/// hard link, which fails atomically if `path` appeared meanwhile.
-fn publish(tmp: &Path, path: &Path, force: bool) -> Result<(), OutputError> {
-    let io_error = |source| OutputError::Io {
-        path: path.to_owned(),
-        source,
-    };
-    if force {
-        return std::fs::rename(tmp, path).map_err(io_error);
-    }
-    match std::fs::hard_link(tmp, path) {
-        Ok(()) => std::fs::remove_file(tmp).map_err(io_error),
-        Err(e) if e.kind() == std::io::ErrorKind::AlreadyExists => {
-            Err(OutputError::Exists(path.to_owned()))
-        }
-        // No hard links on this file system: check, then rename.
-        Err(_) if path.exists() => Err(OutputError::Exists(path.to_owned())),
-        Err(_) => std::fs::rename(tmp, path).map_err(io_error),
-    }
 }

@@ -1,8 +1,7 @@
-//! The growing file on disk: made under a staging name and published under
-//! its final one, and its disk space allocated ahead of the data.
+//! The growing file on disk: its staging name, and its disk space
+//! allocated ahead of the data.
 
 use super::layout::{STEP_CHUNK, STEP_COLUMNS};
-use crate::OutputError;
 use std::io;
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicUsize, Ordering};
@@ -49,38 +48,6 @@ pub(super) fn staging_path(path: &Path) -> PathBuf {
     static COUNT: AtomicUsize = AtomicUsize::new(0);
     let k = COUNT.fetch_add(1, Ordering::Relaxed);
     path.with_file_name(format!(".rodflow-{}-{k}.creating", std::process::id()))
-}
-
-/// Give the file made at `staging` its final name `path`: replacing an
-/// existing file with `force`, else only if there is none.
-///
-/// Without `force` the name is claimed atomically: by a hard link, which
-/// fails on an existing name; where the file system has none, by creating
-/// `path` exclusively and renaming over that placeholder (a kill in
-/// between leaves it empty, never replaces another file).
-pub(super) fn publish(staging: &Path, path: &Path, force: bool) -> Result<(), OutputError> {
-    let io = |source| OutputError::Io {
-        path: path.to_owned(),
-        source,
-    };
-    if force {
-        return std::fs::rename(staging, path).map_err(io);
-    }
-    let exists = || OutputError::Exists(path.to_owned());
-    match std::fs::hard_link(staging, path) {
-        Ok(()) => return std::fs::remove_file(staging).map_err(io),
-        Err(e) if e.kind() == io::ErrorKind::AlreadyExists => return Err(exists()),
-        Err(_) => {}
-    }
-    match std::fs::OpenOptions::new()
-        .write(true)
-        .create_new(true)
-        .open(path)
-    {
-        Ok(_) => std::fs::rename(staging, path).map_err(io),
-        Err(e) if e.kind() == io::ErrorKind::AlreadyExists => Err(exists()),
-        Err(e) => Err(io(e)),
-    }
 }
 
 /// Allocate the disk space of the open `file` up to `want` bytes if it is

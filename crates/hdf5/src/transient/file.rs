@@ -11,7 +11,7 @@
 //! every snapshot as it comes cost a short run twice its integration; a
 //! killed run loses at most the interval's snapshots.
 
-use super::disk::{allocate, end_of_data, publish, room_for, staging_path, trim};
+use super::disk::{allocate, end_of_data, room_for, staging_path, trim};
 use super::history::History;
 use super::layout::{
     append_rows, create_layout, recorded_series, remove_attr, resize_steps, set_string_attr,
@@ -22,7 +22,8 @@ use super::records::{Fields, RunStatistics, RunStatus, SnapshotFields, StepRecor
 use crate::attributes::{
     read_admissibility, write_admissibility, write_attributes, write_boundary_layer,
 };
-use crate::in_use::{read_back, refuse_if_in_use};
+use crate::in_use::read_back;
+use crate::publish::{check_destination, publish};
 use crate::steady::{write_steady_group, SteadyProfiles};
 use crate::OutputError;
 use model::admissibility::Admissibility;
@@ -67,9 +68,9 @@ pub(super) fn growing_file() -> hdf5::FileBuilder {
 /// open. The writer therefore keeps the file's disk space allocated ahead
 /// of its data: before a block is written, the file is allocated to hold
 /// its snapshots and step records, two snapshots more and
-/// [`END_RESERVE_BYTES`](super::END_RESERVE_BYTES) past the data's end (HDF5 ignores bytes past its
-/// end of allocation), so every write lands in space that is already
-/// there. Without room for the whole block, its snapshots go one at a
+/// [`END_RESERVE_BYTES`](super::END_RESERVE_BYTES) past the data's end
+/// (HDF5 ignores bytes past its end of allocation), so every write lands
+/// in space that is already there. Without room for the whole block, its snapshots go one at a
 /// time, each with its own allocation, as many as fit. Once an allocation
 /// fails the writer stops growing: the write returns
 /// [`OutputError::NoSpace`], the file keeps every snapshot written before,
@@ -137,46 +138,18 @@ impl TransientFile {
                 heights_m.len()
             )));
         }
-        if !force && path.exists() {
-            return Err(OutputError::Exists(path.to_owned()));
-        }
-        let dir = match path.parent() {
-            Some(d) if !d.as_os_str().is_empty() => d,
-            _ => Path::new("."),
-        };
-        if !dir.is_dir() {
-            return Err(OutputError::NoDirectory(dir.to_owned()));
-        }
+        check_destination(path, force)?;
         let hdf5_error = |source| OutputError::Hdf5 {
             path: path.to_owned(),
             source,
         };
-        // HDF5 truncates before it locks: never create over a file in use.
-        if force {
-            refuse_if_in_use(path)?;
-        }
         // The layout is made under a staging name beside `path`, with its
         // first disk space, and only then given the final name: a run
         // killed while it creates its file leaves no unreadable file there,
         // and with `force` the old file stays until the new one is whole.
         let staging = staging_path(path);
         let file = growing_file().create(&staging).map_err(hdf5_error)?;
-        let mut created = TransientFile {
-            file,
-            fields,
-            path: path.to_owned(),
-            nodes: heights_m.len(),
-            snapshots: 0,
-            steps_written: 0,
-            pending: Vec::new(),
-            queued: Vec::new(),
-            interval: WRITE_INTERVAL,
-            last_write: Instant::now(),
-            reserved: 0,
-            status: RunStatus::Running.name(),
-            open: None,
-            full: None,
-        };
+        let mut created = TransientFile::writing(file, path, fields, heights_m.len(), 0);
         let ready = create_layout(&created.file, scenario_json, heights_m, fields)
             .and_then(|()| created.file.flush())
             .map_err(hdf5_error)
@@ -188,15 +161,6 @@ impl TransientFile {
                     other => other,
                 })
             })
-            // The name again, just before it is replaced: a reader (or a
-            // second run) may have opened it meanwhile.
-            .and_then(|()| {
-                if force {
-                    refuse_if_in_use(path)
-                } else {
-                    Ok(())
-                }
-            })
             .and_then(|()| publish(&staging, path, force));
         if let Err(e) = ready {
             drop(created);
@@ -204,6 +168,34 @@ impl TransientFile {
             return Err(e);
         }
         Ok(created)
+    }
+
+    /// The writer of the open `file` at `path`, on `nodes` nodes, that
+    /// holds `snapshots` snapshots: status `running`, nothing queued, the
+    /// default write interval.
+    pub(super) fn writing(
+        file: hdf5::File,
+        path: &Path,
+        fields: Fields,
+        nodes: usize,
+        snapshots: usize,
+    ) -> TransientFile {
+        TransientFile {
+            file,
+            fields,
+            path: path.to_owned(),
+            nodes,
+            snapshots,
+            steps_written: 0,
+            pending: Vec::new(),
+            queued: Vec::new(),
+            interval: WRITE_INTERVAL,
+            last_write: Instant::now(),
+            reserved: 0,
+            status: RunStatus::Running.name(),
+            open: None,
+            full: None,
+        }
     }
 
     /// The file's path.
@@ -476,8 +468,8 @@ impl TransientFile {
 
     /// Allocate the file's disk space, if it is shorter, to the end of
     /// HDF5's data plus `snapshots` snapshots and `steps` step records, two
-    /// snapshots more and [`END_RESERVE_BYTES`](super::END_RESERVE_BYTES) ([`allocate`]); on failure
-    /// mark the file full.
+    /// snapshots more and [`END_RESERVE_BYTES`](super::END_RESERVE_BYTES)
+    /// ([`room_for`], [`allocate`]); on failure mark the file full.
     fn reserve(&mut self, snapshots: usize, steps: usize) -> Result<(), OutputError> {
         let want = self.file.size() + room_for(self.nodes, snapshots, steps);
         if want <= self.reserved {

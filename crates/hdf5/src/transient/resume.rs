@@ -173,22 +173,8 @@ impl TransientFile {
             .last_snapshot(&group, fields)
             .map_err(not_transient)?;
 
-        let mut transient = TransientFile {
-            file,
-            fields,
-            path: path.to_owned(),
-            nodes: heights_m.len(),
-            snapshots: layout.snapshots,
-            steps_written: 0,
-            pending: Vec::new(),
-            queued: Vec::new(),
-            interval: super::file::WRITE_INTERVAL,
-            last_write: std::time::Instant::now(),
-            reserved: 0,
-            status: RunStatus::Running.name(),
-            open: None,
-            full: None,
-        };
+        let mut transient =
+            TransientFile::writing(file, path, fields, heights_m.len(), layout.snapshots);
         let t_last = last.as_ref().map_or(f64::NEG_INFINITY, |s| s.time_s);
         transient
             .truncate(&group, layout.snapshots, t_last)
