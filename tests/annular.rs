@@ -24,7 +24,7 @@
 
 use model::{CouetteDrive, Geometry, Layer, Material, Physics, VelocityField};
 use orientation::{homogeneous_equilibrium, unit_simple_shear, Sym6, SymTensor};
-use rodflow_acceptance::{load, newton_options};
+use rodflow_acceptance::{load, max_abs, newton_options, observed_orders};
 use std::f64::consts::SQRT_2;
 
 /// The Couette scene's normal stress (Pa).
@@ -75,10 +75,6 @@ fn annular(cells: usize, inner: f64, drive: CouetteDrive) -> Layer {
 /// whole gap flows (checked by solving).
 fn tau_i() -> f64 {
     P * 30f64.to_radians().tan()
-}
-
-fn max_abs(x: impl IntoIterator<Item = f64>) -> f64 {
-    x.into_iter().fold(0.0, |m, v| m.max(v.abs()))
 }
 
 /// The isotropic steady velocity (m/s) at radius `r`, by quadrature of
@@ -136,8 +132,7 @@ fn isotropic_velocity_is_the_quadrature_of_the_friction_law_at_second_order() {
         );
         errors.push(e);
     }
-    for w in errors.windows(2) {
-        let order = (w[0] / w[1]).log2();
+    for order in observed_orders(&errors) {
         println!("order {order:.3}");
         assert!((order - 2.0).abs() < 0.1, "order {order}");
     }
@@ -177,8 +172,8 @@ fn a_large_inner_radius_tends_to_the_plane_couette_cell_at_first_order() {
         );
         distances.push((da, dv));
     }
-    for w in distances.windows(2) {
-        let (oa, ov) = ((w[0].0 / w[1].0).log2(), (w[0].1 / w[1].1).log2());
+    let (da, dv): (Vec<f64>, Vec<f64>) = distances.iter().copied().unzip();
+    for (oa, ov) in observed_orders(&da).into_iter().zip(observed_orders(&dv)) {
         println!("rates: A {oa:.3}, v {ov:.3}");
         assert!(
             (oa - 1.0).abs() < 0.1 && (ov - 1.0).abs() < 0.1,
@@ -400,11 +395,12 @@ fn the_coupled_annular_solution_converges_at_second_order() {
             (da, dv)
         })
         .collect();
-    for w in differences.windows(2) {
-        let (oa, ov) = ((w[0].0 / w[1].0).log2(), (w[0].1 / w[1].1).log2());
+    let (da, dv): (Vec<f64>, Vec<f64>) = differences.iter().copied().unzip();
+    let orders = observed_orders(&da).into_iter().zip(observed_orders(&dv));
+    for ((oa, ov), finer) in orders.zip(&differences[1..]) {
         println!(
             "observed orders: A {oa:.3}, v {ov:.3} (differences {:.2e}, {:.2e})",
-            w[1].0, w[1].1
+            finer.0, finer.1
         );
         assert!(
             (oa - 2.0).abs() < 0.1 && (ov - 2.0).abs() < 0.1,
@@ -557,8 +553,7 @@ fn the_isotropic_yield_radius_and_the_flowing_zone_at_second_order() {
     }
     // The velocity's error has the smooth part's order 2 and the cut cell's
     // O(Δ²), whose factor moves with where r_c falls in it.
-    for w in v_errors.windows(2) {
-        let order = (w[0] / w[1]).log2();
+    for order in observed_orders(&v_errors) {
         println!("v: order {order:.3}");
         assert!((order - 2.0).abs() < 0.3, "v: order {order}");
     }
@@ -733,11 +728,12 @@ fn the_coupled_partly_static_cell_keeps_its_rule_and_reports_its_orders() {
             (da, dv)
         })
         .collect();
-    for w in differences.windows(2) {
-        let (oa, ov) = ((w[0].0 / w[1].0).log2(), (w[0].1 / w[1].1).log2());
+    let (da, dv): (Vec<f64>, Vec<f64>) = differences.iter().copied().unzip();
+    let orders = observed_orders(&da).into_iter().zip(observed_orders(&dv));
+    for ((oa, ov), finer) in orders.zip(&differences[1..]) {
         println!(
             "observed orders: A {oa:.3}, v {ov:.3} (differences {:.2e}, {:.2e})",
-            w[1].0, w[1].1
+            finer.0, finer.1
         );
     }
 }

@@ -19,7 +19,7 @@
 use model::{Layer, StaticZone};
 use orientation::invariants;
 use rheology::{Friction, FrictionLaw, JopLaw};
-use rodflow_acceptance::{load, newton_options};
+use rodflow_acceptance::{load, max_abs, newton_options, observed_orders};
 use std::f64::consts::SQRT_2;
 use steady::SteadySolution;
 
@@ -36,10 +36,6 @@ fn chute(cells: usize) -> Layer {
 fn solve(layer: &Layer) -> SteadySolution {
     let s = load("scenes/chute.json");
     steady::solve(layer, &newton_options(&s)).unwrap_or_else(|e| panic!("steady solve: {e}"))
-}
-
-fn max_abs(x: impl IntoIterator<Item = f64>) -> f64 {
-    x.into_iter().fold(0.0, |m, v| m.max(v.abs()))
 }
 
 /// The plug's half-width of the isotropic rheology, docs/model.md Eq. (12.7):
@@ -239,7 +235,7 @@ fn isotropic_band_converges_at_second_order() {
         println!("  {cells:4} cells: band error {e:.3e}");
         errors.push(e);
     }
-    let orders: Vec<f64> = errors.windows(2).map(|e| (e[0] / e[1]).log2()).collect();
+    let orders = observed_orders(&errors);
     println!("  observed orders {orders:.3?}");
     for p in &orders {
         assert!((p - 2.0).abs() < 0.2, "order {p}");

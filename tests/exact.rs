@@ -1,6 +1,6 @@
 //! Exact solutions and measured orders of convergence on shipped scenarios.
 
-use rodflow_acceptance::{load, solve};
+use rodflow_acceptance::{load, observed_orders, solve};
 
 /// docs/model.md Sec. 5: with η = 0, φ = 1, β = 1, μ = √2 tan γ everywhere,
 /// `I_0 = (√2 tan γ − μ_s)/μ_1`, `p = ρ g cos γ (h − y)` and
@@ -46,7 +46,7 @@ fn bagnold_scenario_matches_the_exact_profile_with_a_measured_order() {
             );
         }
     }
-    let orders: Vec<f64> = errors.windows(2).map(|w| (w[0] / w[1]).log2()).collect();
+    let orders = observed_orders(&errors);
     println!("Bagnold: relative max errors {errors:?}, observed orders {orders:?}");
     assert!(errors[2] < 1e-4);
     for p in orders {

@@ -31,7 +31,7 @@
 use model::{CouetteDrive, Geometry, Layer, Material, Physics, PhysicsError, VelocityField};
 use orientation::{OrientationBalance, SymTensor, WallCondition};
 use rheology::{Friction, FrictionLaw};
-use rodflow_acceptance::{newton_options, paper_scenario};
+use rodflow_acceptance::{max_abs, newton_options, observed_orders, paper_scenario};
 use std::f64::consts::{FRAC_1_SQRT_2, SQRT_2};
 use std::ops::ControlFlow;
 use steady::{SteadyError, SteadySolution};
@@ -112,10 +112,6 @@ fn identical_walls() -> [(&'static str, WallCondition); 2] {
 /// the incline's (same μ for the same A), which flows (checked by solving).
 fn tau_30() -> f64 {
     P * 30f64.to_radians().tan()
-}
-
-fn max_abs(x: impl IntoIterator<Item = f64>) -> f64 {
-    x.into_iter().fold(0.0, |m, v| m.max(v.abs()))
 }
 
 /// Largest component difference of two orientation fields.
@@ -612,7 +608,7 @@ fn isotropic_incline_is_bagnold_and_needs_no_orientation() {
         ) / bagnold(h);
         errors.push(err);
     }
-    let orders: Vec<f64> = errors.windows(2).map(|w| (w[0] / w[1]).log2()).collect();
+    let orders = observed_orders(&errors);
     println!("Bagnold: relative max errors {errors:?} on 50, 100, 200 cells, orders {orders:.3?}");
     assert!(errors[2] < 1e-4);
     for p in orders {

@@ -135,3 +135,14 @@ impl Solved {
         (self.solution.orientation[0].0 - to.0).amax()
     }
 }
+
+/// The largest magnitude of `x` (0 for none).
+pub fn max_abs(x: impl IntoIterator<Item = f64>) -> f64 {
+    x.into_iter().fold(0.0, |m, v| m.max(v.abs()))
+}
+
+/// The observed orders of `errors` on grids each twice as fine as the one
+/// before: `log2(e_k / e_{k+1})`.
+pub fn observed_orders(errors: &[f64]) -> Vec<f64> {
+    errors.windows(2).map(|w| (w[0] / w[1]).log2()).collect()
+}
