@@ -192,17 +192,14 @@ fn real(name: &str, value: f64) -> Attribute {
 /// The tensors as full 3×3 matrices, row-major, one after the other (the
 /// layout of the `A` datasets).
 pub fn row_major_matrices(orientation: &[SymTensor]) -> Vec<f64> {
-    orientation
-        .iter()
-        .flat_map(|a| {
-            // nalgebra iterates column-major: the transpose's columns are rows.
-            a.to_matrix()
-                .transpose()
-                .iter()
-                .copied()
-                .collect::<Vec<_>>()
-        })
-        .collect()
+    let mut rows = Vec::with_capacity(9 * orientation.len());
+    for a in orientation {
+        let m = a.to_matrix();
+        for i in 0..3 {
+            rows.extend([m[(i, 0)], m[(i, 1)], m[(i, 2)]]);
+        }
+    }
+    rows
 }
 
 /// Write the root attributes `boundary_layer_thickness_m`,

@@ -5,7 +5,7 @@
 //! tolerance tied to the solver's; the worst values are recorded in the
 //! result files.
 
-use orientation::{invariants, SymTensor};
+use orientation::{eigenvalues, SymTensor};
 
 /// The worst values of a profile (or of several, merged), each with the
 /// height where it occurs.
@@ -123,7 +123,7 @@ impl Admissibility {
             if trace > worst.trace_error.0 || worst.trace_error.1.is_nan() {
                 worst.trace_error = (trace, y);
             }
-            let ev = invariants(a).eigenvalues;
+            let ev = eigenvalues(a);
             if ev[0] < worst.eigenvalue_min.0 {
                 worst.eigenvalue_min = (ev[0], y);
             }

@@ -10,7 +10,9 @@
 //! solution is not in its second-order regime (docs/hard-cases.md).
 
 use crate::{Geometry, Layer};
-use orientation::{invariants, Invariants, SymTensor};
+use orientation::{
+    in_plane_invariants, invariants, nematic_order_and_theta_key, Invariants, SymTensor,
+};
 
 /// A node belongs to the boundary layer where its `a_3` differs from the
 /// reference value by more than this fraction of it.
@@ -57,38 +59,50 @@ pub struct ProfileMeasures {
 /// node by more than [`BOUNDARY_LAYER_DEVIATION`] of it; 0 if nowhere, NaN
 /// for an empty profile.
 pub fn boundary_layer_thickness(heights_m: &[f64], nodes: &[Invariants]) -> f64 {
-    let Some(reference) = nodes.last().map(|i| i.nematic_order) else {
+    thickness(heights_m, nodes.iter().map(|i| i.nematic_order))
+}
+
+/// [`boundary_layer_thickness`] of the nematic orders `a_3` at the nodes.
+fn thickness(heights_m: &[f64], orders: impl DoubleEndedIterator<Item = f64> + Clone) -> f64 {
+    let Some(reference) = orders.clone().next_back() else {
         return f64::NAN;
     };
-    departing(heights_m, nodes, reference).fold(0.0, f64::max)
+    departing(heights_m, orders, reference).fold(0.0, f64::max)
 }
 
 /// Heights of the nodes whose `a_3` departs from `reference`.
 fn departing<'a>(
     heights_m: &'a [f64],
-    nodes: &'a [Invariants],
+    orders: impl Iterator<Item = f64> + 'a,
     reference: f64,
 ) -> impl Iterator<Item = f64> + 'a {
     heights_m
         .iter()
-        .zip(nodes)
-        .filter(move |(_, i)| {
-            (i.nematic_order - reference).abs() > BOUNDARY_LAYER_DEVIATION * reference.abs()
-        })
+        .zip(orders)
+        .filter(move |(_, a3)| (a3 - reference).abs() > BOUNDARY_LAYER_DEVIATION * reference.abs())
         .map(|(&y, _)| y)
 }
 
 /// The largest `θ` of a profile and its height: `(height_m, theta_deg)`, the
 /// highest node on a tie; NaN where `θ` is undefined at every node.
 pub fn theta_peak(heights_m: &[f64], nodes: &[Invariants]) -> (f64, f64) {
-    heights_m
-        .iter()
-        .zip(nodes)
-        .filter(|(_, i)| i.theta.is_finite())
-        .map(|(&y, i)| (y, i.theta.to_degrees()))
+    peak(heights_m.iter().copied().zip(nodes.iter().map(|i| i.theta)))
+}
+
+/// [`theta_peak`] of `(height_m, θ in radians)` pairs, bed first.
+fn peak(nodes: impl Iterator<Item = (f64, f64)>) -> (f64, f64) {
+    nodes
+        .filter(|(_, theta)| theta.is_finite())
+        .map(|(y, theta)| (y, theta.to_degrees()))
         .max_by(|a, b| a.1.total_cmp(&b.1))
         .unwrap_or((f64::NAN, f64::NAN))
 }
+
+/// Keys ([`orientation::theta_key`]) within this of the largest mark the
+/// nodes that can hold the `θ` peak. It is far above the keys' and the
+/// arctangent's rounding (about 1e-16); a node inside it that does not hold
+/// the peak costs only its arctangent.
+const THETA_KEY_MARGIN: f64 = 1e-9;
 
 /// The `θ` peak between the nodes (degree): the vertex of the parabola
 /// through the largest nodal `θ` ([`theta_peak`]) and its two neighbours,
@@ -138,6 +152,39 @@ pub fn profile_measures(heights_m: &[f64], nodes: &[Invariants]) -> ProfileMeasu
     }
 }
 
+/// [`profile_measures`] of the tensors at the nodes, equal to it value for
+/// value, at a fraction of the cost: the nematic order in closed form, and
+/// `θ` (an arctangent) only at the nodes whose [`orientation::theta_key`] is within
+/// [`THETA_KEY_MARGIN`] of the largest, the only ones that can hold the
+/// peak. The measures of every step of a transient run. A profile with
+/// out-of-plane parts takes [`profile_measures`] itself.
+pub fn profile_measures_of(heights_m: &[f64], orientation: &[SymTensor]) -> ProfileMeasures {
+    let out_of_plane = orientation.iter().any(|a| a.0[4] != 0.0 || a.0[5] != 0.0);
+    if out_of_plane || orientation.is_empty() {
+        let nodes: Vec<Invariants> = orientation.iter().map(invariants).collect();
+        return profile_measures(heights_m, &nodes);
+    }
+    let (orders, keys): (Vec<f64>, Vec<f64>) =
+        orientation.iter().map(nematic_order_and_theta_key).unzip();
+    let largest = keys
+        .iter()
+        .copied()
+        .filter(|k| k.is_finite())
+        .fold(f64::NEG_INFINITY, f64::max);
+    let candidates = heights_m
+        .iter()
+        .zip(orientation)
+        .zip(&keys)
+        .filter(|(_, &k)| k >= largest - THETA_KEY_MARGIN)
+        .map(|((&y, a), _)| (y, in_plane_invariants(a).theta));
+    let (theta_max_height_m, theta_max_deg) = peak(candidates);
+    ProfileMeasures {
+        boundary_layer_thickness_m: thickness(heights_m, orders.iter().copied()),
+        theta_max_height_m,
+        theta_max_deg,
+    }
+}
+
 /// The boundary layer of invariants at the node heights `heights_m` (bed
 /// first), against the last node, with its cells.
 pub fn boundary_layer(heights_m: &[f64], nodes: &[Invariants]) -> BoundaryLayer {
@@ -149,7 +196,7 @@ pub fn boundary_layer(heights_m: &[f64], nodes: &[Invariants]) -> BoundaryLayer 
         };
     };
     let mut present = false;
-    let thickness_m = departing(heights_m, nodes, reference)
+    let thickness_m = departing(heights_m, nodes.iter().map(|i| i.nematic_order), reference)
         .inspect(|_| present = true)
         .fold(0.0, f64::max);
     let cells = heights_m
@@ -262,5 +309,110 @@ mod tests {
         let flat = of(&[SymTensor::flat_bed(); 4]);
         let m = profile_measures(&y, &flat);
         assert!(m.theta_max_deg.is_nan() && m.theta_max_height_m.is_nan());
+    }
+
+    /// The bits of the measures, NaN included.
+    fn bits(m: &ProfileMeasures) -> [u64; 3] {
+        [
+            m.boundary_layer_thickness_m.to_bits(),
+            m.theta_max_height_m.to_bits(),
+            m.theta_max_deg.to_bits(),
+        ]
+    }
+
+    /// The step measures equal the measures of the invariants bit for bit:
+    /// on random in-plane profiles (smooth, rough, with repeated nodes, with
+    /// angles within rounding of each other, with nodes where θ is undefined,
+    /// and near θ = ±90°), on uniform ones (every
+    /// node ties), and on a profile with out-of-plane parts.
+    #[test]
+    fn profile_measures_of_tensors_equal_those_of_their_invariants() {
+        let mut state = 0x9E37_79B9_7F4A_7C15u64;
+        let mut uniform = move || {
+            state ^= state << 13;
+            state ^= state >> 7;
+            state ^= state << 17;
+            (state >> 11) as f64 / (1u64 << 53) as f64
+        };
+        let tilted = |deg: f64, a3: f64| {
+            let (c, s) = (deg.to_radians().cos(), deg.to_radians().sin());
+            let low = (1.0 - a3) / 2.0;
+            SymTensor::from_components([
+                low + (a3 - low) * c * c,
+                low + (a3 - low) * s * s,
+                low,
+                (a3 - low) * c * s,
+                0.0,
+                0.0,
+            ])
+        };
+        let n = 41;
+        let y: Vec<f64> = (0..n).map(|i| i as f64 * 0.025).collect();
+        let mut checked = 0;
+        for case in 0..3000 {
+            let centre = -90.0 + 180.0 * uniform();
+            let a: Vec<SymTensor> = (0..n)
+                .map(|i| {
+                    let s = i as f64 / (n - 1) as f64;
+                    match case % 5 {
+                        // Smooth: a peak somewhere in the profile.
+                        0 => tilted(centre - 200.0 * (s - uniform()).powi(2), 0.4 + 0.3 * s),
+                        // Rough: any angle at any node.
+                        1 => tilted(-90.0 + 180.0 * uniform(), 0.34 + 0.6 * uniform()),
+                        // Plateaus: few distinct nodes, so ties.
+                        2 => tilted((10.0 * (s * 4.0).floor()).min(centre.abs()), 0.6),
+                        // Undefined θ at some nodes.
+                        3 if i % 3 == 0 => SymTensor::isotropic(),
+                        3 => tilted(centre + s, 0.5),
+                        // Angles within rounding of each other, where the
+                        // key's order and θ's may differ.
+                        4 if case % 2 == 0 => tilted(centre + 1e-13 * uniform(), 0.6),
+                        // Next to ±90°, where θ wraps: from ∓1e-7 degree to
+                        // where atan2 rounds to −180° and θ is taken as 90°.
+                        _ => match i % 3 {
+                            0 => tilted(90.0 - 1e-7 * (2.0 * s - 1.0), 0.7),
+                            1 => SymTensor::from_components([
+                                0.2,
+                                0.6,
+                                0.2,
+                                -1e-17 * uniform(),
+                                0.0,
+                                0.0,
+                            ]),
+                            _ => SymTensor::from_components([0.2, 0.6, 0.2, -1e-12, 0.0, 0.0]),
+                        },
+                    }
+                })
+                .collect();
+            let expected = profile_measures(&y, &of(&a));
+            assert_eq!(
+                bits(&profile_measures_of(&y, &a)),
+                bits(&expected),
+                "case {case}"
+            );
+            checked += usize::from(expected.theta_max_deg.is_finite());
+        }
+        assert!(checked > 2500, "{checked}");
+        for a in [
+            SymTensor::flat_bed(),
+            SymTensor::isotropic(),
+            tilted(30.0, 0.6),
+        ] {
+            let a = vec![a; n];
+            assert_eq!(
+                bits(&profile_measures_of(&y, &a)),
+                bits(&profile_measures(&y, &of(&a)))
+            );
+        }
+        let mut a = vec![tilted(30.0, 0.6); n];
+        a[3].0[4] = 0.01;
+        assert_eq!(
+            bits(&profile_measures_of(&y, &a)),
+            bits(&profile_measures(&y, &of(&a)))
+        );
+        assert_eq!(
+            bits(&profile_measures_of(&[], &[])),
+            bits(&profile_measures(&[], &[]))
+        );
     }
 }

@@ -50,8 +50,7 @@ impl Invariants {
 /// the layer's shear) takes the closed form of [`in_plane_invariants`];
 /// any other the general symmetric eigensolver, [`general_invariants`].
 pub fn invariants(a: &SymTensor) -> Invariants {
-    let c = &a.0;
-    if c[4] == 0.0 && c[5] == 0.0 {
+    if is_in_plane(a) {
         in_plane_invariants(a)
     } else {
         general_invariants(a)
@@ -66,33 +65,131 @@ pub fn invariants(a: &SymTensor) -> Invariants {
 /// would buy nothing here, at several times the cost of a square root.)
 /// The out-of-plane components are ignored.
 pub fn in_plane_invariants(a: &SymTensor) -> Invariants {
-    let c = &a.0;
-    let (xx, yy, zz, xy) = (c[0], c[1], c[2], c[3]);
-    let m = 0.5 * (xx + yy);
-    let half_difference = 0.5 * (xx - yy);
-    let r = (half_difference * half_difference + xy * xy).sqrt();
-    let high = m + r;
-    let mut ev = [m - r, high, zz];
-    ev.sort_by(f64::total_cmp);
-    // The principal direction is the in-plane one at `high` unless `A_zz`
-    // is the largest eigenvalue (then it lies along k: θ is undefined).
-    let theta = if ev[2] - ev[1] < EIGENVALUE_GAP_TOL || zz > high {
-        f64::NAN
-    } else {
-        let phi = 0.5 * (2.0 * xy).atan2(xx - yy);
-        // atan(e_y/e_x) of (cos φ, sin φ): φ itself, with −π/2 taken as π/2.
-        if phi <= -std::f64::consts::FRAC_PI_2 {
-            std::f64::consts::FRAC_PI_2
-        } else {
-            phi
-        }
-    };
+    let block = InPlane::of(a);
+    let theta = block
+        .doubled_angle
+        .map_or(f64::NAN, |(x, y)| theta_of_doubled_angle(x, y));
+    let ev = block.eigenvalues;
     Invariants {
         eigenvalues: ev,
         theta,
         nematic_order: ev[2],
         ordering: ordering(&ev),
     }
+}
+
+/// The eigen-data of [`in_plane_invariants`] short of `θ` itself: one
+/// computation for the invariants, [`eigenvalues`] and [`theta_key`].
+struct InPlane {
+    /// Sorted ascending.
+    eigenvalues: [f64; 3],
+    /// `(A_xx − A_yy, 2 A_xy)`, at twice the angle of the in-plane principal
+    /// direction, where `θ` is defined.
+    doubled_angle: Option<(f64, f64)>,
+}
+
+impl InPlane {
+    #[inline]
+    fn of(a: &SymTensor) -> InPlane {
+        let c = &a.0;
+        let (xx, yy, zz, xy) = (c[0], c[1], c[2], c[3]);
+        let m = 0.5 * (xx + yy);
+        let half_difference = 0.5 * (xx - yy);
+        let r = (half_difference * half_difference + xy * xy).sqrt();
+        let (low, high) = (m - r, m + r);
+        // Sorted as `sort_by(f64::total_cmp)` sorts them (`low ≤ high`):
+        // three comparisons instead of a general sort.
+        let ev = if zz.total_cmp(&high).is_ge() {
+            [low, high, zz]
+        } else if zz.total_cmp(&low).is_ge() {
+            [low, zz, high]
+        } else {
+            [zz, low, high]
+        };
+        // The principal direction is the in-plane one at `high` unless `A_zz`
+        // is the largest eigenvalue (then it lies along k: θ is undefined).
+        let defined = !(ev[2] - ev[1] < EIGENVALUE_GAP_TOL || zz > high);
+        InPlane {
+            eigenvalues: ev,
+            doubled_angle: defined.then_some((xx - yy, 2.0 * xy)),
+        }
+    }
+}
+
+/// `θ` of the in-plane principal direction at half the angle of `(x, y)`:
+/// `φ = atan2(y, x)/2`, the angle `atan(e_y/e_x)` of `(cos φ, sin φ)`, with
+/// `−π/2` taken as `π/2`.
+fn theta_of_doubled_angle(x: f64, y: f64) -> f64 {
+    let phi = 0.5 * y.atan2(x);
+    if phi <= -std::f64::consts::FRAC_PI_2 {
+        std::f64::consts::FRAC_PI_2
+    } else {
+        phi
+    }
+}
+
+/// Whether `A_xz = A_yz = 0`: the tensors of the layer's shear, whose
+/// eigen-data has a closed form.
+fn is_in_plane(a: &SymTensor) -> bool {
+    a.0[4] == 0.0 && a.0[5] == 0.0
+}
+
+/// The eigenvalues of `A`, sorted ascending: those of [`invariants`],
+/// without `θ`.
+pub fn eigenvalues(a: &SymTensor) -> [f64; 3] {
+    if is_in_plane(a) {
+        InPlane::of(a).eigenvalues
+    } else {
+        general_invariants(a).eigenvalues
+    }
+}
+
+/// A number that orders tensors without out-of-plane parts as their `θ`
+/// ([`in_plane_invariants`]) orders them, to within rounding: a
+/// pseudo-angle of the doubled-angle vector `(x, y) = (A_xx − A_yy,
+/// 2 A_xy)`, in `[−2, 2]`, without a trigonometric function. It is
+/// `y/(x + y)` for `x ≥ 0 < y`, `1 + x/(x − y)` for `x < 0 < y`, the
+/// negative of its mirror image for `y < 0`, 0 on the positive `x` axis and
+/// 2 on the negative one (where `θ = 90°`). Its slope in the angle of
+/// `(x, y)` lies in `[1/2, 1]`, so two keys differ by at most the angles'
+/// difference plus rounding. Next to the negative `x` axis, where `θ`
+/// rounds to `−90°` and is taken as `90°`, the key follows `θ` (2 there).
+/// NaN where `θ` is undefined or `A` has out-of-plane parts.
+pub fn theta_key(a: &SymTensor) -> f64 {
+    if !is_in_plane(a) {
+        return f64::NAN;
+    }
+    key_of(InPlane::of(a).doubled_angle)
+}
+
+/// The nematic order `a_3` and the [`theta_key`] of a tensor without
+/// out-of-plane parts, from one evaluation of its closed form: what the
+/// measures of a profile need at every node. The out-of-plane components
+/// are ignored.
+pub fn nematic_order_and_theta_key(a: &SymTensor) -> (f64, f64) {
+    let block = InPlane::of(a);
+    (block.eigenvalues[2], key_of(block.doubled_angle))
+}
+
+/// [`theta_key`] of the doubled-angle vector, NaN without one.
+#[inline]
+fn key_of(doubled_angle: Option<(f64, f64)>) -> f64 {
+    let Some((x, y)) = doubled_angle else {
+        return f64::NAN;
+    };
+    if y == 0.0 {
+        return if x < 0.0 { 2.0 } else { 0.0 };
+    }
+    let up = y.abs();
+    if x < 0.0 && y < 0.0 && up < -x * 1e-12 && theta_of_doubled_angle(x, y) > 0.0 {
+        return 2.0;
+    }
+    let key = if x >= 0.0 {
+        up / (x + up)
+    } else {
+        1.0 + x / (x - up)
+    };
+    key.copysign(y)
 }
 
 /// [`invariants`] of any symmetric tensor, by nalgebra's symmetric

@@ -20,7 +20,10 @@ pub use balance::{NodeJacobian, OrientationBalance, WallCondition};
 pub use cylinder::{curvature_matrix, curvature_source, Cylinder};
 pub use flows::{HomogeneousFlow, NamedFlow};
 pub use grid::{Grid, GridError};
-pub use invariants::{general_invariants, in_plane_invariants, invariants, ordering, Invariants};
+pub use invariants::{
+    eigenvalues, general_invariants, in_plane_invariants, invariants, nematic_order_and_theta_key,
+    ordering, theta_key, Invariants,
+};
 pub use production::{
     deviatoric_magnitude, flow_production, flow_production_jacobian, homogeneous_equilibrium,
     production, production_jacobian, randomisation, randomisation_jacobian, shape_factor,

@@ -122,3 +122,84 @@ fn closed_form_in_plane_invariants_agree_with_the_general_eigensolver() {
     let full = rng.orientation();
     assert_eq!(invariants(&full), general_invariants(&full));
 }
+
+/// [`eigenvalues`] are those of [`invariants`], bit for bit, in and out of
+/// the plane, and so are the nematic order and key of
+/// [`nematic_order_and_theta_key`] in the plane.
+#[test]
+fn eigenvalues_are_those_of_the_invariants() {
+    let mut rng = Rng(5);
+    for k in 0..500 {
+        let mut a = rng.orientation();
+        if k % 2 == 0 {
+            a = SymTensor::from_components([a.0[0], a.0[1], a.0[2], a.0[3], 0.0, 0.0]);
+        }
+        assert_eq!(eigenvalues(&a), invariants(&a).eigenvalues, "{a:?}");
+        if k % 2 == 0 {
+            let (order, key) = nematic_order_and_theta_key(&a);
+            assert_eq!(order.to_bits(), invariants(&a).nematic_order.to_bits());
+            assert_eq!(key.to_bits(), theta_key(&a).to_bits());
+        }
+    }
+    for a in [SymTensor::isotropic(), SymTensor::flat_bed()] {
+        assert_eq!(eigenvalues(&a), invariants(&a).eigenvalues);
+    }
+}
+
+/// [`theta_key`] orders in-plane tensors as `θ` does: over angles on a fine
+/// grid of the whole range (−90°, 90°] and at random, a larger key goes
+/// with a larger `θ` wherever the angles differ by more than rounding, and
+/// the key is NaN exactly where `θ` is.
+#[test]
+fn theta_key_orders_tensors_as_theta_does() {
+    let mut rng = Rng(17);
+    let mut cases: Vec<SymTensor> = (0..=3600)
+        .map(|k| rotated_diag([0.1, 0.25, 0.65], (-90.0 + 0.05 * k as f64).to_radians()))
+        .collect();
+    cases.extend((0..2000).map(|_| {
+        let c = rng.orientation().0;
+        SymTensor::from_components([c[0], c[1], c[2], c[3], 0.0, 0.0])
+    }));
+    // The axes, where the key's branches meet: θ = 0 and θ = 90° with both
+    // signs of a zero A_xy, and the undefined ones.
+    cases.extend([
+        SymTensor::from_components([0.6, 0.3, 0.1, 0.0, 0.0, 0.0]),
+        SymTensor::from_components([0.6, 0.3, 0.1, -0.0, 0.0, 0.0]),
+        SymTensor::from_components([0.3, 0.6, 0.1, 0.0, 0.0, 0.0]),
+        SymTensor::from_components([0.3, 0.6, 0.1, -0.0, 0.0, 0.0]),
+        SymTensor::from_components([0.45, 0.45, 0.1, 0.2, 0.0, 0.0]),
+        SymTensor::from_components([0.45, 0.45, 0.1, -0.2, 0.0, 0.0]),
+        SymTensor::isotropic(),
+        SymTensor::flat_bed(),
+        SymTensor::from_components([0.2, 0.1, 0.7, 0.05, 0.0, 0.0]),
+    ]);
+    let theta: Vec<f64> = cases.iter().map(|a| invariants(a).theta).collect();
+    let key: Vec<f64> = cases.iter().map(theta_key).collect();
+    for (t, k) in theta.iter().zip(&key) {
+        assert_eq!(t.is_nan(), k.is_nan());
+        assert!(k.is_nan() || (-2.0..=2.0).contains(k));
+    }
+    let defined: Vec<usize> = (0..cases.len()).filter(|&i| !theta[i].is_nan()).collect();
+    let mut compared = 0;
+    for &i in &defined {
+        for &j in &defined {
+            if theta[i] > theta[j] + 1e-13 {
+                assert!(
+                    key[i] > key[j],
+                    "θ {} > {} but key {} ≤ {}",
+                    theta[i],
+                    theta[j],
+                    key[i],
+                    key[j]
+                );
+                compared += 1;
+            }
+        }
+    }
+    assert!(compared > 10_000_000, "{compared}");
+    // θ = 90° is the largest key whichever the sign of the zero.
+    assert_eq!(key[key.len() - 7], 2.0);
+    assert_eq!(key[key.len() - 6], 2.0);
+    // Out-of-plane parts: no key.
+    assert!(theta_key(&rng.orientation()).is_nan());
+}

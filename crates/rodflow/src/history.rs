@@ -12,8 +12,8 @@ use crate::solution::{inadmissible, output_path, resolution_warning};
 use crate::Failure;
 use model::accuracy::ErrorEstimate;
 use model::admissibility::{Admissibility, Violation};
-use model::measures::profile_measures;
-use orientation::{invariants, HomogeneousFlow, Invariants, SymTensor};
+use model::measures::profile_measures_of;
+use orientation::{HomogeneousFlow, SymTensor};
 use rodflow_hdf5::{
     Fields, History, OutputError, ResumeError, RunStatistics, RunStatus, SnapshotFields,
     StepRecord, TransientFile, TransientMemory,
@@ -509,13 +509,12 @@ impl transient::Observer for Recorder<'_> {
     }
 
     fn step(&mut self, state: &StepState<'_>, info: &StepInfo) -> ControlFlow<()> {
-        let nodes: Vec<Invariants> = state.orientation.iter().map(invariants).collect();
         let record = StepRecord {
             time_s: info.time,
             step_size_s: info.step_size,
             residual: info.residual,
             surface_velocity_m_s: info.surface_velocity,
-            orientation: profile_measures(self.heights, &nodes),
+            orientation: profile_measures_of(self.heights, state.orientation),
         };
         if let Err(e) = self.history.push_step(record) {
             self.error = Some(e);
