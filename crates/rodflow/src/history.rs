@@ -5,6 +5,8 @@
 //! the run on a write error or when the caller's [`Monitor`] asks; the
 //! outcome says how the run ended, and the file says so too.
 
+mod steady_ahead;
+
 use crate::failure::Diagnosis;
 use crate::problem::Problem;
 use crate::settings::{transient_admissibility_tolerance, transient_options};
@@ -22,6 +24,7 @@ use rodflow_scenario::Scenario;
 use std::ops::ControlFlow;
 use std::path::{Path, PathBuf};
 use std::time::Duration;
+use steady_ahead::{solve_steady, SteadyAhead};
 use transient::homogeneous::run_homogeneous_driven;
 use transient::{Ending, RunStats, Snapshot, StepInfo, StepState, TransientError};
 
@@ -253,6 +256,11 @@ fn record(
             return Err(Failure::Diagnosis(diagnosis));
         }
     }
+    // `/steady` is solved beside the integration, for a steady ending.
+    let ahead = problem
+        .layer()
+        .filter(|layer| !shears_backwards(layer))
+        .and_then(|layer| SteadyAhead::start(layer, scenario, request.error_estimate));
     monitor.start(initial.as_ref().map_or(0.0, |s| s.time), options.t_end);
     let mut recorder = Recorder {
         history: &mut *history,
@@ -303,6 +311,7 @@ fn record(
                 done,
                 fields,
                 request.error_estimate,
+                ahead,
             )
         });
     if let Err(failure) = &ended {
@@ -317,10 +326,17 @@ fn record(
     ended
 }
 
+/// Whether `loads` shear the layer backwards (a negative top speed or
+/// stress), where the steady solver, which shears forwards only, has no
+/// `/steady` to give.
+fn shears_backwards(loads: &model::Layer) -> bool {
+    loads.top_speed().is_some_and(|u| u < 0.0) || loads.top_shear_stress().is_some_and(|t| t < 0.0)
+}
+
 /// Record how the run ended (`done`: the final state, the ending, the work
 /// counters): the counters, the final state's boundary layer, `/steady`
 /// (with its error estimate if `error_estimate`) after a steady ending, and
-/// the status.
+/// the status. `ahead` is the steady solve started beside the run, if any.
 fn finish(
     file: &mut dyn History,
     problem: Option<&model::Layer>,
@@ -328,6 +344,7 @@ fn finish(
     (fin, ending, stats): (Snapshot, Ending, RunStats),
     fields: Fields,
     error_estimate: bool,
+    ahead: Option<SteadyAhead>,
 ) -> Result<RunOutcome, Failure> {
     let write_failure = |e: OutputError| Failure::Other(e.to_string());
     file.write_statistics(&RunStatistics {
@@ -357,10 +374,7 @@ fn finish(
             // A drive's loads are those of the end (constant after its last
             // time); the steady solver shears forwards only.
             let end_loads = problem.map(|p| p.at_time(fin.time));
-            let backwards = end_loads.as_ref().is_some_and(|p| {
-                p.top_speed().is_some_and(|u| u < 0.0)
-                    || p.top_shear_stress().is_some_and(|t| t < 0.0)
-            });
+            let backwards = end_loads.as_ref().is_some_and(shears_backwards);
             if backwards {
                 warnings.push(
                     "/steady not written: the drive ends reversed, and the steady solver \
@@ -369,10 +383,13 @@ fn finish(
                         .to_owned(),
                 );
             } else if let Some(problem) = end_loads.as_ref() {
-                match crate::solution::solve(problem, scenario) {
-                    Ok(mut solved) => {
+                let (solved, estimate_warning) = ahead
+                    .and_then(SteadyAhead::finish)
+                    .unwrap_or_else(|| solve_steady(problem, scenario, error_estimate));
+                match solved {
+                    Ok(solved) => {
                         if error_estimate {
-                            warnings.extend(crate::solve::estimate(scenario, &mut solved));
+                            warnings.extend(estimate_warning);
                             estimate = solved.profiles.error_estimate.clone();
                         }
                         file.write_steady(&solved.profiles).map_err(write_failure)?
