@@ -1,9 +1,9 @@
 //! The user path of `rodflow run` in one process, for a profiler: the paper
-//! case (200 cells) run ROUNDS times, recorded to a file as `rodflow run`
-//! records it (`rodflow::history::run`, no error estimate), or with
-//! `bare` the integration alone (`transient::run`). Prints the median wall
-//! time. On a shared host the instruction count is the figure that does not
-//! drift:
+//! case (200 cells, or `cells=N`) run ROUNDS times, recorded to a file as
+//! `rodflow run` records it (`rodflow::history::run`, no error estimate),
+//! or with `bare` the integration alone (`transient::run`). Prints the
+//! median wall time. On a shared host the instruction count is the figure
+//! that does not drift:
 //!
 //! ```sh
 //! cargo build --release -p study --example recorded_run
@@ -26,10 +26,14 @@ fn main() {
     let args: Vec<String> = std::env::args().skip(1).collect();
     let rounds: usize = args.iter().find_map(|a| a.parse().ok()).unwrap_or(10);
     let bare = args.iter().any(|a| a == "bare");
+    let cells = args
+        .iter()
+        .find_map(|a| a.strip_prefix("cells=")?.parse().ok())
+        .unwrap_or(200);
     let repo = Path::new(env!("CARGO_MANIFEST_DIR")).join("../..");
     let mut scenario = Scenario::from_path(&repo.join("scenarios/paper/alpha-0.01_nu-0.05.json"))
         .expect("shipped scenario");
-    scenario.numerics.cells = 200;
+    scenario.numerics.cells = cells;
     let workdir = std::env::temp_dir().join(format!("rodflow-recorded-run-{}", std::process::id()));
     std::fs::create_dir_all(&workdir).expect("a temporary directory");
     let scenario_path = workdir.join("paper.json");
@@ -70,7 +74,7 @@ fn main() {
         "recorded run"
     };
     println!(
-        "{what}, {rounds} rounds: median {:.2} ms, min {:.2} ms",
+        "{what}, {cells} cells, {rounds} rounds: median {:.2} ms, min {:.2} ms",
         times_ms[rounds / 2],
         times_ms[0]
     );
