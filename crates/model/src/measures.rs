@@ -11,7 +11,7 @@
 
 use crate::{Geometry, Layer};
 use orientation::{
-    in_plane_invariants, invariants, nematic_order_and_theta_key, Invariants, SymTensor,
+    in_plane_invariants, invariants, is_tame, nematic_order_and_theta_key, Invariants, SymTensor,
 };
 
 /// A node belongs to the boundary layer where its `a_3` differs from the
@@ -157,20 +157,34 @@ pub fn profile_measures(heights_m: &[f64], nodes: &[Invariants]) -> ProfileMeasu
 /// `θ` (an arctangent) only at the nodes whose [`orientation::theta_key`] is within
 /// [`THETA_KEY_MARGIN`] of the largest, the only ones that can hold the
 /// peak. The measures of every step of a transient run. A profile with
-/// out-of-plane parts takes [`profile_measures`] itself.
+/// out-of-plane parts, or with a component that is not finite or beyond
+/// 1e150 ([`orientation::is_tame`]), takes [`profile_measures`] itself.
 pub fn profile_measures_of(heights_m: &[f64], orientation: &[SymTensor]) -> ProfileMeasures {
-    let out_of_plane = orientation.iter().any(|a| a.0[4] != 0.0 || a.0[5] != 0.0);
-    if out_of_plane || orientation.is_empty() {
+    // Out-of-plane parts, or components where the key does not follow θ.
+    let special = orientation
+        .iter()
+        .any(|a| a.0[4] != 0.0 || a.0[5] != 0.0 || !is_tame(a));
+    if special || orientation.is_empty() {
         let nodes: Vec<Invariants> = orientation.iter().map(invariants).collect();
         return profile_measures(heights_m, &nodes);
     }
-    let (orders, keys): (Vec<f64>, Vec<f64>) =
-        orientation.iter().map(nematic_order_and_theta_key).unzip();
-    let largest = keys
-        .iter()
-        .copied()
-        .filter(|k| k.is_finite())
-        .fold(f64::NEG_INFINITY, f64::max);
+    // One pass for the boundary layer (as `thickness` folds it, against the
+    // last node) and the keys with their largest.
+    let reference = nematic_order_and_theta_key(&orientation[orientation.len() - 1]).0;
+    let deviation = BOUNDARY_LAYER_DEVIATION * reference.abs();
+    let mut boundary_layer_thickness_m = 0.0f64;
+    let mut largest = f64::NEG_INFINITY;
+    let mut keys = Vec::with_capacity(orientation.len());
+    for (&y, a) in heights_m.iter().zip(orientation) {
+        let (order, key) = nematic_order_and_theta_key(a);
+        if (order - reference).abs() > deviation {
+            boundary_layer_thickness_m = boundary_layer_thickness_m.max(y);
+        }
+        if key.is_finite() {
+            largest = largest.max(key);
+        }
+        keys.push(key);
+    }
     let candidates = heights_m
         .iter()
         .zip(orientation)
@@ -179,7 +193,7 @@ pub fn profile_measures_of(heights_m: &[f64], orientation: &[SymTensor]) -> Prof
         .map(|((&y, a), _)| (y, in_plane_invariants(a).theta));
     let (theta_max_height_m, theta_max_deg) = peak(candidates);
     ProfileMeasures {
-        boundary_layer_thickness_m: thickness(heights_m, orders.iter().copied()),
+        boundary_layer_thickness_m,
         theta_max_height_m,
         theta_max_deg,
     }
@@ -413,6 +427,33 @@ mod tests {
         assert_eq!(
             bits(&profile_measures_of(&[], &[])),
             bits(&profile_measures(&[], &[]))
+        );
+        // Components that are not finite or overflow the closed form (no
+        // state of a run, but no reason for the two to differ).
+        for bad in [
+            [f64::NAN, 0.6, 0.2, 0.0],
+            [-0.0, 0.0, f64::NAN, -0.0],
+            [0.3, f64::INFINITY, 0.1, 0.1],
+            [-1e308, 1e308, 0.1, 0.1],
+            [0.5, 0.3, 0.1, 1e308],
+        ] {
+            let mut a = vec![tilted(30.0, 0.6), tilted(-16.0, 0.6), tilted(10.0, 0.5)];
+            a[1] = SymTensor::from_components([bad[0], bad[1], bad[2], bad[3], 0.0, 0.0]);
+            let y = [0.0, 0.1, 0.2];
+            let expected = profile_measures(&y, &of(&a));
+            assert_eq!(
+                bits(&profile_measures_of(&y, &a)),
+                bits(&expected),
+                "{bad:?}"
+            );
+        }
+        // Fewer heights than tensors: both measure the nodes with a height
+        // (against the last tensor's a_3).
+        let a = vec![tilted(5.0, 0.6), tilted(10.0, 0.62), tilted(20.0, 0.65)];
+        let y = [0.0, 0.1];
+        assert_eq!(
+            bits(&profile_measures_of(&y, &a)),
+            bits(&profile_measures(&y, &of(&a)))
         );
     }
 }

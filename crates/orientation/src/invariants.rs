@@ -97,9 +97,14 @@ impl InPlane {
         let half_difference = 0.5 * (xx - yy);
         let r = (half_difference * half_difference + xy * xy).sqrt();
         let (low, high) = (m - r, m + r);
-        // Sorted as `sort_by(f64::total_cmp)` sorts them (`low ≤ high`):
-        // three comparisons instead of a general sort.
-        let ev = if zz.total_cmp(&high).is_ge() {
+        // Sorted as `sort_by(f64::total_cmp)` sorts them: where neither is
+        // NaN, `low ≤ high` (also in `total_cmp`, since `r ≥ +0`), and at
+        // most two comparisons do instead of a general sort.
+        let ev = if low.is_nan() || high.is_nan() {
+            let mut ev = [low, high, zz];
+            ev.sort_by(f64::total_cmp);
+            ev
+        } else if zz.total_cmp(&high).is_ge() {
             [low, high, zz]
         } else if zz.total_cmp(&low).is_ge() {
             [low, zz, high]
@@ -128,6 +133,13 @@ fn theta_of_doubled_angle(x: f64, y: f64) -> f64 {
     }
 }
 
+/// Whether the in-plane components of `A` are finite and at most 1e150 in
+/// magnitude: where [`theta_key`] orders tensors as `θ` does (the squares
+/// and sums of its closed form cannot overflow).
+pub fn is_tame(a: &SymTensor) -> bool {
+    a.0.as_slice()[..4].iter().all(|c| c.abs() <= 1e150)
+}
+
 /// Whether `A_xz = A_yz = 0`: the tensors of the layer's shear, whose
 /// eigen-data has a closed form.
 fn is_in_plane(a: &SymTensor) -> bool {
@@ -154,7 +166,9 @@ pub fn eigenvalues(a: &SymTensor) -> [f64; 3] {
 /// `(x, y)` lies in `[1/2, 1]`, so two keys differ by at most the angles'
 /// difference plus rounding. Next to the negative `x` axis, where `θ`
 /// rounds to `−90°` and is taken as `90°`, the key follows `θ` (2 there).
-/// NaN where `θ` is undefined or `A` has out-of-plane parts.
+/// NaN where `θ` is undefined or `A` has out-of-plane parts. For
+/// components that are not finite, or so large that `x` or `y` overflows,
+/// the key does not follow `θ`: [`is_tame`] says where it does.
 pub fn theta_key(a: &SymTensor) -> f64 {
     if !is_in_plane(a) {
         return f64::NAN;

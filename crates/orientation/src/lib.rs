@@ -21,8 +21,8 @@ pub use cylinder::{curvature_matrix, curvature_source, Cylinder};
 pub use flows::{HomogeneousFlow, NamedFlow};
 pub use grid::{Grid, GridError};
 pub use invariants::{
-    eigenvalues, general_invariants, in_plane_invariants, invariants, nematic_order_and_theta_key,
-    ordering, theta_key, Invariants,
+    eigenvalues, general_invariants, in_plane_invariants, invariants, is_tame,
+    nematic_order_and_theta_key, ordering, theta_key, Invariants,
 };
 pub use production::{
     deviatoric_magnitude, flow_production, flow_production_jacobian, homogeneous_equilibrium,

@@ -203,3 +203,69 @@ fn theta_key_orders_tensors_as_theta_does() {
     // Out-of-plane parts: no key.
     assert!(theta_key(&rng.orientation()).is_nan());
 }
+
+/// The closed form's eigenvalues are `[m − r, m + r, A_zz]` sorted as
+/// `sort_by(total_cmp)` sorts them, for every sign of zero, NaN, infinity
+/// and overflow: in `total_cmp` order, and the same values (NaNs counted,
+/// their payloads being the compiler's choice).
+#[test]
+fn closed_form_eigenvalues_sort_as_total_cmp_sorts() {
+    let specials = [
+        0.0,
+        -0.0,
+        1e-300,
+        -1e-300,
+        0.25,
+        -0.25,
+        1.0,
+        1e308,
+        -1e308,
+        f64::INFINITY,
+        f64::NEG_INFINITY,
+        f64::NAN,
+        -f64::NAN,
+    ];
+    let finite_bits = |v: [f64; 3]| {
+        let mut b: Vec<u64> = v
+            .iter()
+            .filter(|x| !x.is_nan())
+            .map(|x| x.to_bits())
+            .collect();
+        b.sort_unstable();
+        (b, v.iter().filter(|x| x.is_nan()).count())
+    };
+    let mut checked = 0;
+    for &xx in &specials {
+        for &yy in &specials {
+            for &zz in &specials {
+                for &xy in &specials {
+                    let a = SymTensor::from_components([xx, yy, zz, xy, 0.0, 0.0]);
+                    let m = 0.5 * (xx + yy);
+                    let half_difference = 0.5 * (xx - yy);
+                    let r = (half_difference * half_difference + xy * xy).sqrt();
+                    let expected = [m - r, m + r, zz];
+                    for got in [eigenvalues(&a), in_plane_invariants(&a).eigenvalues] {
+                        assert!(
+                            got.is_sorted_by(|p, q| p.total_cmp(q).is_le()),
+                            "{a:?}: {got:?}"
+                        );
+                        assert_eq!(finite_bits(got), finite_bits(expected), "{a:?}");
+                    }
+                    checked += 1;
+                }
+            }
+        }
+    }
+    assert_eq!(checked, 13usize.pow(4));
+    // The case a comparison sort by `≤` gets wrong: `m − r = −∞`, `m + r`
+    // NaN (∞ − ∞), which `total_cmp` puts first where its sign is negative.
+    let ev = eigenvalues(&SymTensor::from_components([
+        0.0,
+        f64::NEG_INFINITY,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+    ]));
+    assert!(ev.is_sorted_by(|p, q| p.total_cmp(q).is_le()), "{ev:?}");
+}
