@@ -57,6 +57,11 @@ impl TransientMemory {
         }
     }
 
+    /// The steady solver's profiles recorded after a steady ending.
+    pub fn steady(&self) -> Option<&SteadyProfiles> {
+        self.steady.as_ref()
+    }
+
     /// Snapshots recorded.
     pub fn snapshots(&self) -> usize {
         self.times.len()
