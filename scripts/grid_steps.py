@@ -8,6 +8,7 @@ ratio of steps to those at 400 cells, and the distance of the end state
 from the steady solver's `/steady` (max |ΔA| and max |Δv| / max |v|).
 
     .venv/bin/python scripts/grid_steps.py target/release/rodflow [--cells 100,400,1600,4000]
+        [--only SUBSTRING] [--skip SUBSTRING,...]
 
 The revision of the binary is printed first; the table is what
 docs/hard-cases.md quotes.
@@ -63,6 +64,9 @@ def main():
     parser.add_argument("binary")
     parser.add_argument("--cells", default="100,400,1600,4000")
     parser.add_argument("--only", default="", help="substring of the scenario paths to keep")
+    parser.add_argument(
+        "--skip", default="", help="comma-separated substrings of the scenario paths to leave out"
+    )
     args = parser.parse_args()
     grids = [int(c) for c in args.cells.split(",")]
     version = subprocess.run([args.binary, "--version"], capture_output=True, text=True)
@@ -79,6 +83,8 @@ def main():
             for scenario in sorted((ROOT / "scenarios" / group).glob("*.json")):
                 name = f"{group}/{scenario.stem}"
                 if args.only and args.only not in name:
+                    continue
+                if any(part and part in name for part in args.skip.split(",")):
                     continue
                 rows = {c: run(args.binary, scenario, c, workdir) for c in grids}
                 cells = []

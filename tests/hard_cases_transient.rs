@@ -347,6 +347,35 @@ fn fine_grids_get_through_the_yield_front() {
     run(&bagnold).assert_steady_solution("bagnold.json, 1600 cells");
 }
 
+/// The steps of a run of `s` from rest, which must reach the steady
+/// solution (`label` names it).
+fn steps_to_steady(s: &Scenario, label: &str) -> usize {
+    let r = run(s);
+    r.assert_steady_solution(label);
+    r.stats.steps
+}
+
+/// The Couette scene's start from rest: the moving wall's shear enters the
+/// first cells, and later the fixed wall's boundary layer yields face by
+/// face; every face crosses the kink of `|D|_ε` in bursts of Newton
+/// failures. With a Jacobian of its own at the steps after a failure
+/// (`transient::FRESH_JACOBIAN_AFTER_FAILURE`) it took 1,848 steps at 4000
+/// cells against 996 at 400 (without: 2,960 against 1,439, docs/hard-cases.md).
+/// Bound: twice the steps at 400 cells, reaching the steady solution.
+#[test]
+fn couette_start_costs_at_most_twice_its_400_cell_steps_on_4000_cells() {
+    let steps = |cells| {
+        let mut s = load("scenes/couette-two-walls.json");
+        s.numerics.cells = cells;
+        steps_to_steady(&s, &format!("couette-two-walls, {cells} cells"))
+    };
+    let (coarse, fine) = (steps(400), steps(4000));
+    assert!(
+        fine <= 2 * coarse,
+        "{fine} steps at 4000 cells, {coarse} at 400"
+    );
+}
+
 /// The start from rest costs about the same on every grid. The dense cases
 /// with a Dirichlet flat bed (ν̄ = 0) took 8,331 and 6,838 steps at 1600
 /// cells against 433 and 432 at 400, with the step size stuck at 1e-12 s:
@@ -362,9 +391,7 @@ fn dense_dirichlet_start_costs_the_same_on_a_fine_grid() {
             let mut s = dense(cells);
             s.orientation.as_mut().unwrap().alpha_bar = Some(alpha);
             s.orientation.as_mut().unwrap().nu_bar_s = Some(0.0);
-            let r = run(&s);
-            r.assert_steady_solution(&format!("dense, ᾱ = {alpha}, ν̄ = 0, {cells} cells"));
-            r.stats.steps
+            steps_to_steady(&s, &format!("dense, ᾱ = {alpha}, ν̄ = 0, {cells} cells"))
         };
         let (coarse, fine) = (steps(400), steps(1600));
         assert!(

@@ -39,6 +39,18 @@ pub const JACOBIAN_EVERY: usize = 10;
 /// t = 20.19 s) unless it is every step (docs/hard-cases.md).
 pub const JACOBIAN_EVERY_DRIVEN: usize = 1;
 
+/// After a step whose Newton iteration failed to converge, the Jacobian is
+/// re-evaluated at each of this many steps (then again every
+/// [`JACOBIAN_EVERY`]). A failure marks faces crossing the kink of `|D|_ε`,
+/// where `∂F/∂y` changes within a step, and they cross in bursts: the
+/// moving wall's start of a Couette cell and its fixed wall's boundary
+/// layer yielding face by face. Measured from rest (docs/hard-cases.md):
+/// `scenes/couette-two-walls` takes 996 steps at 400 cells and 1,848 at
+/// 4000 (1.86×), against 1,439 and 2,960 (2.06×) without; 10 such steps
+/// give 1.84×, but the paper case at 200 cells then spends 6 % more
+/// instructions on its extra Jacobians, against 1.2 % with 2.
+pub const FRESH_JACOBIAN_AFTER_FAILURE: usize = 2;
+
 /// Newton convergence failures allowed within one BDF step before the
 /// integrator gives up (diffsol's default is 10): on fine grids the yield
 /// front of the start from rest needs more retries (docs/hard-cases.md).
@@ -273,6 +285,15 @@ impl Driver<'_, '_, '_> {
             steps: 0,
         };
 
+        // Steps left with a Jacobian of their own after a Newton failure,
+        // and the failures counted so far (a drive's run has one every step).
+        let mut fresh_for = 0;
+        let mut failures_seen = 0;
+        let fresh_after_failure = if problem.drive.is_some() {
+            0
+        } else {
+            FRESH_JACOBIAN_AFTER_FAILURE
+        };
         let (ending, t) = loop {
             let reason = match solver.step() {
                 Ok(r) => r,
@@ -294,6 +315,17 @@ impl Driver<'_, '_, '_> {
             };
             // Failures of rejected trial states do not matter once a step is accepted.
             sys.clear_failure();
+            let failures = solver.get_statistics().number_of_nonlinear_solver_fails;
+            if failures > failures_seen {
+                fresh_for = fresh_after_failure;
+                failures_seen = failures;
+            }
+            if fresh_for > 0 {
+                // diffsol re-evaluates the Jacobian (and refactorises) at a
+                // checkpoint, without touching the step's history.
+                fresh_for -= 1;
+                let _ = solver.checkpoint();
+            }
             let state = solver.state();
             let (t, h) = (state.t, state.h);
             y.copy_from_slice(slice_of(state.y));

@@ -27,7 +27,8 @@
 //! colour (the tests check that the declared pattern is the detected one and
 //! that the assembled Jacobian is the product's and matches finite
 //! differences). Since a Jacobian then costs about one right-hand side, it is
-//! re-evaluated every [`JACOBIAN_EVERY`] steps. The [`diffsol::Bdf`] solver
+//! re-evaluated every [`JACOBIAN_EVERY`] steps, and at every step for
+//! [`FRESH_JACOBIAN_AFTER_FAILURE`] steps after a Newton failure. The [`diffsol::Bdf`] solver
 //! factorises `I − hγJ` with [`TransientOptions::linear_solver`] (by default
 //! the block-tridiagonal LU of [`block`]) and is stepped one step at a time so
 //! that the steady state is checked after every step ([`run`]). Snapshots are
@@ -73,7 +74,8 @@ pub mod system;
 mod testing;
 
 pub use driver::{
-    rest_state, run, JACOBIAN_EVERY, JACOBIAN_EVERY_DRIVEN, MONITOR_EVERY, NEWTON_FAILURES_PER_STEP,
+    rest_state, run, FRESH_JACOBIAN_AFTER_FAILURE, JACOBIAN_EVERY, JACOBIAN_EVERY_DRIVEN,
+    MONITOR_EVERY, NEWTON_FAILURES_PER_STEP,
 };
 pub use feed::default_snapshot_times;
 pub use observer::{Observer, Snapshot, StepInfo, StepState};
