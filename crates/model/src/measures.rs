@@ -79,8 +79,15 @@ fn departing<'a>(
     heights_m
         .iter()
         .zip(orders)
-        .filter(move |(_, a3)| (a3 - reference).abs() > BOUNDARY_LAYER_DEVIATION * reference.abs())
+        .filter(move |&(_, a3)| departs(a3, reference))
         .map(|(&y, _)| y)
+}
+
+/// Whether `a3` departs from `reference` by more than
+/// [`BOUNDARY_LAYER_DEVIATION`] of it.
+#[inline]
+fn departs(a3: f64, reference: f64) -> bool {
+    (a3 - reference).abs() > BOUNDARY_LAYER_DEVIATION * reference.abs()
 }
 
 /// The largest `θ` of a profile and its height: `(height_m, theta_deg)`, the
@@ -161,9 +168,7 @@ pub fn profile_measures(heights_m: &[f64], nodes: &[Invariants]) -> ProfileMeasu
 /// 1e150 ([`orientation::is_tame`]), takes [`profile_measures`] itself.
 pub fn profile_measures_of(heights_m: &[f64], orientation: &[SymTensor]) -> ProfileMeasures {
     // Out-of-plane parts, or components where the key does not follow θ.
-    let special = orientation
-        .iter()
-        .any(|a| a.0[4] != 0.0 || a.0[5] != 0.0 || !is_tame(a));
+    let special = orientation.iter().any(|a| !a.is_in_plane() || !is_tame(a));
     if special || orientation.is_empty() {
         let nodes: Vec<Invariants> = orientation.iter().map(invariants).collect();
         return profile_measures(heights_m, &nodes);
@@ -171,13 +176,12 @@ pub fn profile_measures_of(heights_m: &[f64], orientation: &[SymTensor]) -> Prof
     // One pass for the boundary layer (as `thickness` folds it, against the
     // last node) and the keys with their largest.
     let reference = nematic_order_and_theta_key(&orientation[orientation.len() - 1]).0;
-    let deviation = BOUNDARY_LAYER_DEVIATION * reference.abs();
     let mut boundary_layer_thickness_m = 0.0f64;
     let mut largest = f64::NEG_INFINITY;
     let mut keys = Vec::with_capacity(orientation.len());
     for (&y, a) in heights_m.iter().zip(orientation) {
         let (order, key) = nematic_order_and_theta_key(a);
-        if (order - reference).abs() > deviation {
+        if departs(order, reference) {
             boundary_layer_thickness_m = boundary_layer_thickness_m.max(y);
         }
         if key.is_finite() {

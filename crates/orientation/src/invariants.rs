@@ -50,7 +50,7 @@ impl Invariants {
 /// the layer's shear) takes the closed form of [`in_plane_invariants`];
 /// any other the general symmetric eigensolver, [`general_invariants`].
 pub fn invariants(a: &SymTensor) -> Invariants {
-    if is_in_plane(a) {
+    if a.is_in_plane() {
         in_plane_invariants(a)
     } else {
         general_invariants(a)
@@ -140,16 +140,10 @@ pub fn is_tame(a: &SymTensor) -> bool {
     a.0.as_slice()[..4].iter().all(|c| c.abs() <= 1e150)
 }
 
-/// Whether `A_xz = A_yz = 0`: the tensors of the layer's shear, whose
-/// eigen-data has a closed form.
-fn is_in_plane(a: &SymTensor) -> bool {
-    a.0[4] == 0.0 && a.0[5] == 0.0
-}
-
 /// The eigenvalues of `A`, sorted ascending: those of [`invariants`],
 /// without `θ`.
 pub fn eigenvalues(a: &SymTensor) -> [f64; 3] {
-    if is_in_plane(a) {
+    if a.is_in_plane() {
         InPlane::of(a).eigenvalues
     } else {
         general_invariants(a).eigenvalues
@@ -170,7 +164,7 @@ pub fn eigenvalues(a: &SymTensor) -> [f64; 3] {
 /// components that are not finite, or so large that `x` or `y` overflows,
 /// the key does not follow `θ`: [`is_tame`] says where it does.
 pub fn theta_key(a: &SymTensor) -> f64 {
-    if !is_in_plane(a) {
+    if !a.is_in_plane() {
         return f64::NAN;
     }
     key_of(InPlane::of(a).doubled_angle)

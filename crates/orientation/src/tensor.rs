@@ -81,6 +81,13 @@ impl SymTensor {
         self.0[0] + self.0[1] + self.0[2]
     }
 
+    /// Whether `A_xz = A_yz = 0`: a tensor of the layer's shear plane,
+    /// whose eigen-data has a closed form and whose in-plane unknowns
+    /// (`A_xx, A_yy, A_xy`) say all.
+    pub fn is_in_plane(&self) -> bool {
+        self.0[4] == 0.0 && self.0[5] == 0.0
+    }
+
     /// Double contraction `A:B = tr(A Bᵀ)`.
     pub fn contract(&self, other: &SymTensor) -> f64 {
         let (a, b) = (&self.0, &other.0);

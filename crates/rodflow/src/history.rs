@@ -256,10 +256,10 @@ fn record(
             return Err(Failure::Diagnosis(diagnosis));
         }
     }
-    // `/steady` is solved beside the integration, for a steady ending.
+    // `/steady` is solved beside the integration, for a steady ending (a
+    // layer sheared backwards has a drive: the scenario refuses one without).
     let ahead = problem
         .layer()
-        .filter(|layer| !shears_backwards(layer))
         .and_then(|layer| SteadyAhead::start(layer, scenario, request.error_estimate));
     monitor.start(initial.as_ref().map_or(0.0, |s| s.time), options.t_end);
     let mut recorder = Recorder {

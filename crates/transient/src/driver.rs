@@ -286,13 +286,14 @@ impl Driver<'_, '_, '_> {
         };
 
         // Steps left with a Jacobian of their own after a Newton failure,
-        // and the failures counted so far (a drive's run has one every step).
+        // and the failures counted so far; none where the Jacobian is
+        // fresh at every step anyway (a drive's run).
         let mut fresh_for = 0;
         let mut failures_seen = 0;
-        let fresh_after_failure = if problem.drive.is_some() {
-            0
-        } else {
+        let fresh_after_failure = if ode.ode_options.update_jacobian_after_steps > 1 {
             FRESH_JACOBIAN_AFTER_FAILURE
+        } else {
+            0
         };
         let (ending, t) = loop {
             let reason = match solver.step() {

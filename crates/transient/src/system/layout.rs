@@ -33,13 +33,12 @@ impl Components {
     /// The smallest set for a problem and a start: in-plane when no wall
     /// tensor and no starting tensor has an out-of-plane component.
     pub(crate) fn for_problem(problem: &Layer, start: &[SymTensor]) -> Self {
-        let in_plane = |a: &SymTensor| a.0[4] == 0.0 && a.0[5] == 0.0;
         let walls = [&problem.orientation.bed, &problem.orientation.top];
         let walls_ok = walls.iter().all(|w| match w {
-            WallCondition::Fixed(a) | WallCondition::Jump { wall: a, .. } => in_plane(a),
+            WallCondition::Fixed(a) | WallCondition::Jump { wall: a, .. } => a.is_in_plane(),
             WallCondition::ZeroFlux => true,
         });
-        if walls_ok && start.iter().all(in_plane) {
+        if walls_ok && start.iter().all(SymTensor::is_in_plane) {
             Components::InPlane
         } else {
             Components::Full
