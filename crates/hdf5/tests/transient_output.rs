@@ -7,8 +7,8 @@ use orientation::invariants;
 use orientation::SymTensor;
 use rodflow_hdf5::dimensions::{is_attached, is_scale};
 use rodflow_hdf5::{
-    OutputError, ResumeError, RunStatistics, RunStatus, SnapshotFields, StepRecord, TransientFile,
-    WRITE_INTERVAL,
+    Fields, OutputError, ResumeError, RunStatistics, RunStatus, SnapshotFields, StepRecord,
+    TransientFile, WRITE_INTERVAL,
 };
 use std::path::{Path, PathBuf};
 use std::time::Duration;
@@ -446,4 +446,123 @@ fn refusals_are_clear() {
     assert!(matches!(e, ResumeError::NotTransient { .. }), "{e}");
     assert!(e.to_string().contains("rodflow run"), "{e}");
     std::fs::remove_file(&path).unwrap();
+}
+
+/// Every object of the file at `path` under `group` with its attributes'
+/// names, its shape and, for numbers, its values (bit patterns, so that
+/// NaN compares equal to NaN): what a reader sees, listed.
+fn contents(file: &hdf5::Group, prefix: &str, out: &mut Vec<String>) {
+    let mut attrs = file.attr_names().unwrap();
+    attrs.sort();
+    out.push(format!("{prefix}/ attributes {attrs:?}"));
+    let mut names = file.member_names().unwrap();
+    names.sort();
+    for name in names {
+        let path = format!("{prefix}/{name}");
+        if let Ok(group) = file.group(&name) {
+            contents(&group, &path, out);
+            continue;
+        }
+        let ds = file.dataset(&name).unwrap();
+        let mut attrs = ds.attr_names().unwrap();
+        attrs.sort();
+        let values = if ds.dtype().unwrap().is::<f64>() {
+            let v: Vec<u64> = ds
+                .read_raw::<f64>()
+                .unwrap()
+                .iter()
+                .map(|x| x.to_bits())
+                .collect();
+            format!("{v:?}")
+        } else {
+            String::from("(not f64)")
+        };
+        out.push(format!(
+            "{path} {:?} attributes {attrs:?} values {values}",
+            ds.shape()
+        ));
+    }
+}
+
+fn listing(path: &Path) -> Vec<String> {
+    let file = hdf5::File::open(path).unwrap();
+    let mut out = Vec::new();
+    contents(&file, "", &mut out);
+    out
+}
+
+#[test]
+fn a_file_made_in_the_background_reads_as_one_made_at_once() {
+    let (at_once, behind) = (temp_path("at-once"), temp_path("behind"));
+    let made = [
+        TransientFile::create(&at_once, SCENARIO, &heights(), false).unwrap(),
+        TransientFile::create_in_background(
+            &behind,
+            SCENARIO,
+            &heights(),
+            Fields::default(),
+            false,
+        )
+        .unwrap(),
+    ];
+    for mut f in made {
+        // Steps and snapshots queued while the layout may still be in the making.
+        for k in 0..3 {
+            f.push_step(state(k as f64 + 0.5).step()).unwrap();
+            f.append_snapshot(&state((k + 1) as f64).fields()).unwrap();
+        }
+        f.set_status(&RunStatus::Steady).unwrap();
+        f.close().unwrap();
+    }
+    let (a, b) = (listing(&at_once), listing(&behind));
+    // The three snapshots and step records are in it.
+    assert!(
+        a.iter().any(|l| l.starts_with("/transient/time [3]")),
+        "{a:#?}"
+    );
+    assert!(
+        a.iter().any(|l| l.starts_with("/transient/steps/time [3]")),
+        "{a:#?}"
+    );
+    assert_eq!(a, b);
+    for path in [at_once, behind] {
+        std::fs::remove_file(path).unwrap();
+    }
+}
+
+/// The hidden files beside `path` (staging names start with a dot).
+fn hidden_beside(path: &Path) -> Vec<String> {
+    std::fs::read_dir(path.parent().unwrap())
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .filter(|name| name.starts_with('.'))
+        .collect()
+}
+
+#[test]
+fn a_file_that_cannot_be_published_fails_its_first_write_and_leaves_nothing() {
+    // The final name is a directory that is not empty: with `force` the
+    // checks pass, and only the rename that publishes the layout fails.
+    let dir = std::env::temp_dir().join(format!("rodflow-io-unpublished-{}", std::process::id()));
+    let path = dir.join("out.h5");
+    std::fs::create_dir_all(path.join("inside")).unwrap();
+    let e = TransientFile::create(&path, SCENARIO, &heights(), true).unwrap_err();
+    assert!(matches!(e, OutputError::Io { .. }), "{e}");
+    assert!(e.to_string().contains("out.h5"), "{e}");
+    assert_eq!(hidden_beside(&path), Vec::<String>::new());
+
+    let mut f =
+        TransientFile::create_in_background(&path, SCENARIO, &heights(), Fields::default(), true)
+            .unwrap();
+    // Queued, not written: the interval has not passed.
+    f.append_snapshot(&state(1.0).fields()).unwrap();
+    let e = f.set_status(&RunStatus::Steady).unwrap_err();
+    assert!(matches!(e, OutputError::Io { .. }), "{e}");
+    assert!(e.to_string().contains("out.h5"), "{e}");
+    // Every later write says why, and nothing is left beside the name.
+    let again = f.close().unwrap_err();
+    assert!(again.to_string().contains("could not be made"), "{again}");
+    assert_eq!(hidden_beside(&path), Vec::<String>::new());
+    assert!(path.join("inside").is_dir(), "the directory is untouched");
+    std::fs::remove_dir_all(dir).unwrap();
 }

@@ -154,8 +154,9 @@ pub fn run(
         }
         None => {
             let out = output_path(scenario_path, request.output.clone(), scenario);
-            let file = TransientFile::create_with(&out, &json, &heights, fields, request.force)
-                .map_err(|e| Failure::Other(e.to_string()))?;
+            let file =
+                TransientFile::create_in_background(&out, &json, &heights, fields, request.force)
+                    .map_err(|e| Failure::Other(e.to_string()))?;
             (file, None)
         }
     };

@@ -1,6 +1,5 @@
-//! The growing transient file: its empty layout made under a staging name
-//! and then published under its final one, then appended to in blocks of
-//! snapshots and step records, each block flushed, with its disk space
+//! The growing transient file, once made (`create`): appended to in blocks
+//! of snapshots and step records, each block flushed, with its disk space
 //! reserved ahead of the data so that a failed write cannot leave it
 //! unreadable.
 //!
@@ -11,11 +10,11 @@
 //! every snapshot as it comes cost a short run twice its integration; a
 //! killed run loses at most the interval's snapshots.
 
-use super::disk::{allocate, end_of_data, room_for, staging_path, trim};
+use super::disk::{allocate, end_of_data, room_for, trim};
 use super::history::History;
 use super::layout::{
-    append_rows, create_layout, recorded_series, remove_attr, resize_steps, set_string_attr,
-    STEPS_GROUP, STEP_COLUMNS, TIME, TRANSIENT_GROUP,
+    append_rows, recorded_series, remove_attr, resize_steps, set_string_attr, STEPS_GROUP,
+    STEP_COLUMNS, TIME, TRANSIENT_GROUP,
 };
 use super::layout::{check_snapshot, statistics_attributes};
 use super::records::{Fields, RunStatistics, RunStatus, SnapshotFields, StepRecord};
@@ -23,13 +22,13 @@ use crate::attributes::{
     read_admissibility, write_admissibility, write_attributes, write_boundary_layer,
 };
 use crate::in_use::read_back;
-use crate::publish::{check_destination, publish};
 use crate::steady::{write_steady_group, SteadyProfiles};
 use crate::OutputError;
 use model::admissibility::Admissibility;
 use model::measures::BoundaryLayer;
 use orientation::{invariants, Invariants};
 use std::path::{Path, PathBuf};
+use std::thread::JoinHandle;
 use std::time::{Duration, Instant};
 
 /// The wall time between two blocks' writes, unless
@@ -107,69 +106,14 @@ pub struct TransientFile {
     pub(super) open: Option<OpenDatasets>,
     /// Why the file cannot grow any more, once a reservation failed.
     pub(super) full: Option<String>,
+    /// The creation of the file's layout, while it is under way on a
+    /// thread of its own ([`TransientFile::create_in_background`]).
+    pub(super) creating: Option<Creation>,
+    /// Why the file could not be made, once its creation failed.
+    pub(super) unmade: Option<String>,
 }
 
 impl TransientFile {
-    /// Create `path` with the root attributes (`status = running`) and the
-    /// empty `/transient` layout for the node heights `heights_m`. An
-    /// existing file is an error unless `force`.
-    pub fn create(
-        path: &Path,
-        scenario_json: &str,
-        heights_m: &[f64],
-        force: bool,
-    ) -> Result<TransientFile, OutputError> {
-        Self::create_with(path, scenario_json, heights_m, Fields::default(), force)
-    }
-
-    /// [`TransientFile::create`] for a run with the node fields `fields`; a
-    /// single point (`heights_m = [0]`) for a homogeneous scene, without velocity.
-    pub fn create_with(
-        path: &Path,
-        scenario_json: &str,
-        heights_m: &[f64],
-        fields: Fields,
-        force: bool,
-    ) -> Result<TransientFile, OutputError> {
-        let single_point = heights_m.len() == 1 && !fields.velocity && fields.orientation;
-        if heights_m.len() < 2 && !single_point {
-            return Err(OutputError::Shape(format!(
-                "{} heights, need at least 2 (or one point with only the orientation)",
-                heights_m.len()
-            )));
-        }
-        check_destination(path, force)?;
-        let hdf5_error = |source| OutputError::Hdf5 {
-            path: path.to_owned(),
-            source,
-        };
-        // The layout is made under a staging name beside `path`, with its
-        // first disk space, and only then given the final name: a run
-        // killed while it creates its file leaves no unreadable file there,
-        // and with `force` the old file stays until the new one is whole.
-        let staging = staging_path(path);
-        let file = growing_file().create(&staging).map_err(hdf5_error)?;
-        let mut created = TransientFile::writing(file, path, fields, heights_m.len(), 0);
-        let ready = create_layout(&created.file, scenario_json, heights_m, fields)
-            .and_then(|()| created.file.flush())
-            .map_err(hdf5_error)
-            .and_then(|()| {
-                // Not even room for the layout and one snapshot: an error
-                // of the file, not of a run that filled it.
-                created.reserve(0, 0).map_err(|e| match e {
-                    OutputError::NoSpace { path, source } => OutputError::Io { path, source },
-                    other => other,
-                })
-            })
-            .and_then(|()| publish(&staging, path, force));
-        if let Err(e) = ready {
-            drop(created);
-            let _ = std::fs::remove_file(&staging);
-            return Err(e);
-        }
-        Ok(created)
-    }
-
     /// The writer of the open `file` at `path`, on `nodes` nodes, that
     /// holds `snapshots` snapshots: status `running`, nothing queued, the
     /// default write interval.
@@ -195,6 +139,8 @@ impl TransientFile {
             status: RunStatus::Running.name(),
             open: None,
             full: None,
+            creating: None,
+            unmade: None,
         }
     }
 
@@ -255,6 +201,7 @@ impl TransientFile {
     /// attribute that goes with it, removing a stale one), after the queued
     /// block, and flush.
     pub fn set_status(&mut self, status: &RunStatus) -> Result<(), OutputError> {
+        self.created()?;
         self.write_queued()?;
         let result = (|| {
             set_string_attr(&self.file, "status", status.name())?;
@@ -274,6 +221,7 @@ impl TransientFile {
     /// Write the run statistics as root attributes (replacing those of an
     /// earlier session).
     pub fn write_statistics(&mut self, stats: &RunStatistics) -> Result<(), OutputError> {
+        self.created()?;
         self.write_queued()?;
         let result = (|| {
             let attributes = statistics_attributes(stats);
@@ -289,6 +237,7 @@ impl TransientFile {
     /// Write the root attributes of the final state's boundary layer
     /// ([`write_boundary_layer`]).
     pub fn write_resolution(&mut self, layer: &BoundaryLayer) -> Result<(), OutputError> {
+        self.created()?;
         self.write_queued()?;
         let written = write_boundary_layer(&self.file, layer);
         written.map_err(|e| self.hdf5_error(e))?;
@@ -297,6 +246,7 @@ impl TransientFile {
 
     /// Write `/steady` (the steady solver's result) beside `/transient`.
     pub fn write_steady(&mut self, profiles: &SteadyProfiles) -> Result<(), OutputError> {
+        self.created()?;
         self.write_queued()?;
         self.check_room()?;
         if self.file.link_exists("steady") {
@@ -315,6 +265,7 @@ impl TransientFile {
         worst: &Admissibility,
         tolerance: f64,
     ) -> Result<(), OutputError> {
+        self.created()?;
         self.write_queued()?;
         let result = self
             .file
@@ -327,6 +278,10 @@ impl TransientFile {
     /// The worst values written by an earlier session of this run
     /// ([`TransientFile::write_admissibility`]), if any.
     pub fn stored_admissibility(&self) -> Option<Admissibility> {
+        if self.creating.is_some() || self.unmade.is_some() {
+            // A file being made holds none.
+            return None;
+        }
         let group = self.file.group(TRANSIENT_GROUP).ok()?;
         read_admissibility(&group)
     }
@@ -374,6 +329,7 @@ impl TransientFile {
     /// Write the queued snapshots and step records as one block, and
     /// flush; without room for the whole block, [`Self::write_what_fits`].
     fn write_block(&mut self) -> Result<(), OutputError> {
+        self.created()?;
         self.last_write = Instant::now();
         let queued = std::mem::take(&mut self.queued);
         if self.full.is_none() && self.reserve(queued.len(), self.pending.len()).is_err() {
@@ -538,6 +494,15 @@ impl TransientFile {
         self.pending.clear();
         Ok(())
     }
+}
+
+/// A file's creation under way: the thread that makes its layout and
+/// publishes it, with the reserve it allocated.
+#[derive(Debug)]
+pub(super) struct Creation {
+    pub(super) thread: JoinHandle<Result<u64, OutputError>>,
+    /// The staging name, removed if the creation fails.
+    pub(super) staging: PathBuf,
 }
 
 /// A snapshot waiting for its block: its time and the rows of its series.

@@ -17,9 +17,10 @@
 //! - `records`: the plain records written and read back.
 //! - `layout`: the datasets of `/transient`: created, appended, read back.
 //! - `history`: the [`History`] trait a run records into.
-//! - `disk`: the file on disk: its staging name, publishing it under the
-//!   final one, allocating its disk space.
+//! - `disk`: the file on disk: its staging name, allocating its disk space.
 //! - `file`: [`TransientFile`], the growing file and its disk-space reserve.
+//! - `create`: making a [`TransientFile`]: its layout under the staging
+//!   name, then its final name, on a thread of its own for a run.
 //! - `memory`: [`TransientMemory`], the same history in memory, described
 //!   as the file's layout.
 //! - `resume`: reopening a file to continue its run, and [`ResumeError`].
@@ -28,12 +29,13 @@
 //!
 //! ```text
 //! records ← layout ← history ← file, memory ← resume
-//! layout ← disk ← file
+//! layout ← disk ← file ← create
 //! ```
 //!
 //! `resume` adds [`TransientFile::resume`] to the type `file` defines, so
 //! the file's writing never depends on how a file is reopened.
 
+mod create;
 mod disk;
 mod file;
 mod history;
