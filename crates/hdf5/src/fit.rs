@@ -4,7 +4,8 @@
 
 use crate::attributes::*;
 use crate::in_use::read_back;
-use crate::steady::{write_atomically, SteadyProfiles};
+use crate::publish::write_atomically;
+use crate::steady::SteadyProfiles;
 use crate::OutputError;
 use std::path::Path;
 

@@ -1,13 +1,52 @@
 //! A result file made under another name beside its final one and then
 //! given it, so that nothing half-made ever stands under the final name:
-//! the checks of the final name before, and the publishing itself. Steady
-//! and fit files are filled whole under their temporary name; a transient
-//! file only gets its empty layout there, and grows after.
+//! the staging name, the checks of the final name before, and the
+//! publishing itself. Steady and fit files are filled whole under their
+//! staging name ([`write_atomically`]); a transient file only gets its
+//! empty layout there, and grows after.
 
 use crate::in_use::refuse_if_in_use;
 use crate::OutputError;
 use std::io;
-use std::path::Path;
+use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicUsize, Ordering};
+
+/// A hidden name beside `path` for a file being made: in the same
+/// directory (so that a rename keeps it on the same file system), short
+/// (so that any valid `path` leaves room for it), unique to this process
+/// and call.
+pub(crate) fn staging_path(path: &Path) -> PathBuf {
+    static COUNT: AtomicUsize = AtomicUsize::new(0);
+    let k = COUNT.fetch_add(1, Ordering::Relaxed);
+    path.with_file_name(format!(".rodflow-{}-{k}.creating", std::process::id()))
+}
+
+/// Create `path` through a file at its [`staging_path`] filled by `fill`;
+/// publish it only if `fill` succeeded, else remove it.
+pub(crate) fn write_atomically(
+    path: &Path,
+    force: bool,
+    fill: impl FnOnce(&hdf5::File) -> hdf5::Result<()>,
+) -> Result<(), OutputError> {
+    check_destination(path, force)?;
+    let hdf5_error = |source| OutputError::Hdf5 {
+        path: path.to_owned(),
+        source,
+    };
+    let staging = staging_path(path);
+    let filled = hdf5::File::create_excl(&staging).and_then(|file| {
+        fill(&file)?;
+        file.close()
+    });
+    let published = filled
+        .map_err(hdf5_error)
+        .and_then(|()| publish(&staging, path, force));
+    if published.is_err() {
+        // Best effort: the staging file is ours and incomplete.
+        let _ = std::fs::remove_file(&staging);
+    }
+    published
+}
 
 /// Whether a file may be made for `path`: no file there unless `force`,
 /// its directory present, and with `force` no other process holding the

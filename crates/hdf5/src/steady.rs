@@ -1,14 +1,14 @@
 //! Steady result files: the `/steady` group (layout: docs/output.md).
 //!
-//! A steady file is written under a temporary name in the target directory
-//! and renamed into place only when complete, so a failed run never leaves a
+//! A steady file is written under a staging name in the target directory
+//! ([`crate::publish`]) and renamed into place only when complete, so a failed run never leaves a
 //! (partial) result file; an existing file is kept unless `force` is set.
 
 use crate::attributes::*;
 use crate::described::{Attribute, Described, Value, Variable};
 use crate::dimensions::{tensor_coordinates, COLUMN, EIGENVALUE, ROW};
 use crate::in_use::read_back;
-use crate::publish::{check_destination, publish};
+use crate::publish::write_atomically;
 use crate::render::write_group;
 use crate::OutputError;
 use model::accuracy::ErrorEstimate;
@@ -16,7 +16,7 @@ use model::admissibility::Checked;
 use model::measures::BoundaryLayer;
 use model::StaticZone;
 use orientation::{invariants, SymTensor};
-use std::path::{Path, PathBuf};
+use std::path::Path;
 
 /// A steady solution, in plain arrays, as written to `/steady`.
 ///
@@ -466,47 +466,4 @@ impl SteadyProfiles {
             eigen,
         ));
     }
-}
-
-/// Create `path` through a temporary file filled by `fill`; publish it only
-/// if `fill` succeeded.
-pub(crate) fn write_atomically(
-    path: &Path,
-    force: bool,
-    fill: impl FnOnce(&hdf5::File) -> hdf5::Result<()>,
-) -> Result<(), OutputError> {
-    check_destination(path, force)?;
-    let hdf5_error = |source| OutputError::Hdf5 {
-        path: path.to_owned(),
-        source,
-    };
-    let (tmp, file) = create_temporary(path).map_err(hdf5_error)?;
-    let filled = fill(&file).and_then(|()| file.close());
-    let published = filled
-        .map_err(hdf5_error)
-        .and_then(|()| publish(&tmp, path, force));
-    if published.is_err() {
-        // Best effort: the temporary file is ours and incomplete.
-        let _ = std::fs::remove_file(&tmp);
-    }
-    published
-}
-
-/// A new file next to `path`: `<path>.tmp`, or `<path>.<pid>.<k>.tmp` if
-/// that name is taken (e.g. by a concurrent run).
-fn create_temporary(path: &Path) -> hdf5::Result<(PathBuf, hdf5::File)> {
-    let base = path.as_os_str().to_owned();
-    let candidates = std::iter::once(".tmp".to_owned())
-        .chain((0..100).map(|k| format!(".{}.{k}.tmp", std::process::id())));
-    let mut last = None;
-    for suffix in candidates {
-        let mut name = base.clone();
-        name.push(&suffix);
-        let tmp = PathBuf::from(name);
-        match hdf5::File::create_excl(&tmp) {
-            Ok(file) => return Ok((tmp, file)),
-            Err(e) => last = Some(e),
-        }
-    }
-    Err(last.unwrap_or_else(|| hdf5::Error::from("no temporary file name available")))
 }

@@ -160,15 +160,21 @@ fn refuses_to_overwrite_without_force() {
 
 #[test]
 fn inconsistent_profiles_write_nothing() {
-    let path = temp_path("shape");
+    // A directory of its own, so that nothing beside the file (a staging
+    // file) can hide among other tests' files.
+    let dir = std::env::temp_dir().join(format!("rodflow-io-shape-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let path = dir.join("out.h5");
     let mut p = profiles(4);
     p.pressure_pa.pop();
     let err = write_steady(&path, "{}", &p, None, false).unwrap_err();
     assert!(matches!(err, OutputError::Shape(_)), "{err}");
-    assert!(!path.exists());
-    let mut tmp = path.clone().into_os_string();
-    tmp.push(".tmp");
-    assert!(!PathBuf::from(tmp).exists());
+    assert_eq!(
+        std::fs::read_dir(&dir).unwrap().count(),
+        0,
+        "nothing written"
+    );
+    std::fs::remove_dir(&dir).unwrap();
 }
 
 #[test]

@@ -5,11 +5,11 @@
 //! attachments, which at 200 cells cost as much as a fifth of the
 //! integration, and nothing the run does needs it before its first block.
 
-use super::disk::{allocate, room_for, staging_path};
+use super::disk::{allocate, room_for};
 use super::file::{growing_file, Creation, TransientFile};
 use super::layout::create_layout;
 use super::records::Fields;
-use crate::publish::{check_destination, publish};
+use crate::publish::{check_destination, publish, staging_path};
 use crate::OutputError;
 use std::path::{Path, PathBuf};
 

@@ -1,10 +1,8 @@
-//! The growing file on disk: its staging name, and its disk space
-//! allocated ahead of the data.
+//! The growing file on disk: its disk space allocated ahead of the data.
 
 use super::layout::{STEP_CHUNK, STEP_COLUMNS};
 use std::io;
-use std::path::{Path, PathBuf};
-use std::sync::atomic::{AtomicUsize, Ordering};
+use std::path::Path;
 
 /// Disk space kept allocated past the end of the HDF5 data for the writes
 /// that end a run (status and error strings, statistics, the last step
@@ -38,16 +36,6 @@ pub(super) fn room_for(nodes: usize, snapshots: usize, steps: usize) -> u64 {
         + steps as u64 * 2 * 8 * columns
         + step_chunks * columns * STEP_CHUNK_BYTES
         + END_RESERVE_BYTES
-}
-
-/// A hidden name beside `path` for a file being made: in the same
-/// directory (so that a rename keeps it on the same file system), short
-/// (so that any valid `path` leaves room for it), unique to this process
-/// and call.
-pub(super) fn staging_path(path: &Path) -> PathBuf {
-    static COUNT: AtomicUsize = AtomicUsize::new(0);
-    let k = COUNT.fetch_add(1, Ordering::Relaxed);
-    path.with_file_name(format!(".rodflow-{}-{k}.creating", std::process::id()))
 }
 
 /// Allocate the disk space of the open `file` up to `want` bytes if it is

@@ -17,7 +17,7 @@
 //! - `records`: the plain records written and read back.
 //! - `layout`: the datasets of `/transient`: created, appended, read back.
 //! - `history`: the [`History`] trait a run records into.
-//! - `disk`: the file on disk: its staging name, allocating its disk space.
+//! - `disk`: the file on disk: allocating its disk space.
 //! - `file`: [`TransientFile`], the growing file and its disk-space reserve.
 //! - `create`: making a [`TransientFile`]: its layout under the staging
 //!   name, then its final name, on a thread of its own for a run.
