@@ -688,3 +688,52 @@ fn an_inadmissible_state_ends_the_run_with_a_diagnosis() {
     assert!(string_attr(&f, "diagnosis").contains(&expected));
     assert!(!f.link_exists("steady"));
 }
+
+/// The hidden files in `dir` (staging names start with a dot).
+fn hidden_in(dir: &Path) -> Vec<String> {
+    std::fs::read_dir(dir)
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .filter(|name| name.starts_with('.'))
+        .collect()
+}
+
+#[test]
+fn a_file_that_cannot_be_made_is_the_error_of_the_run() {
+    let _serial = serial();
+    let dir = temp_dir("unmade");
+    // With `--force` onto a directory that is not empty, the checks of the
+    // name pass and only the rename that publishes the layout fails, on
+    // the thread that makes it while the run starts.
+    let out = dir.join("out.h5");
+    std::fs::create_dir_all(out.join("inside")).unwrap();
+    let flowing = scenario(&dir, "flowing.json", 50, |_| {});
+    // A run that fails on its own at once: the integrator cannot take a
+    // step at rtol 1e-16, before the layout's thread is done.
+    let failing = scenario(&dir, "failing.json", 50, |v| {
+        v["transient"] = json!({ "rtol": 1e-16, "atol": 1e-20 });
+    });
+    let alone = rodflow(
+        &[&failing, Path::new("-o"), &dir.join("alone.h5")],
+        &["-q"],
+        &[],
+    );
+    assert_eq!(alone.status.code(), Some(1), "{}", text(&alone.stderr));
+    assert!(text(&alone.stderr).contains("transient run failed"));
+    for s in [&flowing, &failing] {
+        let o = rodflow(&[s, Path::new("-o"), &out], &["--force", "-q"], &[]);
+        assert_eq!(o.status.code(), Some(1), "{}", text(&o.stderr));
+        let err = text(&o.stderr);
+        assert!(
+            err.starts_with("rodflow: error: cannot write output file")
+                && err.contains("out.h5")
+                && err.contains("Is a directory"),
+            "{}: {err}",
+            s.display()
+        );
+        assert_eq!(err.matches("cannot write").count(), 1, "said once: {err}");
+        assert!(out.join("inside").is_dir(), "the directory is untouched");
+        assert_eq!(hidden_in(&dir), Vec::<String>::new());
+    }
+    std::fs::remove_dir_all(&dir).unwrap();
+}

@@ -1,8 +1,9 @@
 //! Steady result files: the `/steady` group (layout: docs/output.md).
 //!
 //! A steady file is written under a staging name in the target directory
-//! ([`crate::publish`]) and renamed into place only when complete, so a failed run never leaves a
-//! (partial) result file; an existing file is kept unless `force` is set.
+//! (`publish.rs`) and renamed into place only when complete, so a failed
+//! run never leaves a (partial) result file; an existing file is kept
+//! unless `force` is set.
 
 use crate::attributes::*;
 use crate::described::{Attribute, Described, Value, Variable};

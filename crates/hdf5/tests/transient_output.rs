@@ -493,40 +493,47 @@ fn listing(path: &Path) -> Vec<String> {
 
 #[test]
 fn a_file_made_in_the_background_reads_as_one_made_at_once() {
-    let (at_once, behind) = (temp_path("at-once"), temp_path("behind"));
-    let made = [
-        TransientFile::create(&at_once, SCENARIO, &heights(), false).unwrap(),
-        TransientFile::create_in_background(
-            &behind,
-            SCENARIO,
-            &heights(),
-            Fields::default(),
-            false,
-        )
-        .unwrap(),
-    ];
-    for mut f in made {
-        // Steps and snapshots queued while the layout may still be in the making.
-        for k in 0..3 {
-            f.push_step(state(k as f64 + 0.5).step()).unwrap();
-            f.append_snapshot(&state((k + 1) as f64).fields()).unwrap();
+    // A zero interval writes every snapshot as it comes: the first block
+    // then waits for the layout; with the default one, the status does.
+    for interval in [Duration::ZERO, WRITE_INTERVAL] {
+        let (at_once, behind) = (temp_path("at-once"), temp_path("behind"));
+        for (path, behind) in [(&behind, true), (&at_once, false)] {
+            let mut f = if behind {
+                TransientFile::create_in_background(
+                    path,
+                    SCENARIO,
+                    &heights(),
+                    Fields::default(),
+                    false,
+                )
+            } else {
+                TransientFile::create(path, SCENARIO, &heights(), false)
+            }
+            .unwrap();
+            // Right away: for the one made behind, while its layout may
+            // still be in the making.
+            f.set_write_interval(interval);
+            for k in 0..3 {
+                f.push_step(state(k as f64 + 0.5).step()).unwrap();
+                f.append_snapshot(&state((k + 1) as f64).fields()).unwrap();
+            }
+            f.set_status(&RunStatus::Steady).unwrap();
+            f.close().unwrap();
         }
-        f.set_status(&RunStatus::Steady).unwrap();
-        f.close().unwrap();
-    }
-    let (a, b) = (listing(&at_once), listing(&behind));
-    // The three snapshots and step records are in it.
-    assert!(
-        a.iter().any(|l| l.starts_with("/transient/time [3]")),
-        "{a:#?}"
-    );
-    assert!(
-        a.iter().any(|l| l.starts_with("/transient/steps/time [3]")),
-        "{a:#?}"
-    );
-    assert_eq!(a, b);
-    for path in [at_once, behind] {
-        std::fs::remove_file(path).unwrap();
+        let (a, b) = (listing(&at_once), listing(&behind));
+        // The three snapshots and step records are in it.
+        assert!(
+            a.iter().any(|l| l.starts_with("/transient/time [3]")),
+            "{a:#?}"
+        );
+        assert!(
+            a.iter().any(|l| l.starts_with("/transient/steps/time [3]")),
+            "{a:#?}"
+        );
+        assert_eq!(a, b, "interval {interval:?}");
+        for path in [at_once, behind] {
+            std::fs::remove_file(path).unwrap();
+        }
     }
 }
 

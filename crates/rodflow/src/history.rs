@@ -291,7 +291,10 @@ fn record(
     };
     let mut admissibility = std::mem::take(&mut recorder.admissibility);
     let violation = admissibility.violation.take();
-    let outcome = match (result, recorder.error.take(), violation) {
+    // An error of the history comes first, whatever the run did: a file
+    // that could not be made (learnt here at the latest) holds nothing of it.
+    let output_error = recorder.error.take().or(history.ready().err());
+    let outcome = match (result, output_error, violation) {
         (_, Some(e), _) => Err(Failure::Other(e.to_string())),
         (_, None, Some(v)) => Err(Failure::Diagnosis(inadmissible(&v))),
         (Err(e), None, None) => Err(solver_failure(&e)),

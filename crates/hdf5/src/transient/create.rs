@@ -84,7 +84,9 @@ impl TransientFile {
     /// checks of the destination and the staging file itself are made
     /// before it returns (a missing directory, an existing file without
     /// `force`, a directory that cannot be written to are errors here);
-    /// an error of the layout comes back from the first call that writes.
+    /// an error of the layout comes back from the first call after the
+    /// creation has ended (a queued step or snapshot does not wait for it,
+    /// every write and [`History::ready`](super::History::ready) do).
     ///
     /// Until then the file stands under its staging name only, as it did
     /// while [`TransientFile::create_with`] made it: a run killed
@@ -159,6 +161,21 @@ impl TransientFile {
                 source: std::io::Error::other(reason.clone()),
             }),
             None => Ok(()),
+        }
+    }
+
+    /// [`TransientFile::created`] once the creation has ended, without
+    /// waiting for it: how a run learns at its next step, not its end,
+    /// that its file could not be made.
+    pub(super) fn created_if_done(&mut self) -> Result<(), OutputError> {
+        let done = self
+            .creating
+            .as_ref()
+            .is_none_or(|c| c.thread.is_finished());
+        if done {
+            self.created()
+        } else {
+            Ok(())
         }
     }
 

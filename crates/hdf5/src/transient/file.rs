@@ -165,6 +165,7 @@ impl TransientFile {
     /// write interval has passed (see the module's documentation).
     pub fn append_snapshot(&mut self, s: &SnapshotFields) -> Result<(), OutputError> {
         self.check_room()?;
+        self.created_if_done()?;
         let n = self.nodes;
         let f = self.fields;
         check_snapshot(s, f, n)?;
@@ -183,6 +184,7 @@ impl TransientFile {
     /// Record a step; the records reach the file with the next block (with
     /// the next snapshot if the write interval is zero).
     pub fn push_step(&mut self, record: StepRecord) -> Result<(), OutputError> {
+        self.created_if_done()?;
         if self.full.is_some() {
             // A full file keeps the steps its end reserve holds.
             if self.pending.len() < STEPS_WHEN_FULL {
@@ -566,5 +568,8 @@ impl History for TransientFile {
     }
     fn path(&self) -> Option<&Path> {
         Some(TransientFile::path(self))
+    }
+    fn ready(&mut self) -> Result<(), OutputError> {
+        self.created()
     }
 }

@@ -33,4 +33,11 @@ pub trait History {
     fn stored_admissibility(&self) -> Option<Admissibility>;
     /// The file the history goes to; `None` in memory.
     fn path(&self) -> Option<&Path>;
+    /// Wait until the history can be written to, and say if it cannot: a
+    /// file made on a thread of its own
+    /// ([`super::TransientFile::create_in_background`]) that could not be
+    /// made. Memory is always ready.
+    fn ready(&mut self) -> Result<(), OutputError> {
+        Ok(())
+    }
 }
