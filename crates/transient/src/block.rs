@@ -473,24 +473,36 @@ impl<const P: usize, const R: usize> BlockLu<P, R> {
     }
 
     /// Copy `x` into the padded work vector.
+    ///
+    /// A full block (`P` unknowns, all but the odd wall node) is copied with
+    /// a length known at compile time, which the compiler inlines; a loop
+    /// over a length known only at run time, as for the others, becomes a
+    /// library `memcpy` call, which costs more than the copy of a block.
     fn load(&self, x: &[f64], work: &mut [Part<R>]) {
         for (k, part) in work.iter_mut().enumerate() {
-            // Element loops, not copy_from_slice: a library memcpy call per
-            // block of seven costs more than the copy.
             let (s, e) = (self.starts[k], self.starts[k + 1]);
             *part = [0.0; R];
-            for (p, &v) in part.iter_mut().zip(&x[s..e]) {
-                *p = v;
+            if e - s == P {
+                part[..P].copy_from_slice(&x[s..s + P]);
+            } else {
+                for (p, &v) in part.iter_mut().zip(&x[s..e]) {
+                    *p = v;
+                }
             }
         }
     }
 
-    /// Copy the padded work vector back into `x`.
+    /// Copy the padded work vector back into `x` (full blocks as in
+    /// [`Self::load`]).
     fn store(&self, work: &[Part<R>], x: &mut [f64]) {
         for (k, part) in work.iter().enumerate() {
             let (s, e) = (self.starts[k], self.starts[k + 1]);
-            for (v, &p) in x[s..e].iter_mut().zip(part) {
-                *v = p;
+            if e - s == P {
+                x[s..s + P].copy_from_slice(&part[..P]);
+            } else {
+                for (v, &p) in x[s..e].iter_mut().zip(part) {
+                    *v = p;
+                }
             }
         }
     }

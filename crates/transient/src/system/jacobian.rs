@@ -41,8 +41,13 @@ impl System<'_> {
         match self.evaluate(y, w, true) {
             Ok(()) => {
                 cache.state.copy_from_slice(y);
-                cache.faces.copy_from_slice(&w.faces);
-                cache.node_jac.copy_from_slice(&w.node_jac);
+                // Swapped, not copied (some 100 kB a Jacobian at 200 cells):
+                // every evaluation writes all of the work's faces and node
+                // derivatives before it reads any, or (a prescribed velocity,
+                // no orientation evolving) leaves both as they are in the
+                // cache too.
+                std::mem::swap(&mut cache.faces, &mut w.faces);
+                std::mem::swap(&mut cache.node_jac, &mut w.node_jac);
                 cache.valid = true;
                 true
             }
