@@ -1,9 +1,9 @@
 //! Making a transient file: its empty layout under a staging name, its
 //! first disk space, then its final name. A run makes it on a thread of its
 //! own while it integrates ([`TransientFile::create_in_background`]): the
-//! layout is some 200 attributes, 34 datasets and 35 dimension-scale
-//! attachments, which at 200 cells cost as much as a fifth of the
-//! integration, and nothing the run does needs it before its first block.
+//! layout (its datasets with their attributes and dimension scales) cost
+//! a run of the paper case at 200 cells a sixth of its integration's wall
+//! time, and nothing the run does needs it before its first block.
 
 use super::disk::{allocate, room_for};
 use super::file::{growing_file, Creation, TransientFile};
