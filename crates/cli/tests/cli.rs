@@ -7,7 +7,7 @@ use std::path::{Path, PathBuf};
 use std::process::Output;
 
 mod common;
-use common::{rodflow, string_attr, temp_dir};
+use common::{hidden_in, rodflow, string_attr, temp_dir};
 
 fn repo() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("../..")
@@ -206,13 +206,11 @@ fn force_quiet_and_default_output_path() {
         .unwrap()
         .group("steady")
         .unwrap();
-    let leftovers: Vec<_> = std::fs::read_dir(&dir)
-        .unwrap()
-        .map(|e| e.unwrap().file_name())
-        // The staging names are hidden (`.rodflow-PID-N.creating`).
-        .filter(|n| n.to_string_lossy().starts_with('.'))
-        .collect();
-    assert!(leftovers.is_empty(), "{leftovers:?}");
+    assert_eq!(
+        hidden_in(&dir),
+        Vec::<String>::new(),
+        "no staging file left"
+    );
     std::fs::remove_dir_all(&dir).unwrap();
 }
 

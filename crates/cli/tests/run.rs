@@ -18,7 +18,7 @@ use std::process::{Child, Command, Output, Stdio};
 use std::time::Duration;
 
 mod common;
-use common::{read, string_attr, temp_dir, text, BIN};
+use common::{hidden_in, read, string_attr, temp_dir, text, BIN};
 
 /// See the crate documentation.
 const END_STATE_TOL: f64 = 1e-5;
@@ -687,15 +687,6 @@ fn an_inadmissible_state_ends_the_run_with_a_diagnosis() {
     assert_eq!(string_attr(&f, "status"), "diagnosis");
     assert!(string_attr(&f, "diagnosis").contains(&expected));
     assert!(!f.link_exists("steady"));
-}
-
-/// The hidden files in `dir` (staging names start with a dot).
-fn hidden_in(dir: &Path) -> Vec<String> {
-    std::fs::read_dir(dir)
-        .unwrap()
-        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
-        .filter(|name| name.starts_with('.'))
-        .collect()
 }
 
 #[test]

@@ -59,15 +59,10 @@ pub struct ProfileMeasures {
 /// node by more than [`BOUNDARY_LAYER_DEVIATION`] of it; 0 if nowhere, NaN
 /// for an empty profile.
 pub fn boundary_layer_thickness(heights_m: &[f64], nodes: &[Invariants]) -> f64 {
-    thickness(heights_m, nodes.iter().map(|i| i.nematic_order))
-}
-
-/// [`boundary_layer_thickness`] of the nematic orders `a_3` at the nodes.
-fn thickness(heights_m: &[f64], orders: impl DoubleEndedIterator<Item = f64> + Clone) -> f64 {
-    let Some(reference) = orders.clone().next_back() else {
+    let Some(reference) = nodes.last().map(|i| i.nematic_order) else {
         return f64::NAN;
     };
-    departing(heights_m, orders, reference).fold(0.0, f64::max)
+    departing(heights_m, nodes.iter().map(|i| i.nematic_order), reference).fold(0.0, f64::max)
 }
 
 /// Heights of the nodes whose `a_3` departs from `reference`.
@@ -173,8 +168,8 @@ pub fn profile_measures_of(heights_m: &[f64], orientation: &[SymTensor]) -> Prof
         let nodes: Vec<Invariants> = orientation.iter().map(invariants).collect();
         return profile_measures(heights_m, &nodes);
     }
-    // One pass for the boundary layer (as `thickness` folds it, against the
-    // last node) and the keys with their largest.
+    // One pass for the boundary layer (as `boundary_layer_thickness` folds
+    // it, against the last node) and the keys with their largest.
     let reference = nematic_order_and_theta_key(&orientation[orientation.len() - 1]).0;
     let mut boundary_layer_thickness_m = 0.0f64;
     let mut largest = f64::NEG_INFINITY;

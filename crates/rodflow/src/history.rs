@@ -330,13 +330,6 @@ fn record(
     ended
 }
 
-/// Whether `loads` shear the layer backwards (a negative top speed or
-/// stress), where the steady solver, which shears forwards only, has no
-/// `/steady` to give.
-fn shears_backwards(loads: &model::Layer) -> bool {
-    loads.top_speed().is_some_and(|u| u < 0.0) || loads.top_shear_stress().is_some_and(|t| t < 0.0)
-}
-
 /// Record how the run ended (`done`: the final state, the ending, the work
 /// counters): the counters, the final state's boundary layer, `/steady`
 /// (with its error estimate if `error_estimate`) after a steady ending, and
@@ -378,7 +371,10 @@ fn finish(
             // A drive's loads are those of the end (constant after its last
             // time); the steady solver shears forwards only.
             let end_loads = problem.map(|p| p.at_time(fin.time));
-            let backwards = end_loads.as_ref().is_some_and(shears_backwards);
+            let backwards = end_loads.as_ref().is_some_and(|p| {
+                p.top_speed().is_some_and(|u| u < 0.0)
+                    || p.top_shear_stress().is_some_and(|t| t < 0.0)
+            });
             if backwards {
                 warnings.push(
                     "/steady not written: the drive ends reversed, and the steady solver \

@@ -28,10 +28,11 @@
 //! that the assembled Jacobian is the product's and matches finite
 //! differences). Since a Jacobian then costs about one right-hand side, it is
 //! re-evaluated every [`JACOBIAN_EVERY`] steps, and at every step for
-//! [`FRESH_JACOBIAN_AFTER_FAILURE`] steps after a Newton failure. The [`diffsol::Bdf`] solver
-//! factorises `I − hγJ` with [`TransientOptions::linear_solver`] (by default
-//! the block-tridiagonal LU of [`block`]) and is stepped one step at a time so
-//! that the steady state is checked after every step ([`run`]). Snapshots are
+//! [`FRESH_JACOBIAN_AFTER_FAILURE`] steps after a Newton failure. The
+//! [`diffsol::Bdf`] solver factorises `I − hγJ` with
+//! [`TransientOptions::linear_solver`] (by default the block-tridiagonal LU
+//! of [`block`]) and is stepped one step at a time so that the steady state
+//! is checked after every step ([`run`]). Snapshots are
 //! taken by the BDF interpolant, not by forcing steps onto the snapshot times,
 //! and go to an [`Observer`].
 //!

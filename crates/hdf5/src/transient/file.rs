@@ -203,7 +203,6 @@ impl TransientFile {
     /// attribute that goes with it, removing a stale one), after the queued
     /// block, and flush.
     pub fn set_status(&mut self, status: &RunStatus) -> Result<(), OutputError> {
-        self.created()?;
         self.write_queued()?;
         let result = (|| {
             set_string_attr(&self.file, "status", status.name())?;
@@ -223,7 +222,6 @@ impl TransientFile {
     /// Write the run statistics as root attributes (replacing those of an
     /// earlier session).
     pub fn write_statistics(&mut self, stats: &RunStatistics) -> Result<(), OutputError> {
-        self.created()?;
         self.write_queued()?;
         let result = (|| {
             let attributes = statistics_attributes(stats);
@@ -239,7 +237,6 @@ impl TransientFile {
     /// Write the root attributes of the final state's boundary layer
     /// ([`write_boundary_layer`]).
     pub fn write_resolution(&mut self, layer: &BoundaryLayer) -> Result<(), OutputError> {
-        self.created()?;
         self.write_queued()?;
         let written = write_boundary_layer(&self.file, layer);
         written.map_err(|e| self.hdf5_error(e))?;
@@ -248,7 +245,6 @@ impl TransientFile {
 
     /// Write `/steady` (the steady solver's result) beside `/transient`.
     pub fn write_steady(&mut self, profiles: &SteadyProfiles) -> Result<(), OutputError> {
-        self.created()?;
         self.write_queued()?;
         self.check_room()?;
         if self.file.link_exists("steady") {
@@ -267,7 +263,6 @@ impl TransientFile {
         worst: &Admissibility,
         tolerance: f64,
     ) -> Result<(), OutputError> {
-        self.created()?;
         self.write_queued()?;
         let result = self
             .file
@@ -320,8 +315,10 @@ impl TransientFile {
     /// The queued block, if there is one, in a flush of its own: the end
     /// writes (status, statistics, `/steady`) that follow it go in the
     /// next, so that a file killed in between never says the run is over
-    /// without its last snapshots.
+    /// without its last snapshots. Every end write starts here, so here it
+    /// waits for the file's creation, queue or not.
     fn write_queued(&mut self) -> Result<(), OutputError> {
+        self.created()?;
         if self.queued.is_empty() && self.pending.is_empty() {
             return Ok(());
         }
