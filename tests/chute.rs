@@ -348,6 +348,83 @@ fn transient_from_rest_ends_at_the_steady_solution_in_the_flowing_zones() {
     assert!(hi - lo <= creep_bound, "{} > {creep_bound}", hi - lo);
 }
 
+/// 5b. The steady test at the round-off of `F` (docs/model.md Sec. 11.4,
+///     "The steady test"). In the plug the stress answers to the shear rate
+///     with the viscosity `μ_s P/ε`, so the round-off of the velocities
+///     gives `dv/dt` a floor that grows as `1/Δ²`: at 400 cells the scaled
+///     rate stays at 3–7e-8 (measured) from `t` ≈ 1.4e6 s on. With a steady
+///     tolerance of 3e-9, below that floor, the run is steady once its state
+///     is within the integrator's tolerance of a steady state, long before
+///     `t_end` = 1e7 s (without that test it ran to `t_end`). The test shows
+///     that the end is the settled one (the last row's rate is above the
+///     tolerance), that this rate is round-off (a relative change of the
+///     velocities of 4e-16 changes it by more than the tolerance), and that
+///     the end state is the steady solution in the flowing zones as in 5.
+#[test]
+fn a_plug_whose_rate_is_round_off_ends_steady() {
+    const END_STATE_TOL: f64 = 1e-5;
+    let mut scenario = load("scenes/chute.json");
+    scenario.transient.steady_tolerance = 3e-9;
+    scenario.transient.t_end_s = 1e7;
+    let layer = chute(400);
+    let st = solve(&layer);
+    let options = rodflow_acceptance::transient_options(&scenario);
+    let mut last = f64::NAN;
+    let mut observer = |_: &transient::Snapshot, info: &transient::StepInfo| {
+        last = info.residual;
+        std::ops::ControlFlow::Continue(())
+    };
+    let (fin, ending, stats) =
+        transient::run(&layer, None, &options, &mut observer).expect("run succeeds");
+    // The rate at the end state and at the same state with its velocities
+    // changed by a relative ±4e-16.
+    let sys = transient::system::System::new(&layer, options.regularisation);
+    sys.start_piece(fin.time);
+    let y = sys.layout().pack(&fin.velocity, &fin.orientation);
+    let mut f = vec![0.0; y.len()];
+    let rate = |y: &[f64], f: &mut [f64]| sys.rhs(y, f).expect("F at the end state").residual;
+    let at_end = rate(&y, &mut f);
+    let mut nudged = y.clone();
+    for (n, k) in sys.layout().velocity.iter().flatten().enumerate() {
+        nudged[*k] *= 1.0 + if n % 2 == 0 { 4e-16 } else { -4e-16 };
+    }
+    let change = (rate(&nudged, &mut f) - at_end).abs();
+    let zone = &st.static_zone;
+    let n = layer.grid().cells();
+    let v_max = max_abs(st.velocity.iter().copied());
+    let flowing: Vec<usize> = (0..=n).filter(|&i| !zone.is_static_node(i)).collect();
+    let dv = max_abs(
+        flowing
+            .iter()
+            .map(|&i| (fin.velocity[i] - st.velocity[i]).abs() / v_max),
+    );
+    let da = max_abs(flowing.iter().flat_map(|&i| {
+        (fin.orientation[i].0 - st.orientation[i].0)
+            .iter()
+            .map(|x| x.abs())
+            .collect::<Vec<_>>()
+    }));
+    println!(
+        "  {ending:?} at t = {:.3e} s after {} steps; rate at the end {at_end:.3e} (last row \
+         {last:.3e}), changed by {change:.3e} by the nudge; flowing zones: |Δv|/max v = \
+         {dv:.3e}, |ΔA| = {da:.3e}",
+        fin.time, stats.steps
+    );
+    assert_eq!(ending, transient::Ending::Steady, "{stats:?}");
+    assert!(fin.time < 0.5 * options.t_end, "{}", fin.time);
+    assert_eq!(last, at_end, "the last row is the rate at the end state");
+    assert!(
+        at_end >= options.steady_tolerance,
+        "{at_end}: not the settled end"
+    );
+    assert!(
+        change >= options.steady_tolerance,
+        "{change}: the rate is not round-off"
+    );
+    assert!(dv <= END_STATE_TOL, "{dv}");
+    assert!(da <= END_STATE_TOL, "{da}");
+}
+
 /// 6. The chute's transient system: without slip both wall velocities are
 ///    fixed (`v = 0`), so it has the unknowns and the Jacobian of a Couette
 ///    cell driven at a wall speed (docs/scenes.md), `(N − 1) + c(N + 1)`

@@ -5,6 +5,7 @@
 use crate::block::BlockLu;
 use crate::equations::{slice_of, Equations};
 use crate::feed::SnapshotFeed;
+use crate::settle;
 use crate::system::{Components, Layout, Monitor, System};
 use crate::{
     Ending, LinearSolverKind, Observer, RunStats, Snapshot, StepInfo, StepState, TransientError,
@@ -179,6 +180,7 @@ pub fn run(
         problem,
         options,
         sys: &sys,
+        atol: sys.absolute_tolerances(options.atol),
         wall,
     };
     match options.linear_solver {
@@ -223,6 +225,8 @@ struct Driver<'r, 's, 'p> {
     problem: &'p Layer,
     options: &'r TransientOptions,
     sys: &'s System<'p>,
+    /// The integrator's absolute tolerance of each unknown.
+    atol: Vec<f64>,
     wall: Instant,
 }
 
@@ -336,7 +340,7 @@ impl Driver<'_, '_, '_> {
             // F(y) (which also gives the inertia numbers for the runaway
             // check) only near the steady end and every MONITOR_EVERY steps.
             let estimate = sys.scaled_rate(&y, slice_of(state.dy));
-            let monitor =
+            let mut monitor =
                 if estimate < 10.0 * options.steady_tolerance || steps % MONITOR_EVERY == 0 {
                     monitor_evaluations += 1;
                     sys.rhs(&y, &mut scratch).unwrap_or(Monitor {
@@ -351,6 +355,23 @@ impl Driver<'_, '_, '_> {
                         max_inertia: 0.0,
                     }
                 };
+            // The integrator's derivative passes the steady test and F(y)
+            // does not: steady if y is within the integrator's tolerance of
+            // the steady state of its equations (module `settle`).
+            let mut settled = false;
+            if estimate < options.steady_tolerance
+                && monitor.residual >= options.steady_tolerance
+                && t >= steady_after
+            {
+                monitor_evaluations += 1;
+                if let Some(steady) = settle::steady_state_near(sys, &y, &self.atol, options.rtol) {
+                    if let Some(m) = sys.rhs(&steady, &mut scratch) {
+                        y.copy_from_slice(&steady);
+                        monitor = m;
+                        settled = true;
+                    }
+                }
+            }
             info = StepInfo {
                 time: t,
                 step_size: h,
@@ -399,7 +420,7 @@ impl Driver<'_, '_, '_> {
                     .map_err(|e| TransientError::solver(t, e))?;
                 continue;
             }
-            if monitor.residual < options.steady_tolerance && t >= steady_after {
+            if (settled || monitor.residual < options.steady_tolerance) && t >= steady_after {
                 break match sys.steady_diagnosis(&y) {
                     None => (Ending::Steady, t),
                     Some(d) => (Ending::Diagnosis(d), t),

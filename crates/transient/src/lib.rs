@@ -68,6 +68,8 @@ mod observer;
 mod options;
 // What a run gives back: ending, counters, errors.
 mod outcome;
+// The steady state next to the run's state, for the steady test.
+mod settle;
 // The semi-discrete system `dy/dt = F(y)`: layout, right-hand side, Jacobian.
 pub mod system;
 // Hooks for tests (feature `testing`).
