@@ -359,7 +359,8 @@ fn transient_from_rest_ends_at_the_steady_solution_in_the_flowing_zones() {
 ///     that the end is the settled one (the last row's rate is above the
 ///     tolerance), that this rate is round-off (a relative change of the
 ///     velocities of 4e-16 changes it by more than the tolerance), and that
-///     the end state is the steady solution in the flowing zones as in 5.
+///     the end state is the steady solution in the flowing zones and a rigid
+///     plug (its velocity spread within the creep bound), as in 5.
 #[test]
 fn a_plug_whose_rate_is_round_off_ends_steady() {
     const END_STATE_TOL: f64 = 1e-5;
@@ -404,13 +405,21 @@ fn a_plug_whose_rate_is_round_off_ends_steady() {
             .map(|x| x.abs())
             .collect::<Vec<_>>()
     }));
+    let plug = zone.static_nodes();
+    let spread = max_abs(
+        plug.iter()
+            .map(|&i| fin.velocity[i] - fin.velocity[plug[0]]),
+    );
+    let creep_bound = SQRT_2 * options.regularisation * zone.width();
     println!(
         "  {ending:?} at t = {:.3e} s after {} steps; rate at the end {at_end:.3e} (last row \
          {last:.3e}), changed by {change:.3e} by the nudge; flowing zones: |Δv|/max v = \
-         {dv:.3e}, |ΔA| = {da:.3e}",
+         {dv:.3e}, |ΔA| = {da:.3e}; plug: velocity spread {spread:.3e} m/s (bound \
+         {creep_bound:.3e})",
         fin.time, stats.steps
     );
     assert_eq!(ending, transient::Ending::Steady, "{stats:?}");
+    assert!(stats.settled, "{stats:?}");
     assert!(fin.time < 0.5 * options.t_end, "{}", fin.time);
     assert_eq!(last, at_end, "the last row is the rate at the end state");
     assert!(
@@ -423,6 +432,7 @@ fn a_plug_whose_rate_is_round_off_ends_steady() {
     );
     assert!(dv <= END_STATE_TOL, "{dv}");
     assert!(da <= END_STATE_TOL, "{da}");
+    assert!(spread <= creep_bound, "{spread} > {creep_bound}");
 }
 
 /// 6. The chute's transient system: without slip both wall velocities are

@@ -50,6 +50,8 @@ struct Watch {
     lowest_eigenvalue: f64,
     largest_out_of_plane: f64,
     non_finite: usize,
+    /// The scaled rate of the last step row.
+    last_residual: f64,
 }
 
 impl Default for Watch {
@@ -60,6 +62,7 @@ impl Default for Watch {
             lowest_eigenvalue: f64::INFINITY,
             largest_out_of_plane: 0.0,
             non_finite: 0,
+            last_residual: f64::NAN,
         }
     }
 }
@@ -96,8 +99,9 @@ impl Observer for Watch {
         ControlFlow::Continue(())
     }
 
-    fn step(&mut self, state: &StepState<'_>, _: &StepInfo) -> ControlFlow<()> {
+    fn step(&mut self, state: &StepState<'_>, info: &StepInfo) -> ControlFlow<()> {
         self.steps += 1;
+        self.last_residual = info.residual;
         self.record(state.velocity, state.orientation);
         ControlFlow::Continue(())
     }
@@ -399,4 +403,27 @@ fn dense_dirichlet_start_costs_the_same_on_a_fine_grid() {
             "ᾱ = {alpha}: {fine} steps at 1600 cells, {coarse} at 400"
         );
     }
+}
+
+/// A run that converges ends by the steady test itself, not by the steady
+/// state next to its state (docs/model.md Sec. 11.4, "The steady test"),
+/// which waits for `F(y)` to stall above the tolerance for three steps.
+/// The dense case ᾱ = 0.001, ν̄ = 0.02 on 400 cells is one whose derivative
+/// estimate passes the test a step before `F(y)` does (measured: `F(y)`
+/// 1.11e-6 there, against the tolerance 1e-6): it must end by its own rate,
+/// its last row below the tolerance.
+#[test]
+fn a_converging_run_ends_by_its_own_rate() {
+    let mut s = load("paper-dense/alpha-0.001_nu-0.02.json");
+    s.numerics.cells = 400;
+    let r = run(&s);
+    r.print("dense, alpha 0.001, nu 0.02, 400 cells");
+    println!("  last row's rate {:.3e}", r.watch.last_residual);
+    assert_eq!(r.ending, Ending::Steady);
+    assert!(!r.stats.settled, "{:?}", r.stats);
+    assert!(
+        r.watch.last_residual < s.transient.steady_tolerance,
+        "{}",
+        r.watch.last_residual
+    );
 }

@@ -113,6 +113,9 @@ fn steady_run_writes_the_documented_layout() {
         let n: u64 = f.attr(name).unwrap().read_scalar().unwrap();
         assert!(n > 0, "{name}");
     }
+    // Steady by its own scaled rate, not at a floor of round-off.
+    let settled: u8 = f.attr("settled").unwrap().read_scalar().unwrap();
+    assert_eq!(settled, 0);
     // The admissibility check of the snapshots and of /steady: the flat
     // Dirichlet-free bed keeps every eigenvalue in (0, 1), the trace is
     // exact by construction (in-plane unknowns), p = 0 at the surface.

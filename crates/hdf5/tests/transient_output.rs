@@ -236,6 +236,7 @@ fn status_messages_and_statistics() {
         steps: 3,
         jacobian_evaluations: 2,
         factorisations: 1,
+        settled: false,
         wall_time_s: 0.5,
     })
     .unwrap();

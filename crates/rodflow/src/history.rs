@@ -348,6 +348,7 @@ fn finish(
         steps: stats.steps as u64,
         jacobian_evaluations: stats.jacobian_evaluations as u64,
         factorisations: stats.factorisations as u64,
+        settled: stats.settled,
         wall_time_s: stats.wall_time.as_secs_f64(),
     })
     .map_err(write_failure)?;

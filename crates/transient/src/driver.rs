@@ -160,7 +160,7 @@ pub fn run(
         .t0(t0)
         .h0(1e-6)
         .rtol(options.rtol)
-        .atol(atol)
+        .atol(atol.clone())
         .build_from_eqn(Equations::new(
             &sys,
             y0,
@@ -180,7 +180,7 @@ pub fn run(
         problem,
         options,
         sys: &sys,
-        atol: sys.absolute_tolerances(options.atol),
+        atol,
         wall,
     };
     match options.linear_solver {
@@ -277,6 +277,9 @@ impl Driver<'_, '_, '_> {
         let mut scratch = vec![0.0; nstates];
         let mut y = vec![0.0; nstates];
         let mut monitor_evaluations = 0;
+        // Steps in a row whose derivative estimate passed the steady test
+        // and whose F(y) did not.
+        let mut stalled = 0;
         // Step-state buffers, filled only for an observer that wants steps.
         let wants_steps = observer.wants_steps();
         let mut step_v = vec![0.0; n + 1];
@@ -299,6 +302,7 @@ impl Driver<'_, '_, '_> {
         } else {
             0
         };
+        let mut settled = false;
         let (ending, t) = loop {
             let reason = match solver.step() {
                 Ok(r) => r,
@@ -355,16 +359,32 @@ impl Driver<'_, '_, '_> {
                         max_inertia: 0.0,
                     }
                 };
-            // The integrator's derivative passes the steady test and F(y)
-            // does not: steady if y is within the integrator's tolerance of
-            // the steady state of its equations (module `settle`).
-            let mut settled = false;
-            if estimate < options.steady_tolerance
-                && monitor.residual >= options.steady_tolerance
-                && t >= steady_after
-            {
-                monitor_evaluations += 1;
-                if let Some(steady) = settle::steady_state_near(sys, &y, &self.atol, options.rtol) {
+            // The integrator's derivative has passed the steady test for
+            // settle::STALLED_STEPS steps and F(y) has not: F is held at the
+            // round-off of its evaluation, and the run is steady if y is
+            // within the integrator's tolerance of a steady state of its
+            // equations (module `settle`). Not at a time of the drive, whose
+            // new loads start a new piece.
+            if estimate < options.steady_tolerance && monitor.residual >= options.steady_tolerance {
+                stalled += 1;
+            } else {
+                stalled = 0;
+            }
+            let drive_stop =
+                reason == OdeSolverStopReason::TstopReached && next_stop + 1 < stops.len();
+            if stalled >= settle::STALLED_STEPS && t >= steady_after && !drive_stop {
+                let near = settle::steady_state_near(
+                    sys,
+                    &y,
+                    &self.atol,
+                    options.rtol,
+                    &mut monitor_evaluations,
+                );
+                // A failure of the pressure closure at a Newton iterate is
+                // not the run's.
+                sys.clear_failure();
+                if let Some(steady) = near {
+                    monitor_evaluations += 1;
                     if let Some(m) = sys.rhs(&steady, &mut scratch) {
                         y.copy_from_slice(&steady);
                         monitor = m;
@@ -396,7 +416,7 @@ impl Driver<'_, '_, '_> {
                     break (Ending::Interrupted, t);
                 }
             }
-            if reason == OdeSolverStopReason::TstopReached && next_stop + 1 < stops.len() {
+            if drive_stop {
                 // A time of the drive: restart at first order from here, with
                 // the derivative of the law that holds from now on.
                 next_stop += 1;
@@ -444,7 +464,14 @@ impl Driver<'_, '_, '_> {
                 };
             }
         };
-        let stats = RunStats::of(&solver, ode, monitor_evaluations, nstates, self.wall);
+        let stats = RunStats::of(
+            &solver,
+            ode,
+            monitor_evaluations,
+            nstates,
+            settled,
+            self.wall,
+        );
         let fin = self.snapshot_of(t, &y);
         feed.finish(&fin, &info, observer);
         Ok((fin, ending, stats))

@@ -40,16 +40,7 @@ impl<'s, 'p> Equations<'s, 'p> {
     /// diffsol sees only the marker; without, diffsol gets the full Jacobian.
     pub(crate) fn new(sys: &'s System<'p>, y0: Vec<f64>, share: bool) -> Self {
         let n = sys.len();
-        // The pattern comes sorted by column, then row: CSC order.
-        let pattern = sys.pattern();
-        let mut col_ptr = vec![0; n + 1];
-        for &(_, c) in &pattern {
-            col_ptr[c + 1] += 1;
-        }
-        for c in 0..n {
-            col_ptr[c + 1] += col_ptr[c];
-        }
-        let row_idx: Vec<usize> = pattern.iter().map(|&(r, _)| r).collect();
+        let (col_ptr, row_idx) = sys.csc_pattern();
         let (m_row, m_col) = MARKER;
         let (sparsity, shared) = if share && n > m_row.max(m_col) {
             let marker_ptr = (0..=n).map(|c| usize::from(c > m_col)).collect();

@@ -185,7 +185,7 @@ pub fn run_homogeneous_driven(
                 .map_err(|e| TransientError::solver(t, e))?;
         }
     };
-    let stats = RunStats::of(&solver, &ode, monitor_evaluations, NCOMP, wall);
+    let stats = RunStats::of(&solver, &ode, monitor_evaluations, NCOMP, false, wall);
     let fin = snapshot_of(info.time, a);
     feed.finish(&fin, &info, observer);
     Ok((fin, ending, stats))

@@ -31,7 +31,11 @@ pub struct RunStats {
     pub newton_failures: usize,
     /// Right-hand side evaluations by diffsol.
     pub rhs_evaluations: usize,
-    /// Right-hand side evaluations by the driver (the steady check after each step).
+    /// Right-hand side evaluations by the driver: the steady check after
+    /// each step, and the Newton iteration of the steady state next to the
+    /// end where `F` is held at its round-off (docs/model.md Sec. 11.4; its
+    /// one Jacobian and LU are not in the counts below, which are the
+    /// integrator's).
     pub monitor_evaluations: usize,
     /// Jacobian-vector products asked for by diffsol (none: the Jacobian is
     /// assembled directly).
@@ -42,6 +46,11 @@ pub struct RunStats {
     pub factorisations: usize,
     /// Number of unknowns.
     pub unknowns: usize,
+    /// Whether the end state is the steady state next to the integrator's
+    /// state, taken because `F(y)` stalled above the steady tolerance at its
+    /// round-off (docs/model.md Sec. 11.4, "The steady test"), rather than
+    /// the integrator's state passing the scaled-rate test itself.
+    pub settled: bool,
     /// Wall time of the run.
     pub wall_time: Duration,
 }
@@ -49,12 +58,14 @@ pub struct RunStats {
 impl RunStats {
     /// The counters of a finished run: those of `solver` and of the
     /// right-hand side of `ode`, the driver's `monitor_evaluations`, the
-    /// number of `unknowns` and the wall time since `wall`.
+    /// number of `unknowns`, whether the end was `settled` and the wall time
+    /// since `wall`.
     pub(crate) fn of<'a, Eqn, S>(
         solver: &S,
         ode: &'a diffsol::OdeSolverProblem<Eqn>,
         monitor_evaluations: usize,
         unknowns: usize,
+        settled: bool,
         wall: Instant,
     ) -> Self
     where
@@ -74,6 +85,7 @@ impl RunStats {
             jacobian_evaluations: op.number_of_matrix_evals,
             factorisations: s.number_of_linear_solver_setups,
             unknowns,
+            settled,
             wall_time: wall.elapsed(),
         }
     }

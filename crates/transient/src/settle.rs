@@ -24,6 +24,13 @@ use faer::sparse::linalg::lu::{factorize_symbolic_lu, LuRef, NumericLu};
 use faer::sparse::{SparseColMatRef, SymbolicSparseColMat};
 use faer::{Conj, MatMut, Par};
 
+/// Steps in a row whose derivative estimate passes the steady test while
+/// `F(y)` does not, before the steady state next to `y` is tried. A run
+/// that converges has `F(y)` pass within one step of its estimate (the
+/// shipped layer scenarios at 400 and 4000 cells); a floor of round-off
+/// does not move.
+pub(crate) const STALLED_STEPS: usize = 3;
+
 /// Newton iterations allowed to converge.
 const ITERATIONS: usize = 10;
 
@@ -37,25 +44,18 @@ const CONVERGED: f64 = 1e-3;
 /// converges within [`ITERATIONS`] with every unknown `k` kept within
 /// `atol[k] + rtol |y_k|` of `y`; `None` otherwise (`J` cannot be evaluated
 /// or factorised, a value is not finite, the iteration leaves the tolerance
-/// or does not converge).
+/// or does not converge). Each evaluation of `F` adds one to `evaluations`.
 pub(crate) fn steady_state_near(
     sys: &System<'_>,
     y: &[f64],
     atol: &[f64],
     rtol: f64,
+    evaluations: &mut usize,
 ) -> Option<Vec<f64>> {
     let n = y.len();
-    let pattern = sys.pattern();
-    let mut col_ptr = vec![0usize; n + 1];
-    for &(_, c) in &pattern {
-        col_ptr[c + 1] += 1;
-    }
-    for c in 0..n {
-        col_ptr[c + 1] += col_ptr[c];
-    }
-    let row_idx: Vec<usize> = pattern.iter().map(|&(r, _)| r).collect();
+    let (col_ptr, row_idx) = sys.csc_pattern();
+    let mut values = vec![0.0; row_idx.len()];
     let symbolic = SymbolicSparseColMat::new_checked(n, n, col_ptr, None, row_idx);
-    let mut values = vec![0.0; pattern.len()];
     if !sys.jacobian_values(y, &mut values) {
         return None;
     }
@@ -82,6 +82,7 @@ pub(crate) fn steady_state_near(
     let mut state = y.to_vec();
     let mut delta = vec![0.0; n];
     for _ in 0..ITERATIONS {
+        *evaluations += 1;
         if !sys.rhs_values(&state, &mut delta) {
             return None;
         }

@@ -252,6 +252,7 @@ pub(super) fn statistics_attributes(stats: &RunStatistics) -> Vec<Attribute> {
         count("steps", stats.steps),
         count("jacobian_evaluations", stats.jacobian_evaluations),
         count("factorisations", stats.factorisations),
+        ("settled".to_owned(), Value::Flag(stats.settled)),
         ("wall_time_s".to_owned(), Value::Real(stats.wall_time_s)),
     ]
 }

@@ -107,6 +107,9 @@ pub struct RunStatistics {
     pub jacobian_evaluations: u64,
     /// Factorisations of the iteration matrix.
     pub factorisations: u64,
+    /// Whether the steady end was the steady state next to the run's state
+    /// (docs/model.md Sec. 11.4, "The steady test").
+    pub settled: bool,
     /// Wall time (s).
     pub wall_time_s: f64,
 }

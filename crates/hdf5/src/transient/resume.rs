@@ -18,12 +18,13 @@ use hdf5::Group;
 use std::path::{Path, PathBuf};
 
 /// Root attributes describing how a run ended, removed when it is resumed.
-const ENDING_ATTRIBUTES: [&str; 9] = [
+const ENDING_ATTRIBUTES: [&str; 10] = [
     "diagnosis",
     "error",
     "steps",
     "jacobian_evaluations",
     "factorisations",
+    "settled",
     "wall_time_s",
     BOUNDARY_LAYER_ATTRIBUTES[0],
     BOUNDARY_LAYER_ATTRIBUTES[1],

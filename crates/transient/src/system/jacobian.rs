@@ -155,6 +155,21 @@ impl System<'_> {
         nz
     }
 
+    /// [`System::pattern`] as the column pointers and row indices of a CSC
+    /// matrix (the pattern comes sorted by column, then row: CSC order).
+    pub(crate) fn csc_pattern(&self) -> (Vec<usize>, Vec<usize>) {
+        let n = self.len();
+        let pattern = self.pattern();
+        let mut col_ptr = vec![0; n + 1];
+        for &(_, c) in &pattern {
+            col_ptr[c + 1] += 1;
+        }
+        for c in 0..n {
+            col_ptr[c + 1] += col_ptr[c];
+        }
+        (col_ptr, pattern.iter().map(|&(r, _)| r).collect())
+    }
+
     /// The Jacobian `∂F/∂y` at `y` as the values of the CSC matrix with the
     /// pattern [`System::pattern`], in that order, assembled directly from the
     /// analytic derivatives (the same ones [`System::jac_mul`] applies). On a
