@@ -264,6 +264,7 @@ def test_a_callback_that_stops_leaves_a_consistent_history():
     assert "steady/v" not in h
     # The steady run passes them by; interrupted runs have no /steady.
     assert h.attrs["steps"] == 150
+    assert h.attrs["settled"] == 0
 
 
 def test_an_exception_in_the_callback_is_raised():
