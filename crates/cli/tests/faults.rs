@@ -92,6 +92,8 @@ fn file_size_limit_mid_run_keeps_the_snapshots_before_it() {
         err.contains("rodflow: error: cannot write HDF5 file"),
         "{err}"
     );
+    // HDF5's message names the file the user gave, not its staging name.
+    assert!(!err.contains(".creating"), "{err}");
     assert!(!out.exists());
     let left: Vec<_> = std::fs::read_dir(&dir)
         .unwrap()
@@ -234,9 +236,10 @@ fn unwritable_output_paths_are_refused_with_nothing_written() {
     let below_file = file.join("out.h5");
     let in_proc = PathBuf::from(format!("/proc/rodflow-{}.h5", std::process::id()));
     for command in ["steady", "run"] {
-        for (out, expect) in [
-            (&below_file, "is not a directory"),
-            (&in_proc, "cannot write HDF5 file"),
+        // What the message must say, and the path it must name.
+        for (out, expect, named) in [
+            (&below_file, "is not a directory", &file),
+            (&in_proc, "cannot write output file", &in_proc),
         ] {
             let o = Command::new(BIN)
                 .args([command, s.to_str().unwrap(), "-o", out.to_str().unwrap()])
@@ -249,6 +252,9 @@ fn unwritable_output_paths_are_refused_with_nothing_written() {
                 err.starts_with("rodflow: error:") && err.contains(expect),
                 "{err}"
             );
+            // A path the user gave, not the hidden file it is made under.
+            assert!(err.contains(named.to_str().unwrap()), "{err}");
+            assert!(!err.contains(".creating"), "{err}");
             assert!(!out.exists());
         }
     }

@@ -75,7 +75,8 @@ impl std::fmt::Display for OutputError {
             }
             OutputError::Shape(what) => write!(f, "inconsistent result arrays: {what}"),
             OutputError::Hdf5 { path, source } => {
-                write!(f, "cannot write HDF5 file {}: {source}", path.display())
+                let message = crate::publish::unstaged(&source.to_string(), path);
+                write!(f, "cannot write HDF5 file {}: {message}", path.display())
             }
             OutputError::Io { path, source } => {
                 write!(f, "cannot write output file {}: {source}", path.display())

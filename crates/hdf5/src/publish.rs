@@ -15,10 +15,63 @@ use std::sync::atomic::{AtomicUsize, Ordering};
 /// directory (so that a rename keeps it on the same file system), short
 /// (so that any valid `path` leaves room for it), unique to this process
 /// and call.
-pub(crate) fn staging_path(path: &Path) -> PathBuf {
+fn staging_path(path: &Path) -> PathBuf {
     static COUNT: AtomicUsize = AtomicUsize::new(0);
     let k = COUNT.fetch_add(1, Ordering::Relaxed);
-    path.with_file_name(format!(".rodflow-{}-{k}.creating", std::process::id()))
+    path.with_file_name(format!(
+        "{STAGING_PREFIX}{}-{k}{STAGING_SUFFIX}",
+        std::process::id()
+    ))
+}
+
+/// How a staging name begins and ends.
+const STAGING_PREFIX: &str = ".rodflow-";
+const STAGING_SUFFIX: &str = ".creating";
+
+/// `message` (HDF5's, which names the file it wrote) with every staging
+/// name of this process replaced by the file name of `path`, the file it
+/// was becoming: the user hears of the file they named.
+pub(crate) fn unstaged(message: &str, path: &Path) -> String {
+    let Some(name) = path.file_name().and_then(|n| n.to_str()) else {
+        return message.to_owned();
+    };
+    let mine = format!("{STAGING_PREFIX}{}-", std::process::id());
+    let mut out = String::with_capacity(message.len());
+    let mut rest = message;
+    while let Some(start) = rest.find(&mine) {
+        let after = &rest[start + mine.len()..];
+        let digits = after.bytes().take_while(u8::is_ascii_digit).count();
+        match after[digits..].strip_prefix(STAGING_SUFFIX) {
+            Some(tail) if digits > 0 => {
+                out.push_str(&rest[..start]);
+                out.push_str(name);
+                rest = tail;
+            }
+            _ => {
+                out.push_str(&rest[..start + mine.len()]);
+                rest = after;
+            }
+        }
+    }
+    out.push_str(rest);
+    out
+}
+
+/// A new, empty file at a [`staging_path`] of `path`, for HDF5 to create
+/// over. Made here first so that a directory that takes no new file is
+/// reported with the final name and the system's reason, not inside
+/// HDF5's message about a hidden name the user never gave.
+pub(crate) fn claim_staging(path: &Path) -> Result<PathBuf, OutputError> {
+    let staging = staging_path(path);
+    std::fs::OpenOptions::new()
+        .write(true)
+        .create_new(true)
+        .open(&staging)
+        .map_err(|source| OutputError::Io {
+            path: path.to_owned(),
+            source,
+        })?;
+    Ok(staging)
 }
 
 /// Create `path` through a file at its [`staging_path`] filled by `fill`;
@@ -33,8 +86,8 @@ pub(crate) fn write_atomically(
         path: path.to_owned(),
         source,
     };
-    let staging = staging_path(path);
-    let filled = hdf5::File::create_excl(&staging).and_then(|file| {
+    let staging = claim_staging(path)?;
+    let filled = hdf5::File::create(&staging).and_then(|file| {
         fill(&file)?;
         file.close()
     });
@@ -102,5 +155,31 @@ pub(crate) fn publish(made: &Path, path: &Path, force: bool) -> Result<(), Outpu
         Ok(_) => std::fs::rename(made, path).map_err(io),
         Err(e) if e.kind() == io::ErrorKind::AlreadyExists => Err(exists()),
         Err(e) => Err(io(e)),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_message_names_the_file_a_staging_file_becomes() {
+        let path = Path::new("/data/run.h5");
+        let staging = staging_path(path);
+        let message = format!(
+            "write failed, filename = '{}', errno = 27; again '{}'",
+            staging.display(),
+            staging.display()
+        );
+        assert_eq!(
+            unstaged(&message, path),
+            "write failed, filename = '/data/run.h5', errno = 27; again '/data/run.h5'"
+        );
+        // Text that only looks like a staging name is left as it is.
+        let other = format!(
+            "{STAGING_PREFIX}{}-x{STAGING_SUFFIX} and .rodflow-",
+            std::process::id()
+        );
+        assert_eq!(unstaged(&other, path), other);
     }
 }

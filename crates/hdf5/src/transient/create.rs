@@ -9,7 +9,7 @@ use super::disk::{allocate, room_for};
 use super::file::{growing_file, Creation, TransientFile};
 use super::layout::create_layout;
 use super::records::Fields;
-use crate::publish::{check_destination, publish, staging_path};
+use crate::publish::{check_destination, claim_staging, publish};
 use crate::OutputError;
 use std::path::{Path, PathBuf};
 
@@ -112,13 +112,14 @@ impl TransientFile {
         // first disk space, and only then given the final name: a run
         // killed while it creates its file leaves no unreadable file there,
         // and with `force` the old file stays until the new one is whole.
-        let staging = staging_path(path);
-        let file = growing_file()
-            .create(&staging)
-            .map_err(|source| OutputError::Hdf5 {
+        let staging = claim_staging(path)?;
+        let file = growing_file().create(&staging).map_err(|source| {
+            let _ = std::fs::remove_file(&staging);
+            OutputError::Hdf5 {
                 path: path.to_owned(),
                 source,
-            })?;
+            }
+        })?;
         let mut created = TransientFile::writing(file, path, fields, heights_m.len(), 0);
         let job = |file: hdf5::File| Job {
             file,
