@@ -315,6 +315,38 @@ fn transient_from_rest_ends_at_the_steady_solution_in_the_flowing_zones() {
         |_: &transient::Snapshot, _: &transient::StepInfo| std::ops::ControlFlow::Continue(());
     let (fin, ending, stats) =
         transient::run(&layer, None, &options, &mut observer).expect("run succeeds");
+    let e = end_state(&layer, &st, &fin, options.regularisation);
+    println!(
+        "  {ending:?} at t = {:.3e} s after {} steps ({:.2?}); {e}",
+        fin.time,
+        stats.steps,
+        start.elapsed(),
+    );
+    assert_eq!(ending, transient::Ending::Steady, "{stats:?}");
+    assert!(e.flowing_dv <= END_STATE_TOL);
+    assert!(e.flowing_da <= END_STATE_TOL);
+    assert!(e.spread <= e.creep_bound, "{e}");
+}
+
+/// A chute's end state `fin` against its steady solution `st`: the worst
+/// `|Δv|/max v` and `|ΔA|` over the flowing nodes, the plug's velocity
+/// spread with its creep bound `√2 ε` times its width (`ε = epsilon`), and
+/// the plug's distance from the steady rule (reported, not asserted).
+struct EndState {
+    flowing_dv: f64,
+    flowing_da: f64,
+    spread: f64,
+    creep_bound: f64,
+    plug_dv: f64,
+    plug_da: f64,
+}
+
+fn end_state(
+    layer: &Layer,
+    st: &SteadySolution,
+    fin: &transient::Snapshot,
+    epsilon: f64,
+) -> EndState {
     let zone = &st.static_zone;
     let n = layer.grid().cells();
     let v_max = max_abs(st.velocity.iter().copied());
@@ -328,24 +360,30 @@ fn transient_from_rest_ends_at_the_steady_solution_in_the_flowing_zones() {
         .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &i| {
             (a.min(fin.velocity[i]), b.max(fin.velocity[i]))
         });
-    let creep_bound = SQRT_2 * options.regularisation * zone.width();
-    println!(
-        "  {ending:?} at t = {:.3e} s after {} steps ({:.2?}); flowing zones: |Δv|/max v = \
-         {:.3e}, |ΔA| = {:.3e}; plug: velocity spread {:.3e} m/s (bound {creep_bound:.3e}), \
-         |v − v_steady| {:.3e} m/s, |ΔA| = {:.3e}",
-        fin.time,
-        stats.steps,
-        start.elapsed(),
-        worst(&flowing, &dv),
-        worst(&flowing, &da),
-        hi - lo,
-        (fin.velocity[plug[0]] - st.velocity[plug[0]]).abs(),
-        worst(&plug, &da),
-    );
-    assert_eq!(ending, transient::Ending::Steady, "{stats:?}");
-    assert!(worst(&flowing, &dv) <= END_STATE_TOL);
-    assert!(worst(&flowing, &da) <= END_STATE_TOL);
-    assert!(hi - lo <= creep_bound, "{} > {creep_bound}", hi - lo);
+    EndState {
+        flowing_dv: worst(&flowing, &dv),
+        flowing_da: worst(&flowing, &da),
+        spread: hi - lo,
+        creep_bound: SQRT_2 * epsilon * zone.width(),
+        plug_dv: (fin.velocity[plug[0]] - st.velocity[plug[0]]).abs(),
+        plug_da: worst(&plug, &da),
+    }
+}
+
+impl std::fmt::Display for EndState {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(
+            f,
+            "flowing zones: |Δv|/max v = {:.3e}, |ΔA| = {:.3e}; plug: velocity spread \
+             {:.3e} m/s (bound {:.3e}), |v − v_steady| {:.3e} m/s, |ΔA| = {:.3e}",
+            self.flowing_dv,
+            self.flowing_da,
+            self.spread,
+            self.creep_bound,
+            self.plug_dv,
+            self.plug_da
+        )
+    }
 }
 
 /// 5b. The steady test at the round-off of `F` (docs/model.md Sec. 11.4,
@@ -390,32 +428,10 @@ fn a_plug_whose_rate_is_round_off_ends_steady() {
         nudged[*k] *= 1.0 + if n % 2 == 0 { 4e-16 } else { -4e-16 };
     }
     let change = (rate(&nudged, &mut f) - at_end).abs();
-    let zone = &st.static_zone;
-    let n = layer.grid().cells();
-    let v_max = max_abs(st.velocity.iter().copied());
-    let flowing: Vec<usize> = (0..=n).filter(|&i| !zone.is_static_node(i)).collect();
-    let dv = max_abs(
-        flowing
-            .iter()
-            .map(|&i| (fin.velocity[i] - st.velocity[i]).abs() / v_max),
-    );
-    let da = max_abs(flowing.iter().flat_map(|&i| {
-        (fin.orientation[i].0 - st.orientation[i].0)
-            .iter()
-            .map(|x| x.abs())
-            .collect::<Vec<_>>()
-    }));
-    let plug = zone.static_nodes();
-    let spread = max_abs(
-        plug.iter()
-            .map(|&i| fin.velocity[i] - fin.velocity[plug[0]]),
-    );
-    let creep_bound = SQRT_2 * options.regularisation * zone.width();
+    let e = end_state(&layer, &st, &fin, options.regularisation);
     println!(
         "  {ending:?} at t = {:.3e} s after {} steps; rate at the end {at_end:.3e} (last row \
-         {last:.3e}), changed by {change:.3e} by the nudge; flowing zones: |Δv|/max v = \
-         {dv:.3e}, |ΔA| = {da:.3e}; plug: velocity spread {spread:.3e} m/s (bound \
-         {creep_bound:.3e})",
+         {last:.3e}), changed by {change:.3e} by the nudge; {e}",
         fin.time, stats.steps
     );
     assert_eq!(ending, transient::Ending::Steady, "{stats:?}");
@@ -430,9 +446,9 @@ fn a_plug_whose_rate_is_round_off_ends_steady() {
         change >= options.steady_tolerance,
         "{change}: the rate is not round-off"
     );
-    assert!(dv <= END_STATE_TOL, "{dv}");
-    assert!(da <= END_STATE_TOL, "{da}");
-    assert!(spread <= creep_bound, "{spread} > {creep_bound}");
+    assert!(e.flowing_dv <= END_STATE_TOL, "{e}");
+    assert!(e.flowing_da <= END_STATE_TOL, "{e}");
+    assert!(e.spread <= e.creep_bound, "{e}");
 }
 
 /// 6. The chute's transient system: without slip both wall velocities are
