@@ -74,7 +74,8 @@ fn main() {
         "recorded run"
     };
     println!(
-        "{what}, {cells} cells, {rounds} rounds: median {:.2} ms, min {:.2} ms",
+        "{what}, {cells} cells, {rounds} rounds, {} kernels: median {:.2} ms, min {:.2} ms",
+        transient::kernels(),
         times_ms[rounds / 2],
         times_ms[0]
     );

@@ -451,10 +451,16 @@ impl<const P: usize, const R: usize> BlockLu<P, R> {
         Some(starts)
     }
 
-    /// Factor: `D'_k⁻¹` and `W_k` from the blocks (which are left as they
-    /// are, so that the entries outside the pattern stay zero without
-    /// clearing them for every factorisation).
-    fn factor(&mut self) {
+    crate::kernels::dispatch! {
+        /// Factor: `D'_k⁻¹` and `W_k` from the blocks (which are left as they
+        /// are, so that the entries outside the pattern stay zero without
+        /// clearing them for every factorisation).
+        fn factor / factor_avx2 = factor_kernel(&mut self)
+    }
+
+    /// The body of [`Self::factor`].
+    #[inline(always)]
+    fn factor_kernel(&mut self) {
         let nb = self.blocks();
         for k in 0..nb {
             let mut d = *self.diag(k);
@@ -478,6 +484,7 @@ impl<const P: usize, const R: usize> BlockLu<P, R> {
     /// a length known at compile time, which the compiler inlines; a loop
     /// over a length known only at run time, as for the others, becomes a
     /// library `memcpy` call, which costs more than the copy of a block.
+    #[inline(always)]
     fn load(&self, x: &[f64], work: &mut [Part<R>]) {
         for (k, part) in work.iter_mut().enumerate() {
             let (s, e) = (self.starts[k], self.starts[k + 1]);
@@ -494,6 +501,7 @@ impl<const P: usize, const R: usize> BlockLu<P, R> {
 
     /// Copy the padded work vector back into `x` (full blocks as in
     /// [`Self::load`]).
+    #[inline(always)]
     fn store(&self, work: &[Part<R>], x: &mut [f64]) {
         for (k, part) in work.iter().enumerate() {
             let (s, e) = (self.starts[k], self.starts[k + 1]);
@@ -507,9 +515,15 @@ impl<const P: usize, const R: usize> BlockLu<P, R> {
         }
     }
 
-    /// Solve `M x = r` in place: `y_k = D'_k⁻¹ r_k − G_k y_{k−1}`, then
-    /// `x_k = y_k − W_k x_{k+1}`.
-    fn solve(&self, x: &mut [f64]) {
+    crate::kernels::dispatch! {
+        /// Solve `M x = r` in place: `y_k = D'_k⁻¹ r_k − G_k y_{k−1}`, then
+        /// `x_k = y_k − W_k x_{k+1}`.
+        fn solve / solve_avx2 = solve_kernel(&self, x: &mut [f64])
+    }
+
+    /// The body of [`Self::solve`].
+    #[inline(always)]
+    fn solve_kernel(&self, x: &mut [f64]) {
         let nb = self.blocks();
         let mut work = self.work.borrow_mut();
         let w = &mut work[..];
@@ -693,6 +707,103 @@ impl<const P: usize, const R: usize> LinearSolver<Mat> for BlockLu<P, R> {
 #[allow(clippy::needless_range_loop)] // i, j, c, k index rows and columns of blocks
 mod tests {
     use super::*;
+
+    /// A block-tridiagonal matrix of `nb` blocks of four (the last of three,
+    /// as at a wall node), diagonally dominant, with pseudo-random entries
+    /// from `seed`, ready to factor.
+    fn random_lu(nb: usize, seed: u64) -> BlockLu<4, 4> {
+        let mut state = seed;
+        let mut uniform = move || {
+            state ^= state << 13;
+            state ^= state >> 7;
+            state ^= state << 17;
+            (state >> 11) as f64 / (1u64 << 53) as f64 * 2.0 - 1.0
+        };
+        let mut starts: Vec<usize> = (0..nb).map(|k| 4 * k).collect();
+        starts.push(4 * nb - 1);
+        let mut matrix = vec![[[0.0; 4]; 4]; 3 * nb];
+        for k in 0..nb {
+            let size = starts[k + 1] - starts[k];
+            for c in 0..4 {
+                for r in 0..4 {
+                    let inside = r < size && c < size;
+                    matrix[k][c][r] = match (inside, r == c) {
+                        (true, true) => 8.0 + uniform(),
+                        (true, false) => uniform(),
+                        // The padding: identity on the diagonal.
+                        (false, true) => 1.0,
+                        (false, false) => 0.0,
+                    };
+                    let coupled = |neighbour: usize| {
+                        r < size && c < starts[neighbour + 1] - starts[neighbour]
+                    };
+                    if k > 0 && coupled(k - 1) {
+                        matrix[nb + k][c][r] = uniform();
+                    }
+                    if k + 1 < nb && coupled(k + 1) {
+                        matrix[2 * nb + k][c][r] = uniform();
+                    }
+                }
+            }
+        }
+        BlockLu {
+            starts,
+            matrix,
+            dinv: vec![[[0.0; 4]; 4]; nb],
+            w: vec![[[0.0; 4]; 4]; nb],
+            g: vec![[[0.0; 4]; 4]; nb],
+            work: RefCell::new(vec![[0.0; 4]; nb]),
+            ..Default::default()
+        }
+    }
+
+    #[test]
+    fn both_compilations_of_the_kernels_factor_and_solve_alike() {
+        let nb = 50;
+        let n = 4 * nb - 1;
+        let mut lu = random_lu(nb, 7);
+        lu.factor_kernel();
+        let rhs: Vec<f64> = (0..n).map(|i| ((i * 37 % 11) as f64 - 5.0) / 3.0).collect();
+        let mut x = rhs.clone();
+        lu.solve_kernel(&mut x);
+        // The baseline compilation solves the system: M x = rhs.
+        let mut worst: f64 = 0.0;
+        for k in 0..nb {
+            for r in 0..lu.starts[k + 1] - lu.starts[k] {
+                let mut mx = 0.0;
+                for (block, kc) in [(k, k), (nb + k, k.wrapping_sub(1)), (2 * nb + k, k + 1)] {
+                    if kc < nb {
+                        for c in 0..lu.starts[kc + 1] - lu.starts[kc] {
+                            mx += lu.matrix[block][c][r] * x[lu.starts[kc] + c];
+                        }
+                    }
+                }
+                worst = worst.max((mx - rhs[lu.starts[k] + r]).abs());
+            }
+        }
+        assert!(worst < 1e-13, "residual {worst}");
+        #[cfg(target_arch = "x86_64")]
+        if crate::kernels::avx2() {
+            let mut wide = random_lu(nb, 7);
+            // SAFETY: the CPU has AVX2 and FMA.
+            unsafe { wide.factor_avx2() };
+            let bits = |b: &[Block<4, 4>]| -> Vec<u64> {
+                b.as_flattened()
+                    .as_flattened()
+                    .iter()
+                    .map(|v| v.to_bits())
+                    .collect()
+            };
+            assert_eq!(bits(&wide.dinv), bits(&lu.dinv));
+            assert_eq!(bits(&wide.w), bits(&lu.w));
+            assert_eq!(bits(&wide.g), bits(&lu.g));
+            let mut y = rhs.clone();
+            // SAFETY: as above.
+            unsafe { wide.solve_avx2(&mut y) };
+            let bits = |v: &[f64]| -> Vec<u64> { v.iter().map(|v| v.to_bits()).collect() };
+            assert_eq!(bits(&y), bits(&x));
+        }
+    }
 
     /// `max |A B − I|` for blocks of four.
     fn residual(a: &Block<4, 4>, inv: &Block<4, 4>) -> f64 {

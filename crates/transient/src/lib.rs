@@ -56,6 +56,8 @@
 pub mod block;
 // The layer's driver: `run`, the step loop, the steady and runaway checks.
 mod driver;
+// The hot loops compiled for the baseline CPU and for AVX2, chosen at run time.
+mod kernels;
 // The layer's system as diffsol `OdeEquations`.
 mod equations;
 // The snapshot schedule and the delivery of snapshots, shared by both drivers.
@@ -81,6 +83,7 @@ pub use driver::{
     MONITOR_EVERY, NEWTON_FAILURES_PER_STEP,
 };
 pub use feed::default_snapshot_times;
+pub use kernels::kernels;
 pub use observer::{Observer, Snapshot, StepInfo, StepState};
 pub use options::{LinearSolverKind, TransientOptions, DEFAULT_REGULARISATION};
 pub use outcome::{Ending, RunStats, TransientError};

@@ -1,0 +1,80 @@
+//! The integration's hot loops compiled twice: for the baseline x86-64
+//! (SSE2) and for CPUs with AVX2 and FMA, chosen once per process.
+//!
+//! The block solver's columns of four, the face and node loops of the
+//! right-hand side and the Jacobian's assembly run on 256-bit registers
+//! with AVX2, where the baseline build has 128-bit ones. A binary built for
+//! the baseline runs on every x86-64 CPU and still takes the wider path
+//! where the CPU has it. Both paths compute the same IEEE operations in the
+//! same order (Rust never fuses a multiply and an add on its own, and the
+//! code calls no `mul_add`), so their results agree bit for bit; the
+//! variable `RODFLOW_KERNELS=baseline` forces the baseline path, for that
+//! check and for measurements.
+
+use std::sync::OnceLock;
+
+/// The path the kernels take in this process: `"avx2"` or `"baseline"`.
+pub fn kernels() -> &'static str {
+    if avx2() {
+        "avx2"
+    } else {
+        "baseline"
+    }
+}
+
+/// Whether the AVX2 compilations may run: the CPU has AVX2 and FMA, and
+/// `RODFLOW_KERNELS` is not `baseline`. Decided once per process.
+#[inline]
+pub(crate) fn avx2() -> bool {
+    static AVX2: OnceLock<bool> = OnceLock::new();
+    *AVX2.get_or_init(|| {
+        let forced_baseline = std::env::var("RODFLOW_KERNELS").is_ok_and(|v| v == "baseline");
+        !forced_baseline && detected()
+    })
+}
+
+#[cfg(target_arch = "x86_64")]
+fn detected() -> bool {
+    std::arch::is_x86_feature_detected!("avx2") && std::arch::is_x86_feature_detected!("fma")
+}
+
+#[cfg(not(target_arch = "x86_64"))]
+fn detected() -> bool {
+    false
+}
+
+/// Define the method `$name` to run `$kernel` (an `#[inline(always)]`
+/// method with the same arguments), compiled with AVX2 and FMA where
+/// [`avx2`] allows, else as built.
+macro_rules! dispatch {
+    ($(#[$meta:meta])* $vis:vis fn $name:ident / $wide:ident = $kernel:ident
+        (&mut self $(, $arg:ident : $ty:ty)* $(,)?) $(-> $ret:ty)?) => {
+        $crate::kernels::dispatch!(@emit [mut] $(#[$meta])* $vis fn $name / $wide = $kernel
+            ($($arg : $ty),*) $(-> $ret)?);
+    };
+    ($(#[$meta:meta])* $vis:vis fn $name:ident / $wide:ident = $kernel:ident
+        (&self $(, $arg:ident : $ty:ty)* $(,)?) $(-> $ret:ty)?) => {
+        $crate::kernels::dispatch!(@emit [] $(#[$meta])* $vis fn $name / $wide = $kernel
+            ($($arg : $ty),*) $(-> $ret)?);
+    };
+    (@emit [$($mutability:tt)?] $(#[$meta:meta])* $vis:vis fn $name:ident / $wide:ident
+        = $kernel:ident ($($arg:ident : $ty:ty),*) $(-> $ret:ty)?) => {
+        $(#[$meta])*
+        $vis fn $name(&$($mutability)? self $(, $arg: $ty)*) $(-> $ret)? {
+            #[cfg(target_arch = "x86_64")]
+            if $crate::kernels::avx2() {
+                // SAFETY: the CPU has AVX2 and FMA (`kernels::avx2`).
+                return unsafe { self.$wide($($arg),*) };
+            }
+            self.$kernel($($arg),*)
+        }
+
+        #[cfg(target_arch = "x86_64")]
+        #[target_feature(enable = "avx2,fma")]
+        fn $wide(&$($mutability)? self $(, $arg: $ty)*) $(-> $ret)? {
+            self.$kernel($($arg),*)
+        }
+    };
+}
+
+pub(crate) use dispatch;
