@@ -146,6 +146,10 @@ impl OrientationBalance {
         debug_assert_eq!(a.len(), n + 1);
         debug_assert_eq!(shear.len(), n);
         debug_assert_eq!(rate.len(), n);
+        if jac.is_none() && g.cylinder().is_none() {
+            self.plane_residual(a, shear, rate, residual);
+            return;
+        }
         // The production's Jacobian at unit shear, built once and only for a
         // Jacobian: the node value scales with v' (the residual takes the
         // closed form, `simple_shear_production`).
@@ -245,6 +249,66 @@ impl OrientationBalance {
             if let (Some(j), Some(nj)) = (jac.as_deref_mut(), nj) {
                 j[i] = nj;
             }
+        }
+    }
+}
+
+impl OrientationBalance {
+    /// [`OrientationBalance::evaluate`] on a plane grid without the
+    /// Jacobian (the right-hand side of every step): the same operations in
+    /// the same order, so the same numbers, with each face's flux
+    /// `G_{i+1/2}` computed once for both of its nodes.
+    fn plane_residual(&self, a: &[SymTensor], shear: &[f64], rate: &[f64], residual: &mut [Sym6]) {
+        let g = &self.grid;
+        let n = g.cells();
+        let iso = SymTensor::isotropic().0;
+        let (lambda, psi) = (self.shape.lambda, self.shape.psi);
+        let fixed = [self.fixed_value(0).is_some(), self.fixed_value(n).is_some()];
+        let jump = |wall: &WallCondition| match *wall {
+            WallCondition::Jump { nu, wall } => Some((self.alpha / nu, wall)),
+            _ => None,
+        };
+        let jumps = [jump(&self.bed), jump(&self.top)];
+        let diffusion = self.alpha > 0.0;
+        let volumes = g.volumes();
+        let inverse_widths = g.inverse_widths();
+        // G_{i−1/2}, the flux through the face left of node i.
+        let mut flux_left = Sym6::zeros();
+        for i in 0..=n {
+            let flux_right = if diffusion && i < n {
+                (a[i + 1].0 - a[i].0) * (self.alpha * inverse_widths[i] * rate[i])
+            } else {
+                Sym6::zeros()
+            };
+            if (i == 0 && fixed[0]) || (i == n && fixed[1]) {
+                residual[i] = Sym6::zeros();
+                flux_left = flux_right;
+                continue;
+            }
+            let (wl, wr) = g.node_weights(i);
+            let (sl, sr) = face_pair(shear, i, n);
+            let (rl, rr) = face_pair(rate, i, n);
+            let node_shear = wl * sl + wr * sr;
+            let node_rate = wl * rl + wr * rr;
+            let flow = simple_shear_production(&a[i], lambda);
+            let random = (a[i].0 - iso) * (-psi);
+            let mut r = (flow * node_shear + random * node_rate) * volumes[i];
+            if diffusion {
+                if i < n {
+                    r += flux_right;
+                }
+                if i > 0 {
+                    r -= flux_left;
+                }
+                // Eq. (2.18) at the bed, then the top.
+                for (at_wall, jump) in [(i == 0, &jumps[0]), (i == n, &jumps[1])] {
+                    if let (true, Some((k, wall))) = (at_wall, jump) {
+                        r -= (a[i].0 - wall.0) * *k;
+                    }
+                }
+            }
+            residual[i] = r;
+            flux_left = flux_right;
         }
     }
 }

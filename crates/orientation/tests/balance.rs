@@ -221,3 +221,50 @@ fn jump_condition_limits_are_dirichlet_and_zero_flux() {
     let homogeneous = balance(10, 0.0, WallCondition::Fixed(w), shape);
     assert_eq!(homogeneous.fixed_value(0), None);
 }
+
+#[test]
+fn the_right_hand_side_alone_gives_the_residual_of_the_full_evaluation() {
+    // Without a Jacobian on a plane grid the balance takes a path of its own
+    // (each face flux once); its residual must be the general path's, bit for
+    // bit, for every wall condition, with and without diffusion, in-plane
+    // tensors and general ones.
+    let shape = GrainShape {
+        lambda: 0.8,
+        psi: 0.25,
+    };
+    let walls = [
+        WallCondition::Fixed(SymTensor::flat_bed()),
+        WallCondition::jump_condition(0.01, SymTensor::flat_bed()),
+        WallCondition::ZeroFlux,
+    ];
+    let mut rng = Rng(17);
+    for (k, bed) in walls.iter().enumerate() {
+        for top in walls {
+            for alpha in [0.0, 2e-4] {
+                let mut b = balance(30, alpha, *bed, shape);
+                b.top = top;
+                let (mut a, shear, rate) = random_fields(&mut rng, 30);
+                if k == 1 {
+                    // In-plane tensors, as the incline's unknowns are.
+                    for t in &mut a {
+                        t.0[4] = 0.0;
+                        t.0[5] = 0.0;
+                    }
+                }
+                let mut alone = vec![Sym6::zeros(); 31];
+                b.evaluate(&a, &shear, &rate, &mut alone, None);
+                let mut full = vec![Sym6::zeros(); 31];
+                let mut jac = vec![NodeJacobian::default(); 31];
+                b.evaluate(&a, &shear, &rate, &mut full, Some(&mut jac));
+                assert!(
+                    alone.iter().any(|r| r.amax() > 1e-3),
+                    "a residual to compare"
+                );
+                for (i, (x, y)) in alone.iter().zip(&full).enumerate() {
+                    let (x, y) = (x.map(f64::to_bits), y.map(f64::to_bits));
+                    assert_eq!(x, y, "node {i}, bed {bed:?}, top {top:?}, alpha {alpha}");
+                }
+            }
+        }
+    }
+}
