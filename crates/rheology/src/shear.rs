@@ -315,18 +315,45 @@ impl ShearRheology {
         k: f64,
         c: f64,
     ) -> Result<PressureClosure, ShearDiagnosis> {
-        let mu_s = self.friction.static_friction();
+        self.pressure_closure_with::<true>(normal_load, k, c)
+    }
+
+    /// [`ShearRheology::pressure_closure_of_inertia_rate`] without the
+    /// derivatives (their two divisions and a square root, which a
+    /// right-hand side does not need): `d_rate` and `d_normal_factor` are
+    /// NaN, the other fields the same numbers.
+    #[inline(always)]
+    pub fn pressure_closure_values_of_inertia_rate(
+        &self,
+        normal_load: f64,
+        k: f64,
+        c: f64,
+    ) -> Result<PressureClosure, ShearDiagnosis> {
+        self.pressure_closure_with::<false>(normal_load, k, c)
+    }
+
+    /// The closure, with its derivatives if `DERIVATIVES`.
+    #[inline(always)]
+    fn pressure_closure_with<const DERIVATIVES: bool>(
+        &self,
+        normal_load: f64,
+        k: f64,
+        c: f64,
+    ) -> Result<PressureClosure, ShearDiagnosis> {
+        let law = &self.friction;
+        let mu_s = law.static_friction();
         if 1.0 - mu_s * c <= 0.0 || c.is_nan() {
             return Err(ShearDiagnosis::Runaway {
                 reason: RunawayReason::NormalDenominator(1.0 - mu_s * c),
             });
         }
         if normal_load <= 0.0 {
+            let d = if DERIVATIVES { 0.0 } else { f64::NAN };
             return Ok(PressureClosure {
                 pressure: 0.0,
                 friction: mu_s,
-                d_rate: 0.0,
-                d_normal_factor: 0.0,
+                d_rate: d,
+                d_normal_factor: d,
                 sqrt_pressure: 0.0,
                 inertia_number: f64::INFINITY,
             });
@@ -334,32 +361,15 @@ impl ShearRheology {
         // g(q) = q²(1 − μ(I) c) − N with I = K/q (given, where it is known
         // without the division), ∂g/∂q and μ(I).
         let g = |q: f64, i: f64| {
-            let mu = self.friction.friction(i);
+            let mu = law.friction(i);
             let val = q * q * (1.0 - mu * c) - normal_load;
-            let dq = 2.0 * q * (1.0 - mu * c) + k * self.friction.friction_slope(i) * c;
+            let dq = 2.0 * q * (1.0 - mu * c) + k * law.friction_slope(i) * c;
             (val, dq, mu)
         };
         // The root q = sqrt(p) and I = K/q.
         let (q, i) = match self.friction {
-            Friction::Power(law) if law.beta == 1.0 => {
-                // q²(1 − μ_s c) − μ_1 K c q − N = 0, in the form without
-                // cancellation for either sign of b = μ_1 K c, with one
-                // division for both q and I (the grid code evaluates this at
-                // every face, and divisions are the costly part).
-                let a2 = 1.0 - mu_s * c;
-                let b = law.mu_1 * k * c;
-                let root = (b * b + 4.0 * a2 * normal_load).sqrt();
-                if b >= 0.0 {
-                    // q = t/(2 a2), I = 2 a2 K/t.
-                    let t = b + root;
-                    let u = 1.0 / (t * a2);
-                    (0.5 * t * t * u, 2.0 * k * a2 * a2 * u)
-                } else {
-                    // q = 2N/t, I = K t/(2N).
-                    let t = root - b;
-                    let u = 1.0 / (t * normal_load);
-                    (2.0 * normal_load * normal_load * u, 0.5 * k * t * t * u)
-                }
+            Friction::Power(power) if power.beta == 1.0 => {
+                closed_form_root(mu_s, power.mu_1, normal_load, k, c)
             }
             _ => {
                 // Newton from the rate-independent root; g is increasing in q
@@ -380,9 +390,7 @@ impl ShearRheology {
                 }
                 if !converged {
                     return Err(ShearDiagnosis::Runaway {
-                        reason: RunawayReason::NormalDenominator(
-                            1.0 - self.friction.friction(k / q) * c,
-                        ),
+                        reason: RunawayReason::NormalDenominator(1.0 - law.friction(k / q) * c),
                     });
                 }
                 (q, k / q)
@@ -396,15 +404,47 @@ impl ShearRheology {
             });
         }
         // Implicit derivatives of g(q; K, c) = q²(1 − μ c) − N = 0.
-        let dg_dk = -q * self.friction.friction_slope(i) * c;
-        let dg_dc = -q * q * mu;
+        let (d_rate, d_normal_factor) = if DERIVATIVES {
+            let dg_dk = -q * law.friction_slope(i) * c;
+            let dg_dc = -q * q * mu;
+            (
+                -2.0 * q * dg_dk / dgdq * self.inertia_scale(),
+                -2.0 * q * dg_dc / dgdq,
+            )
+        } else {
+            (f64::NAN, f64::NAN)
+        };
         Ok(PressureClosure {
             pressure: q * q,
             friction: mu,
-            d_rate: -2.0 * q * dg_dk / dgdq * self.inertia_scale(),
-            d_normal_factor: -2.0 * q * dg_dc / dgdq,
+            d_rate,
+            d_normal_factor,
             sqrt_pressure: q,
             inertia_number: i,
         })
+    }
+}
+
+/// The root `(q, I)` of the pressure closure for the power law with `β = 1`
+/// (`μ = μ_s + μ_1 I`), where `1 − μ_s c > 0` and `N > 0`:
+/// `q²(1 − μ_s c) − μ_1 K c q − N = 0` for `q = sqrt(p)`, and `I = K/q`.
+///
+/// In the form without cancellation for either sign of `b = μ_1 K c`, with
+/// one division for both `q` and `I` (grid code evaluates this at every
+/// face, and divisions are the costly part). With `a₂ = 1 − μ_s c` and
+/// `t = sqrt(b² + 4 a₂ N) + |b|`: `q = t/(2 a₂)` and `I = 2 a₂ K/t` for
+/// `b ≥ 0`, `q = 2N/t` and `I = K t/(2N)` for `b < 0`.
+#[inline(always)]
+fn closed_form_root(mu_s: f64, mu_1: f64, normal_load: f64, k: f64, c: f64) -> (f64, f64) {
+    let a2 = 1.0 - mu_s * c;
+    let b = mu_1 * k * c;
+    let root = (b * b + 4.0 * a2 * normal_load).sqrt();
+    let t = root + b.abs();
+    let forward = b >= 0.0;
+    let u = 1.0 / (t * if forward { a2 } else { normal_load });
+    if forward {
+        (0.5 * t * t * u, 2.0 * k * a2 * a2 * u)
+    } else {
+        (2.0 * normal_load * normal_load * u, 0.5 * k * t * t * u)
     }
 }

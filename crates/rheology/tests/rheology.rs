@@ -388,3 +388,59 @@ fn a_negative_stress_ratio_is_the_reflected_problem() {
         }
     }
 }
+
+#[test]
+fn the_closure_without_derivatives_gives_the_same_values() {
+    // A right-hand side takes the closure without its derivatives: the same
+    // pressure, friction, root and inertia number, bit for bit, for every
+    // law (the closed form of β = 1 and the Newton iteration of the others),
+    // for both signs of c and at zero load; the derivatives are NaN.
+    let laws = [
+        paper_rheology().friction,
+        Friction::Power(PowerLaw {
+            mu_s: 0.3,
+            mu_1: 0.8,
+            beta: 0.5,
+        }),
+        Friction::Jop(JopLaw {
+            mu_s: 0.38,
+            mu_2: 0.64,
+            i_0: 0.28,
+        }),
+    ];
+    let mut rng = Rng(23);
+    for friction in laws {
+        let r = ShearRheology {
+            friction,
+            ..paper_rheology()
+        };
+        for _ in 0..200 {
+            let load = 100.0 * (1.0 + rng.uniform());
+            let k = 0.05 * (1.0 + rng.uniform());
+            let c = 0.5 * rng.uniform();
+            let full = r.pressure_closure_of_inertia_rate(load, k, c).unwrap();
+            let values = r
+                .pressure_closure_values_of_inertia_rate(load, k, c)
+                .unwrap();
+            for (x, y) in [
+                (full.pressure, values.pressure),
+                (full.friction, values.friction),
+                (full.sqrt_pressure, values.sqrt_pressure),
+                (full.inertia_number, values.inertia_number),
+            ] {
+                assert_eq!(
+                    x.to_bits(),
+                    y.to_bits(),
+                    "{friction:?}, N {load}, K {k}, c {c}"
+                );
+            }
+            assert!(full.d_rate.is_finite() && values.d_rate.is_nan());
+            assert!(values.d_normal_factor.is_nan());
+        }
+        let zero = r
+            .pressure_closure_values_of_inertia_rate(0.0, 0.01, 0.1)
+            .unwrap();
+        assert_eq!(zero.pressure, 0.0);
+        assert!(zero.d_rate.is_nan());
+    }
+}

@@ -76,7 +76,11 @@ impl System<'_> {
         let c = dbar * c_unit;
         let k_rate = self.k_rate;
         let big_k = r * k_rate;
-        let closure = rheo.pressure_closure_of_inertia_rate(load, big_k, c)?;
+        let closure = if derivatives {
+            rheo.pressure_closure_of_inertia_rate(load, big_k, c)?
+        } else {
+            rheo.pressure_closure_values_of_inertia_rate(load, big_k, c)?
+        };
         let (pr, mu) = (closure.pressure, closure.friction);
         let shear_factor = dbar * s_unit;
         let stress = pr * mu * shear_factor;
