@@ -731,3 +731,47 @@ fn a_file_that_cannot_be_made_is_the_error_of_the_run() {
     }
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+#[test]
+fn both_kernel_paths_write_the_same_bits() {
+    // The block solver's AVX2 compilation and the baseline one compute the
+    // same operations in the same order (README, "Performance"): the whole
+    // history, every snapshot and step row, must be the same to the bit.
+    // On a CPU without AVX2 both runs take the baseline and agree trivially.
+    let _serial = serial();
+    let dir = temp_dir("kernels");
+    let s = scenario(&dir, "paper.json", 60, |_| {});
+    let (wide, baseline) = (dir.join("wide.h5"), dir.join("baseline.h5"));
+    for (out, env) in [
+        (&wide, &[][..]),
+        (&baseline, &[("RODFLOW_KERNELS", "baseline")][..]),
+    ] {
+        let o = rodflow(
+            &[&s, Path::new("-o"), out],
+            &["-q", "--no-error-estimate"],
+            env,
+        );
+        assert_eq!(o.status.code(), Some(0), "{}", text(&o.stderr));
+    }
+    let (a, b) = (
+        hdf5::File::open(&wide).unwrap(),
+        hdf5::File::open(&baseline).unwrap(),
+    );
+    assert_eq!(string_attr(&a, "status"), "steady");
+    for name in [
+        "transient/time",
+        "transient/v",
+        "transient/A",
+        "transient/p",
+        "transient/steps/time",
+        "transient/steps/step_size",
+        "transient/steps/residual",
+        "transient/steps/theta_max",
+    ] {
+        let bits =
+            |f: &hdf5::File| -> Vec<u64> { read(f, name).iter().map(|x| x.to_bits()).collect() };
+        let (x, y) = (bits(&a), bits(&b));
+        assert!(!x.is_empty(), "{name} is empty");
+        assert_eq!(x, y, "{name}");
+    }
+}
