@@ -737,21 +737,29 @@ fn both_kernel_paths_write_the_same_bits() {
     // The block solver's AVX2 compilation and the baseline one compute the
     // same operations in the same order (README, "Performance"): the whole
     // history, every snapshot and step row, must be the same to the bit.
-    // On a CPU without AVX2 both runs take the baseline and agree trivially.
+    // On a CPU without AVX2 both runs take the baseline and agree trivially
+    // (and so do they in a build for one CPU, `-C target-cpu`, where both
+    // paths are compiled for it).
     let _serial = serial();
     let dir = temp_dir("kernels");
     let s = scenario(&dir, "paper.json", 60, |_| {});
     let (wide, baseline) = (dir.join("wide.h5"), dir.join("baseline.h5"));
-    for (out, env) in [
-        (&wide, &[][..]),
-        (&baseline, &[("RODFLOW_KERNELS", "baseline")][..]),
-    ] {
-        let o = rodflow(
-            &[&s, Path::new("-o"), out],
-            &["-q", "--no-error-estimate"],
-            env,
-        );
+    for (out, forced) in [(&wide, false), (&baseline, true)] {
+        let mut cmd = Command::new(BIN);
+        cmd.arg("run").arg(&s).arg("-o").arg(out);
+        cmd.args(["-q", "--no-error-estimate"]);
+        // The first run takes the path of the CPU, whatever this test's
+        // environment says.
+        match forced {
+            true => cmd.env("RODFLOW_KERNELS", "baseline"),
+            false => cmd.env_remove("RODFLOW_KERNELS"),
+        };
+        let o = cmd.output().expect("rodflow runs");
         assert_eq!(o.status.code(), Some(0), "{}", text(&o.stderr));
+    }
+    #[cfg(target_arch = "x86_64")]
+    if !std::arch::is_x86_feature_detected!("avx2") {
+        eprintln!("no AVX2 on this CPU: both runs took the baseline path");
     }
     let (a, b) = (
         hdf5::File::open(&wide).unwrap(),

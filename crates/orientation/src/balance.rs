@@ -156,15 +156,8 @@ impl OrientationBalance {
         let unit = jac
             .is_some()
             .then(|| FlowProduction::new(&unit_simple_shear(), self.shape.lambda));
-        let iso = SymTensor::isotropic().0;
         let psi = self.shape.psi;
-        // The wall conditions, looked up once rather than at every node.
-        let fixed = [self.fixed_value(0).is_some(), self.fixed_value(n).is_some()];
-        let jump = |wall: &WallCondition| match *wall {
-            WallCondition::Jump { nu, wall } => Some((nu, wall)),
-            _ => None,
-        };
-        let jumps = [jump(&self.bed), jump(&self.top)];
+        let (fixed, jumps) = self.walls();
         let cylinder = g.cylinder();
         let volumes = cylinder.map_or(g.volumes(), |c| c.volumes());
         // The flux weights: the face radii of an annulus (Sec. 13.7), else 1.
@@ -182,12 +175,9 @@ impl OrientationBalance {
             }
             let vol = volumes[i];
             let (wl, wr) = g.node_weights(i);
-            let (sl, sr) = face_pair(shear, i, n);
             let (rl, rr) = face_pair(rate, i, n);
-            let node_shear = wl * sl + wr * sr;
-            let node_rate = wl * rl + wr * rr;
-            let flow = simple_shear_production(&a[i], self.shape.lambda);
-            let random = (a[i].0 - iso) * (-psi);
+            let (node_shear, node_rate) = self.node_rates(i, shear, rate);
+            let (flow, random) = self.node_terms(&a[i]);
             let mut r = (flow * node_shear + random * node_rate) * vol;
             // The Jacobian's terms only when it is asked for (a right-hand
             // side alone would pay for several 6×6 updates per node).
@@ -220,7 +210,7 @@ impl OrientationBalance {
                         nj.d_rate[0] -= grad * c;
                     }
                 }
-                // The bed, then the top (both at a single-cell grid).
+                // The bed, then the top.
                 for (at_wall, jump) in [(i == 0, &jumps[0]), (i == n, &jumps[1])] {
                     if let (true, Some((nu, wall))) = (at_wall, jump) {
                         // Eq. (2.18): the flux leaving through the wall is
@@ -251,9 +241,7 @@ impl OrientationBalance {
             }
         }
     }
-}
 
-impl OrientationBalance {
     /// [`OrientationBalance::evaluate`] on a plane grid without the
     /// Jacobian (the right-hand side of every step): the same operations in
     /// the same order, so the same numbers, with each face's flux
@@ -261,14 +249,7 @@ impl OrientationBalance {
     fn plane_residual(&self, a: &[SymTensor], shear: &[f64], rate: &[f64], residual: &mut [Sym6]) {
         let g = &self.grid;
         let n = g.cells();
-        let iso = SymTensor::isotropic().0;
-        let (lambda, psi) = (self.shape.lambda, self.shape.psi);
-        let fixed = [self.fixed_value(0).is_some(), self.fixed_value(n).is_some()];
-        let jump = |wall: &WallCondition| match *wall {
-            WallCondition::Jump { nu, wall } => Some((self.alpha / nu, wall)),
-            _ => None,
-        };
-        let jumps = [jump(&self.bed), jump(&self.top)];
+        let (fixed, jumps) = self.walls();
         let diffusion = self.alpha > 0.0;
         let volumes = g.volumes();
         let inverse_widths = g.inverse_widths();
@@ -285,13 +266,8 @@ impl OrientationBalance {
                 flux_left = flux_right;
                 continue;
             }
-            let (wl, wr) = g.node_weights(i);
-            let (sl, sr) = face_pair(shear, i, n);
-            let (rl, rr) = face_pair(rate, i, n);
-            let node_shear = wl * sl + wr * sr;
-            let node_rate = wl * rl + wr * rr;
-            let flow = simple_shear_production(&a[i], lambda);
-            let random = (a[i].0 - iso) * (-psi);
+            let (node_shear, node_rate) = self.node_rates(i, shear, rate);
+            let (flow, random) = self.node_terms(&a[i]);
             let mut r = (flow * node_shear + random * node_rate) * volumes[i];
             if diffusion {
                 if i < n {
@@ -302,14 +278,51 @@ impl OrientationBalance {
                 }
                 // Eq. (2.18) at the bed, then the top.
                 for (at_wall, jump) in [(i == 0, &jumps[0]), (i == n, &jumps[1])] {
-                    if let (true, Some((k, wall))) = (at_wall, jump) {
-                        r -= (a[i].0 - wall.0) * *k;
+                    if let (true, Some((nu, wall))) = (at_wall, jump) {
+                        r -= (a[i].0 - wall.0) * (self.alpha / nu);
                     }
                 }
             }
             residual[i] = r;
             flux_left = flux_right;
         }
+    }
+
+    /// Whether each wall (bed, top) holds a fixed value, and the jump
+    /// condition's `(ν, A_s)` at each wall that has one: looked up once
+    /// per evaluation rather than at every node.
+    #[inline(always)]
+    fn walls(&self) -> ([bool; 2], [Option<(f64, SymTensor)>; 2]) {
+        let n = self.grid.cells();
+        let jump = |wall: &WallCondition| match *wall {
+            WallCondition::Jump { nu, wall } => Some((nu, wall)),
+            _ => None,
+        };
+        (
+            [self.fixed_value(0).is_some(), self.fixed_value(n).is_some()],
+            [jump(&self.bed), jump(&self.top)],
+        )
+    }
+
+    /// The node shear `v'_i` and rate `D'_i` of node `i`: the
+    /// volume-weighted averages of its faces' values.
+    #[inline(always)]
+    fn node_rates(&self, i: usize, shear: &[f64], rate: &[f64]) -> (f64, f64) {
+        let n = self.grid.cells();
+        let (wl, wr) = self.grid.node_weights(i);
+        let (sl, sr) = face_pair(shear, i, n);
+        let (rl, rr) = face_pair(rate, i, n);
+        (wl * sl + wr * sr, wl * rl + wr * rr)
+    }
+
+    /// The production's two parts at node tensor `a`: the flow part at unit
+    /// shear `F(A)` (Eq. 2.6 for `L = i⊗j`) and the randomisation at unit
+    /// rate, `−ψ (A − I/3)`.
+    #[inline(always)]
+    fn node_terms(&self, a: &SymTensor) -> (Sym6, Sym6) {
+        let flow = simple_shear_production(a, self.shape.lambda);
+        let random = (a.0 - SymTensor::isotropic().0) * (-self.shape.psi);
+        (flow, random)
     }
 }
 

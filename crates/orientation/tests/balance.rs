@@ -244,7 +244,8 @@ fn the_right_hand_side_alone_gives_the_residual_of_the_full_evaluation() {
                 let mut b = balance(30, alpha, *bed, shape);
                 b.top = top;
                 let (mut a, shear, rate) = random_fields(&mut rng, 30);
-                if k == 1 {
+                let in_plane = k == 1;
+                if in_plane {
                     // In-plane tensors, as the incline's unknowns are.
                     for t in &mut a {
                         t.0[4] = 0.0;

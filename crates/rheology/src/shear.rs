@@ -114,9 +114,11 @@ pub struct PressureClosure {
     pub pressure: f64,
     /// Friction `μ(I(p))`.
     pub friction: f64,
-    /// `∂p/∂|D|` (Pa·s).
+    /// `∂p/∂|D|` (Pa·s); NaN from
+    /// [`ShearRheology::pressure_closure_values_of_inertia_rate`].
     pub d_rate: f64,
-    /// `∂p/∂c` (Pa).
+    /// `∂p/∂c` (Pa); NaN from
+    /// [`ShearRheology::pressure_closure_values_of_inertia_rate`].
     pub d_normal_factor: f64,
     /// `sqrt(p)` (Pa^½), the closure's own unknown.
     pub sqrt_pressure: f64,
@@ -446,5 +448,51 @@ fn closed_form_root(mu_s: f64, mu_1: f64, normal_load: f64, k: f64, c: f64) -> (
         (0.5 * t * t * u, 2.0 * k * a2 * a2 * u)
     } else {
         (2.0 * normal_load * normal_load * u, 0.5 * k * t * t * u)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::closed_form_root;
+
+    /// The two-branch form `closed_form_root` replaced (one division in
+    /// each branch), written out again.
+    fn two_branches(mu_s: f64, mu_1: f64, n: f64, k: f64, c: f64) -> (f64, f64) {
+        let a2 = 1.0 - mu_s * c;
+        let b = mu_1 * k * c;
+        let root = (b * b + 4.0 * a2 * n).sqrt();
+        if b >= 0.0 {
+            let t = b + root;
+            let u = 1.0 / (t * a2);
+            (0.5 * t * t * u, 2.0 * k * a2 * a2 * u)
+        } else {
+            let t = root - b;
+            let u = 1.0 / (t * n);
+            (2.0 * n * n * u, 0.5 * k * t * t * u)
+        }
+    }
+
+    #[test]
+    fn the_closed_form_root_is_the_two_branch_form_to_the_bit() {
+        // Both signs of b = μ_1 K c, b = +0 (K = 0), b = −0 (K = 0, c < 0),
+        // and a root that solves the quadratic.
+        for (k, c) in [
+            (0.03, 0.2),
+            (0.03, -0.2),
+            (0.0, 0.2),
+            (0.0, -0.2),
+            (2.0, -0.4),
+        ] {
+            let (mu_s, mu_1, n) = (0.1, 100.0, 80.0);
+            let (q, i) = closed_form_root(mu_s, mu_1, n, k, c);
+            let (q0, i0) = two_branches(mu_s, mu_1, n, k, c);
+            assert_eq!(
+                (q.to_bits(), i.to_bits()),
+                (q0.to_bits(), i0.to_bits()),
+                "K {k}, c {c}"
+            );
+            let g = q * q * (1.0 - mu_s * c) - mu_1 * k * c * q - n;
+            assert!(g.abs() < 1e-12 * n, "K {k}, c {c}: g = {g}");
+        }
     }
 }

@@ -441,6 +441,8 @@ fn the_closure_without_derivatives_gives_the_same_values() {
             .pressure_closure_values_of_inertia_rate(0.0, 0.01, 0.1)
             .unwrap();
         assert_eq!(zero.pressure, 0.0);
-        assert!(zero.d_rate.is_nan());
+        assert!(zero.d_rate.is_nan() && zero.d_normal_factor.is_nan());
+        let zero = r.pressure_closure_of_inertia_rate(0.0, 0.01, 0.1).unwrap();
+        assert_eq!((zero.d_rate, zero.d_normal_factor), (0.0, 0.0));
     }
 }

@@ -171,7 +171,7 @@ fn main() {
     }
     let workdir = std::env::temp_dir().join(format!("rodflow-user-path-{}", std::process::id()));
     std::fs::create_dir_all(&workdir).unwrap();
-    println!("kernels: {}", transient::kernels());
+    println!("kernels: {}", transient::kernel_path());
     case(
         "paper",
         "paper/alpha-0.01_nu-0.05.json",

@@ -75,7 +75,7 @@ fn main() {
     };
     println!(
         "{what}, {cells} cells, {rounds} rounds, {} kernels: median {:.2} ms, min {:.2} ms",
-        transient::kernels(),
+        transient::kernel_path(),
         times_ms[rounds / 2],
         times_ms[0]
     );

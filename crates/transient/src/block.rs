@@ -708,10 +708,10 @@ impl<const P: usize, const R: usize> LinearSolver<Mat> for BlockLu<P, R> {
 mod tests {
     use super::*;
 
-    /// A block-tridiagonal matrix of `nb` blocks of four (the last of three,
-    /// as at a wall node), diagonally dominant, with pseudo-random entries
-    /// from `seed`, ready to factor.
-    fn random_lu(nb: usize, seed: u64) -> BlockLu<4, 4> {
+    /// A block-tridiagonal matrix of `nb` blocks of `P` unknowns (the last
+    /// of `P − 1`, as at a wall node), diagonally dominant, with
+    /// pseudo-random entries from `seed`, ready to factor.
+    fn random_lu<const P: usize, const R: usize>(nb: usize, seed: u64) -> BlockLu<P, R> {
         let mut state = seed;
         let mut uniform = move || {
             state ^= state << 13;
@@ -719,54 +719,53 @@ mod tests {
             state ^= state << 17;
             (state >> 11) as f64 / (1u64 << 53) as f64 * 2.0 - 1.0
         };
-        let mut starts: Vec<usize> = (0..nb).map(|k| 4 * k).collect();
-        starts.push(4 * nb - 1);
-        let mut matrix = vec![[[0.0; 4]; 4]; 3 * nb];
+        let mut starts: Vec<usize> = (0..nb).map(|k| P * k).collect();
+        starts.push(P * nb - 1);
+        let size = |k: usize| starts[k + 1] - starts[k];
+        let mut matrix = vec![[[0.0; R]; P]; 3 * nb];
         for k in 0..nb {
-            let size = starts[k + 1] - starts[k];
-            for c in 0..4 {
-                for r in 0..4 {
-                    let inside = r < size && c < size;
+            for c in 0..P {
+                for r in 0..P {
+                    let inside = r < size(k) && c < size(k);
                     matrix[k][c][r] = match (inside, r == c) {
-                        (true, true) => 8.0 + uniform(),
+                        (true, true) => 4.0 * P as f64 + uniform(),
                         (true, false) => uniform(),
                         // The padding: identity on the diagonal.
                         (false, true) => 1.0,
                         (false, false) => 0.0,
                     };
-                    let coupled = |neighbour: usize| {
-                        r < size && c < starts[neighbour + 1] - starts[neighbour]
-                    };
-                    if k > 0 && coupled(k - 1) {
+                    if k > 0 && r < size(k) && c < size(k - 1) {
                         matrix[nb + k][c][r] = uniform();
                     }
-                    if k + 1 < nb && coupled(k + 1) {
+                    if k + 1 < nb && r < size(k) && c < size(k + 1) {
                         matrix[2 * nb + k][c][r] = uniform();
                     }
                 }
             }
         }
         BlockLu {
-            starts,
             matrix,
-            dinv: vec![[[0.0; 4]; 4]; nb],
-            w: vec![[[0.0; 4]; 4]; nb],
-            g: vec![[[0.0; 4]; 4]; nb],
-            work: RefCell::new(vec![[0.0; 4]; nb]),
+            dinv: vec![[[0.0; R]; P]; nb],
+            w: vec![[[0.0; R]; P]; nb],
+            g: vec![[[0.0; R]; P]; nb],
+            work: RefCell::new(vec![[0.0; R]; nb]),
+            starts,
             ..Default::default()
         }
     }
 
-    #[test]
-    fn both_compilations_of_the_kernels_factor_and_solve_alike() {
+    /// Factor and solve a random matrix on the baseline path, check that it
+    /// solves the system, and, where the CPU has AVX2, that the AVX2 path
+    /// gives the same bits (blocks of four invert by their cofactors,
+    /// larger ones with pivoting).
+    fn both_paths_alike<const P: usize, const R: usize>() {
         let nb = 50;
-        let n = 4 * nb - 1;
-        let mut lu = random_lu(nb, 7);
+        let mut lu = random_lu::<P, R>(nb, 7);
         lu.factor_kernel();
+        let n = lu.starts[nb];
         let rhs: Vec<f64> = (0..n).map(|i| ((i * 37 % 11) as f64 - 5.0) / 3.0).collect();
         let mut x = rhs.clone();
         lu.solve_kernel(&mut x);
-        // The baseline compilation solves the system: M x = rhs.
         let mut worst: f64 = 0.0;
         for k in 0..nb {
             for r in 0..lu.starts[k + 1] - lu.starts[k] {
@@ -781,28 +780,36 @@ mod tests {
                 worst = worst.max((mx - rhs[lu.starts[k] + r]).abs());
             }
         }
-        assert!(worst < 1e-13, "residual {worst}");
+        assert!(worst < 1e-13, "blocks of {P}: residual {worst}");
         #[cfg(target_arch = "x86_64")]
-        if crate::kernels::avx2() {
-            let mut wide = random_lu(nb, 7);
+        if crate::kernels::detected() {
+            let mut wide = random_lu::<P, R>(nb, 7);
             // SAFETY: the CPU has AVX2 and FMA.
             unsafe { wide.factor_avx2() };
-            let bits = |b: &[Block<4, 4>]| -> Vec<u64> {
+            let bits = |b: &[Block<P, R>]| -> Vec<u64> {
                 b.as_flattened()
                     .as_flattened()
                     .iter()
                     .map(|v| v.to_bits())
                     .collect()
             };
-            assert_eq!(bits(&wide.dinv), bits(&lu.dinv));
-            assert_eq!(bits(&wide.w), bits(&lu.w));
-            assert_eq!(bits(&wide.g), bits(&lu.g));
+            assert_eq!(bits(&wide.dinv), bits(&lu.dinv), "blocks of {P}");
+            assert_eq!(bits(&wide.w), bits(&lu.w), "blocks of {P}");
+            assert_eq!(bits(&wide.g), bits(&lu.g), "blocks of {P}");
             let mut y = rhs.clone();
             // SAFETY: as above.
             unsafe { wide.solve_avx2(&mut y) };
             let bits = |v: &[f64]| -> Vec<u64> { v.iter().map(|v| v.to_bits()).collect() };
-            assert_eq!(bits(&y), bits(&x));
+            assert_eq!(bits(&y), bits(&x), "blocks of {P}");
+            return;
         }
+        eprintln!("no AVX2 on this CPU: only the baseline path is checked");
+    }
+
+    #[test]
+    fn both_compilations_of_the_kernels_factor_and_solve_alike() {
+        both_paths_alike::<4, 4>();
+        both_paths_alike::<7, 8>();
     }
 
     /// `max |A B − I|` for blocks of four.

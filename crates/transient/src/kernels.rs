@@ -1,20 +1,21 @@
-//! The integration's hot loops compiled twice: for the baseline x86-64
-//! (SSE2) and for CPUs with AVX2 and FMA, chosen once per process.
+//! Hot loops compiled twice: for the baseline x86-64 (SSE2) and for CPUs
+//! with AVX2 and FMA, chosen once per process. Today these are the block
+//! LU's factorisation and solve ([`crate::block`]), whose padded columns
+//! (four rows for the in-plane unknowns, eight for all six components) run
+//! on 256-bit registers with AVX2, on 128-bit ones in the baseline build.
 //!
-//! The block solver's columns of four, the face and node loops of the
-//! right-hand side and the Jacobian's assembly run on 256-bit registers
-//! with AVX2, where the baseline build has 128-bit ones. A binary built for
-//! the baseline runs on every x86-64 CPU and still takes the wider path
-//! where the CPU has it. Both paths compute the same IEEE operations in the
-//! same order (Rust never fuses a multiply and an add on its own, and the
-//! code calls no `mul_add`), so their results agree bit for bit; the
-//! variable `RODFLOW_KERNELS=baseline` forces the baseline path, for that
-//! check and for measurements.
+//! A binary built for the baseline runs on every x86-64 CPU and still takes
+//! the wider path where the CPU has it. Both paths compute the same IEEE
+//! operations in the same order (Rust never fuses a multiply and an add on
+//! its own, and the kernels call no `f64::mul_add`), so their results agree
+//! bit for bit. The variable `RODFLOW_KERNELS=baseline` forces the baseline
+//! path, for that check and for measurements. A build for a given CPU
+//! (`-C target-cpu=...`) compiles both paths for that CPU.
 
 use std::sync::OnceLock;
 
 /// The path the kernels take in this process: `"avx2"` or `"baseline"`.
-pub fn kernels() -> &'static str {
+pub fn kernel_path() -> &'static str {
     if avx2() {
         "avx2"
     } else {
@@ -33,13 +34,15 @@ pub(crate) fn avx2() -> bool {
     })
 }
 
+/// Whether the CPU has AVX2 and FMA, whatever `RODFLOW_KERNELS` says.
 #[cfg(target_arch = "x86_64")]
-fn detected() -> bool {
+pub(crate) fn detected() -> bool {
     std::arch::is_x86_feature_detected!("avx2") && std::arch::is_x86_feature_detected!("fma")
 }
 
+/// Whether the CPU has AVX2 and FMA: never off x86-64.
 #[cfg(not(target_arch = "x86_64"))]
-fn detected() -> bool {
+pub(crate) fn detected() -> bool {
     false
 }
 
