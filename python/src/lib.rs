@@ -335,6 +335,8 @@ fn _time_steady(
 /// The extension module.
 #[pymodule]
 fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    // RODFLOW_KERNELS, if set, must name a path (README, "Performance").
+    rodflow::transient::kernel_setting().map_err(pyo3::exceptions::PyValueError::new_err)?;
     // Load NumPy's C API now: loaded lazily at the first result, a Ctrl-C
     // pending from the solve would break the import inside numpy's loader.
     numpy::PyArray1::<f64>::zeros(m.py(), 0, false);

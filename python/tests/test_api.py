@@ -454,3 +454,22 @@ def test_a_homogeneous_equilibrium_is_checked_with_the_integrators_tolerance():
     ds = rodflow.steady(s)
     assert ds.attrs["admissibility_tolerance"] == pytest.approx(10 * (t["atol"] + t["rtol"]), rel=1e-15)
     assert abs(np.trace(ds.A.values[0]) - 1) < 1e-12
+
+
+def test_an_unknown_kernel_path_is_refused_at_import():
+    # RODFLOW_KERNELS takes `auto` or `baseline` (README, "Performance"); any
+    # other value is refused with the variable and its values named, as the
+    # CLI refuses it with exit code 2.
+    import sys
+
+    env = dict(os.environ, RODFLOW_KERNELS="avx512")
+    done = subprocess.run(
+        [sys.executable, "-c", "import rodflow"], capture_output=True, text=True, env=env, cwd="/"
+    )
+    assert done.returncode != 0
+    assert "RODFLOW_KERNELS" in done.stderr and "auto, baseline" in done.stderr, done.stderr
+    env["RODFLOW_KERNELS"] = "baseline"
+    done = subprocess.run(
+        [sys.executable, "-c", "import rodflow"], capture_output=True, text=True, env=env, cwd="/"
+    )
+    assert done.returncode == 0, done.stderr

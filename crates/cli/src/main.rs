@@ -140,6 +140,10 @@ fn main() -> ExitCode {
     // Usage errors exit with clap's code 2; --help and --version with 0.
     let cli = Cli::parse();
     catch_file_size_limit();
+    if let Err(message) = rodflow::transient::kernel_setting() {
+        eprintln!("rodflow: error: {message}");
+        return ExitCode::from(exit_code(&Failure::Input(message)));
+    }
     let result = match cli.command {
         Command::Steady {
             scenario,

@@ -293,3 +293,31 @@ fn static_slope_at_t_end_is_a_diagnosis() {
     }
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+#[test]
+fn an_unknown_kernel_path_is_refused() {
+    // RODFLOW_KERNELS takes `auto` or `baseline` (README, "Performance").
+    let scenario =
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenarios/paper/alpha-0.01_nu-0.05.json");
+    let o = Command::new(BIN)
+        .arg("check")
+        .arg(&scenario)
+        .env("RODFLOW_KERNELS", "avx512")
+        .output()
+        .expect("rodflow runs");
+    assert_eq!(o.status.code(), Some(2));
+    let err = text(&o.stderr);
+    assert!(
+        err.contains("RODFLOW_KERNELS = \"avx512\": must be one of auto, baseline"),
+        "{err}"
+    );
+    for value in ["auto", "baseline"] {
+        let o = Command::new(BIN)
+            .arg("check")
+            .arg(&scenario)
+            .env("RODFLOW_KERNELS", value)
+            .output()
+            .expect("rodflow runs");
+        assert_eq!(o.status.code(), Some(0), "{value}: {}", text(&o.stderr));
+    }
+}

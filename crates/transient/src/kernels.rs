@@ -14,6 +14,27 @@
 
 use std::sync::OnceLock;
 
+/// The environment variable that chooses the kernels' path:
+/// [`KERNEL_PATHS`].
+pub const KERNELS_VAR: &str = "RODFLOW_KERNELS";
+
+/// The values of [`KERNELS_VAR`]: `auto` (the default: AVX2 where the CPU
+/// has it) and `baseline`.
+pub const KERNEL_PATHS: [&str; 2] = ["auto", "baseline"];
+
+/// [`KERNELS_VAR`] checked: unset or one of [`KERNEL_PATHS`], else a
+/// message that names the variable, its value and the values it takes.
+/// The kernels treat any other value as `auto`; a front end refuses it.
+pub fn kernel_setting() -> Result<(), String> {
+    match std::env::var(KERNELS_VAR) {
+        Ok(v) if !KERNEL_PATHS.contains(&v.as_str()) => Err(format!(
+            "{KERNELS_VAR} = {v:?}: must be one of {}",
+            KERNEL_PATHS.join(", ")
+        )),
+        _ => Ok(()),
+    }
+}
+
 /// The path the kernels take in this process: `"avx2"` or `"baseline"`.
 pub fn kernel_path() -> &'static str {
     if avx2() {
@@ -24,12 +45,12 @@ pub fn kernel_path() -> &'static str {
 }
 
 /// Whether the AVX2 compilations may run: the CPU has AVX2 and FMA, and
-/// `RODFLOW_KERNELS` is not `baseline`. Decided once per process.
+/// [`KERNELS_VAR`] is not `baseline`. Decided once per process.
 #[inline]
 pub(crate) fn avx2() -> bool {
     static AVX2: OnceLock<bool> = OnceLock::new();
     *AVX2.get_or_init(|| {
-        let forced_baseline = std::env::var("RODFLOW_KERNELS").is_ok_and(|v| v == "baseline");
+        let forced_baseline = std::env::var(KERNELS_VAR).is_ok_and(|v| v == KERNEL_PATHS[1]);
         !forced_baseline && detected()
     })
 }

@@ -83,7 +83,7 @@ pub use driver::{
     MONITOR_EVERY, NEWTON_FAILURES_PER_STEP,
 };
 pub use feed::default_snapshot_times;
-pub use kernels::kernel_path;
+pub use kernels::{kernel_path, kernel_setting, KERNELS_VAR, KERNEL_PATHS};
 pub use observer::{Observer, Snapshot, StepInfo, StepState};
 pub use options::{LinearSolverKind, TransientOptions, DEFAULT_REGULARISATION};
 pub use outcome::{Ending, RunStats, TransientError};
