@@ -342,8 +342,7 @@ impl ShearRheology {
         k: f64,
         c: f64,
     ) -> Result<PressureClosure, ShearDiagnosis> {
-        let law = &self.friction;
-        let mu_s = law.static_friction();
+        let mu_s = self.friction.static_friction();
         if 1.0 - mu_s * c <= 0.0 || c.is_nan() {
             return Err(ShearDiagnosis::Runaway {
                 reason: RunawayReason::NormalDenominator(1.0 - mu_s * c),
@@ -363,15 +362,15 @@ impl ShearRheology {
         // g(q) = q²(1 − μ(I) c) − N with I = K/q (given, where it is known
         // without the division), ∂g/∂q and μ(I).
         let g = |q: f64, i: f64| {
-            let mu = law.friction(i);
+            let mu = self.friction.friction(i);
             let val = q * q * (1.0 - mu * c) - normal_load;
-            let dq = 2.0 * q * (1.0 - mu * c) + k * law.friction_slope(i) * c;
+            let dq = 2.0 * q * (1.0 - mu * c) + k * self.friction.friction_slope(i) * c;
             (val, dq, mu)
         };
         // The root q = sqrt(p) and I = K/q.
         let (q, i) = match self.friction {
-            Friction::Power(power) if power.beta == 1.0 => {
-                closed_form_root(mu_s, power.mu_1, normal_load, k, c)
+            Friction::Power(law) if law.beta == 1.0 => {
+                closed_form_root(mu_s, law.mu_1, normal_load, k, c)
             }
             _ => {
                 // Newton from the rate-independent root; g is increasing in q
@@ -392,7 +391,9 @@ impl ShearRheology {
                 }
                 if !converged {
                     return Err(ShearDiagnosis::Runaway {
-                        reason: RunawayReason::NormalDenominator(1.0 - law.friction(k / q) * c),
+                        reason: RunawayReason::NormalDenominator(
+                            1.0 - self.friction.friction(k / q) * c,
+                        ),
                     });
                 }
                 (q, k / q)
@@ -407,7 +408,7 @@ impl ShearRheology {
         }
         // Implicit derivatives of g(q; K, c) = q²(1 − μ c) − N = 0.
         let (d_rate, d_normal_factor) = if DERIVATIVES {
-            let dg_dk = -q * law.friction_slope(i) * c;
+            let dg_dk = -q * self.friction.friction_slope(i) * c;
             let dg_dc = -q * q * mu;
             (
                 -2.0 * q * dg_dk / dgdq * self.inertia_scale(),

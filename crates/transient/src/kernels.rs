@@ -26,12 +26,19 @@ pub const KERNEL_PATHS: [&str; 2] = ["auto", "baseline"];
 /// message that names the variable, its value and the values it takes.
 /// The kernels treat any other value as `auto`; a front end refuses it.
 pub fn kernel_setting() -> Result<(), String> {
+    baseline_requested().map(|_| ())
+}
+
+/// Whether [`KERNELS_VAR`] asks for the baseline path (`false` unset or
+/// `auto`), or the message of [`kernel_setting`] for another value.
+fn baseline_requested() -> Result<bool, String> {
     match std::env::var(KERNELS_VAR) {
-        Ok(v) if !KERNEL_PATHS.contains(&v.as_str()) => Err(format!(
+        Err(_) => Ok(false),
+        Ok(v) if KERNEL_PATHS.contains(&v.as_str()) => Ok(v == KERNEL_PATHS[1]),
+        Ok(v) => Err(format!(
             "{KERNELS_VAR} = {v:?}: must be one of {}",
             KERNEL_PATHS.join(", ")
         )),
-        _ => Ok(()),
     }
 }
 
@@ -49,10 +56,7 @@ pub fn kernel_path() -> &'static str {
 #[inline]
 pub(crate) fn avx2() -> bool {
     static AVX2: OnceLock<bool> = OnceLock::new();
-    *AVX2.get_or_init(|| {
-        let forced_baseline = std::env::var(KERNELS_VAR).is_ok_and(|v| v == KERNEL_PATHS[1]);
-        !forced_baseline && detected()
-    })
+    *AVX2.get_or_init(|| !baseline_requested().unwrap_or(false) && detected())
 }
 
 /// Whether the CPU has AVX2 and FMA, whatever `RODFLOW_KERNELS` says.
